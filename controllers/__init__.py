@@ -1,0 +1,1 @@
+"""Pure numpy/scipy controllers of the papers (no mujoco, zenoh, fastapi or viser)."""

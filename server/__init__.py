@@ -1,0 +1,1 @@
+"""Process entry points: the teleimpedance CLI, the FastAPI REST API and the Zenoh bus glue."""
