@@ -1,0 +1,78 @@
+"""Minimum-jerk Cartesian trajectory segments for the arm's impedance set-point.
+
+A segment moves the set-point from a start pose to a goal pose in `duration` seconds with the
+minimum-jerk time law s(t) = 10 u^3 - 15 u^4 + 6 u^5, u = t / duration; orientation is
+interpolated along the geodesic (axis-angle) between the two rotations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A rigid pose: position (3,) [m] and rotation matrix (3, 3), world frame."""
+
+    p: np.ndarray
+    R: np.ndarray
+
+
+def _axis_angle(R: np.ndarray) -> np.ndarray:
+    cos = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    angle = float(np.arccos(cos))
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-9:
+        return 0.5 * v
+    return angle / (2.0 * np.sin(angle)) * v
+
+
+def rotation_from_axis_angle(w: np.ndarray) -> np.ndarray:
+    """Rodrigues: rotation matrix (3, 3) of the axis-angle vector w (3,) [rad]."""
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = w / angle
+    Kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * Kx + (1 - np.cos(angle)) * Kx @ Kx
+
+
+def min_jerk(u: float) -> float:
+    """Minimum-jerk phase in [0, 1] for normalised time u (clipped to [0, 1])."""
+    u = min(max(u, 0.0), 1.0)
+    return u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A named minimum-jerk move between two poses.
+
+    Attributes:
+        name: Segment name (``approach``, ``lift``, ...).
+        start: Pose at t = 0.
+        goal: Pose at t = duration.
+        duration: Duration in [s] (> 0).
+    """
+
+    name: str
+    start: Pose
+    goal: Pose
+    duration: float
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.duration) and self.duration > 0.0):
+            raise ParameterError(f"{self.name}: duration must be > 0 s, got {self.duration}")
+
+    def sample(self, t: float) -> Pose:
+        """Set-point at time t [s] since the segment started."""
+        s = min_jerk(t / self.duration)
+        p = self.start.p + s * (self.goal.p - self.start.p)
+        w = _axis_angle(self.goal.R @ self.start.R.T)
+        return Pose(p, rotation_from_axis_angle(s * w) @ self.start.R)
+
+    def done(self, t: float) -> bool:
+        return t >= self.duration

@@ -1,0 +1,125 @@
+"""Benchmarks of the plant (``make bench``); results go to docs/benchmarks.md.
+
+Measured: bare ``mj_step`` on the hand + arm + mug scene with the hand closed on the mug
+(dt = 0.5 ms), one full plant physics step (friction, texture, accelerometers, and every
+second step the arm's impedance and the object monitor), and one ``read_sensors`` call.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from sim.plant import Plant
+from sim.scene import SceneConfig
+
+
+def _timed(fn, n: int, repeats: int = 5) -> list[float]:
+    """Per-call cost in [us] of `fn` for each of `repeats` runs of `n` calls."""
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        out.append((time.perf_counter() - t0) / n * 1e6)
+    return out
+
+
+def grasp_scene() -> Plant:
+    """The benchmark state: mug on the table, hand lowered over it and closed at 1.5 A."""
+    plant = Plant(SceneConfig(object_name="mug"))
+    plant.start_segment("approach", dx=-0.04)
+    plant.step(int(3.0 / plant.dt))
+    plant.set_motor_current(1.5)
+    plant.step(int(1.5 / plant.dt))
+    return plant
+
+
+def run(n: int = 4000) -> dict[str, object]:
+    plant = grasp_scene()
+    m, d = plant.model, plant.data
+    scene = {
+        "ncon": int(d.ncon),
+        "nefc": int(d.nefc),
+        "grip_force_N": round(plant.truth().object_grip_force, 1),
+    }
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    bare = []
+    for _ in range(5):  # restore the grasp before each run: the arm is uncontrolled here
+        mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        bare += _timed(lambda: mujoco.mj_step(m, d), n, repeats=1)
+    mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    full = _timed(lambda: plant.step(1), n)
+    read = _timed(plant.read_sensors, 1000)
+    return {
+        **scene,
+        "mj_step_us": statistics.median(bare),
+        "plant_step_us": statistics.median(full),
+        "read_sensors_us": statistics.median(read),
+    }
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, mujoco {mujoco.__version__}"
+
+
+def write_markdown(res: dict[str, object], path: Path) -> None:
+    today = dt.date.today().isoformat()
+    rows = [
+        "# Benchmarks",
+        "",
+        "Written by `make bench` (`teleimpedance bench`). Goals from the issues in brackets.",
+        "",
+        f"## Plant ({today})",
+        "",
+        f"Machine: {machine()}.",
+        "",
+        "Scene: hand + arm + mug, hand closed on the mug at 1.5 A, dt = 0.5 ms "
+        f"(ncon {res['ncon']}, nefc {res['nefc']}, grip force {res['grip_force_N']} N). "
+        "Median of 5 runs.",
+        "",
+        "| quantity | value |",
+        "|---|---|",
+        f"| bare `mj_step` [goal <= 60 us] | {res['mj_step_us']:.1f} us/step |",
+        f"| full plant step (friction, texture, accelerometers, arm impedance at 1 kHz) | "
+        f"{res['plant_step_us']:.1f} us/step |",
+        f"| one `read_sensors()` (encoder, current, 2 F/T with centroid, 2 FSR, 5 IMU) | "
+        f"{res['read_sensors_us']:.1f} us |",
+        f"| plant real-time factor at 2 kHz (physics only) | "
+        f"{500.0 / float(res['plant_step_us']):.1f}x |",
+        "",
+    ]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(rows))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="teleimpedance bench", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--out", default="docs/benchmarks.md", help="markdown file to write")
+    parser.add_argument("--steps", type=int, default=4000, help="steps per timing run")
+    args = parser.parse_args(argv)
+    res = run(args.steps)
+    for k, v in res.items():
+        print(f"{k}: {v:.1f}" if isinstance(v, float) else f"{k}: {v}")
+    write_markdown(res, Path(args.out))
+    print(f"wrote {args.out}")
+    return 0

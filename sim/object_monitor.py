@@ -1,0 +1,149 @@
+"""Grasp-outcome monitor: contact forces between hand and object, lifted/dropped/damaged.
+
+Updated once per control period. Damage uses the hand's total normal force on the object,
+low-passed with a 5 ms time constant so a single-step impact spike does not count.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from sim.objects import SURFACES, Surface, get_object
+from sim.sensors import ObjectStatus
+
+LIFT_THRESHOLD = 0.02  # [m] above rest height
+DROP_NO_CONTACT = 0.05  # [s] without any hand contact after a lift
+DAMAGE_TAU = 0.005  # [s] low-pass of the grip force for the damage test
+TABLE_SURFACE = "wood"
+
+
+class ObjectMonitor:
+    """Resolves hand/object geoms once and tracks the object's state."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        object_name: str | None,
+        tip_geoms: dict[str, int],
+    ):
+        self.m, self.d = model, data
+        self.spec = get_object(object_name) if object_name else None
+        hand_root = model.body("hand_base").id
+        in_hand = np.zeros(model.nbody, dtype=bool)
+        for b in range(model.nbody):
+            p = b
+            while p > 0 and p != hand_root:
+                p = model.body_parentid[p]
+            in_hand[b] = p == hand_root
+        self.is_hand_geom = in_hand[model.geom_bodyid]
+        self.object_bodies: list[int] = []
+        self.is_object_geom = np.zeros(model.ngeom, dtype=bool)
+        if self.spec is not None:
+            names = ["object"] + [f"object_b{k + 1}" for k in range(1, self.spec.chain)]
+            self.object_bodies = [model.body(n).id for n in names]
+            self.is_object_geom = np.isin(model.geom_bodyid, self.object_bodies)
+        self.tip_geoms = dict(tip_geoms)
+        self._tip_of_geom = {g: f for f, g in tip_geoms.items()}
+        self._frc = np.zeros(6)
+        self.rest_z = 0.0
+        self.reset()
+
+    def surface_table(self) -> list[Surface | None]:
+        """Texture of every geom (None for hand, arm and untextured geoms)."""
+        table: list[Surface | None] = [None] * self.m.ngeom
+        for g in range(self.m.ngeom):
+            name = self.m.geom(g).name
+            if name == "table":
+                table[g] = SURFACES[TABLE_SURFACE]
+            elif self.is_object_geom[g] and self.spec is not None:
+                table[g] = SURFACES[self.spec.surface]
+        return table
+
+    def reset(self) -> None:
+        self.grip_force = 0.0
+        self._grip_lp = 0.0
+        self.peak_grip_force = 0.0
+        self.was_lifted = False
+        self.dropped = False
+        self.damaged = False
+        self._last_contact_t = 0.0
+        self._tip_forces = {f: 0.0 for f in self.tip_geoms}
+        self._load = 0.0
+        self._t = 0.0
+        if self.object_bodies:
+            self.rest_z = float(self.m.body_pos[self.object_bodies[0]][2])
+
+    @property
+    def object_position(self) -> np.ndarray:
+        """World position (3,) [m] of the (first) object body; zeros without object."""
+        if not self.object_bodies:
+            return np.zeros(3)
+        return self.d.xpos[self.object_bodies[0]].copy()
+
+    def update(self, t: float) -> None:
+        """Scan contacts once (call once per control period)."""
+        d, m = self.d, self.m
+        dt = t - self._t if t > self._t else 0.0
+        self._t = t
+        grip = 0.0
+        load = 0.0
+        tips = dict.fromkeys(self.tip_geoms, 0.0)
+        touching = False
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            h1, h2 = self.is_hand_geom[g1], self.is_hand_geom[g2]
+            if not (h1 or h2):
+                continue
+            mujoco.mj_contactForce(m, d, i, self._frc)
+            fn = abs(float(self._frc[0]))
+            hand_g = g1 if h1 else g2
+            if hand_g in self._tip_of_geom:
+                f = self._tip_of_geom[hand_g]
+                tips[f] += fn
+            other = g2 if h1 else g1
+            if self.is_object_geom[other]:
+                touching = True
+                grip += fn
+                # force on the object from the hand, world frame (normal points g1 -> g2)
+                f_world = c.frame.reshape(3, 3).T @ self._frc[:3]
+                load += f_world[2] if h1 else -f_world[2]
+        self.grip_force = grip
+        self._load = load
+        self._tip_forces = tips
+        a = 1.0 - math.exp(-dt / DAMAGE_TAU) if dt > 0 else 1.0
+        self._grip_lp += a * (grip - self._grip_lp)
+        self.peak_grip_force = max(self.peak_grip_force, self._grip_lp)
+        if self.spec is not None and self._grip_lp > self.spec.fragility:
+            self.damaged = True
+        if touching:
+            self._last_contact_t = t
+        h = self.height()
+        if touching and h > LIFT_THRESHOLD:
+            self.was_lifted = True
+        if self.was_lifted and not touching and t - self._last_contact_t > DROP_NO_CONTACT:
+            self.dropped = True
+
+    def height(self) -> float:
+        """Height of the object above its rest height [m]."""
+        if not self.object_bodies:
+            return 0.0
+        return float(self.d.xpos[self.object_bodies[0]][2]) - self.rest_z
+
+    def tip_normal_forces(self) -> dict[str, float]:
+        return dict(self._tip_forces)
+
+    def hand_load(self) -> float:
+        """Upward force the hand exerts on the object(s) [N]."""
+        return self._load
+
+    def status(self) -> ObjectStatus:
+        name = self.spec.name if self.spec else ""
+        lifted = (not self.dropped) and self.height() > LIFT_THRESHOLD and self.grip_force > 0.0
+        return ObjectStatus(
+            name, self.height(), lifted, self.dropped, self.damaged, self.peak_grip_force
+        )

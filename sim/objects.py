@@ -1,0 +1,337 @@
+"""Library of graspable objects from the papers, with surfaces, softness and fragility.
+
+Each object is a free body named ``object`` (tied blocks add ``object_b2``, ``object_b3``);
+its geoms are named ``object_g<i>``. Sizes and masses come from the papers where given
+(000 §IV, 001 §8, 002 §IV, 003 §V, 004 Table II); the rest are documented choices.
+
+Fragility is the largest total normal force [N] that the hand may press on the object before
+it counts as ``damaged`` (sticky until reset). Soft objects use a soft contact model
+(MuJoCo ``solref`` time constant / damping ratio): a larger time constant is a softer contact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sim.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A surface finish: friction and the texture that a sliding fingertip feels.
+
+    Attributes:
+        name: Surface name.
+        friction: Coulomb sliding friction coefficient against the finger skin [-].
+        wavelength: Spatial period of the texture in [m]; vibration frequency = speed / wavelength.
+        roughness: RMS tangential acceleration of a fingertip sliding at 5 cm/s with 5 N normal
+            force, in [m/s^2] (001 §5.3: sandpaper no. 40 gave ~0.41 g at ~120 Hz).
+        irregularity: Relative random jitter of the texture period [-] (0 = a pure grating).
+    """
+
+    name: str
+    friction: float
+    wavelength: float
+    roughness: float
+    irregularity: float
+
+
+#: Surfaces. Sandpaper no. 40: grains ~0.43 mm (FEPA P40 median 425 um) -> ~118 Hz at 5 cm/s.
+SURFACES: dict[str, Surface] = {
+    s.name: s
+    for s in (
+        Surface("smooth", 0.45, 2.0e-3, 0.35, 0.5),
+        Surface("plastic", 0.5, 2.0e-3, 0.4, 0.5),
+        Surface("glass", 0.45, 2.0e-3, 0.25, 0.5),
+        Surface("ceramic", 0.6, 1.5e-3, 0.4, 0.5),
+        Surface("paper", 0.5, 0.8e-3, 0.6, 0.5),
+        Surface("tape", 0.35, 1.5e-3, 0.35, 0.5),
+        Surface("wood", 0.55, 0.9e-3, 1.2, 0.4),
+        Surface("sandpaper40", 1.0, 0.43e-3, 4.0, 0.35),
+        Surface("file_parallel", 0.8, 1.0e-3, 3.0, 0.05),
+        Surface("file_crosscut", 0.9, 0.6e-3, 3.5, 0.3),
+        Surface("fruit", 0.6, 1.0e-3, 0.5, 0.5),
+        Surface("shell", 0.5, 0.5e-3, 0.4, 0.5),
+    )
+}
+
+
+@dataclass(frozen=True)
+class GeomSpec:
+    """One collision/visual primitive of an object, in the object body frame.
+
+    Attributes:
+        type: MJCF geom type: ``sphere``, ``box``, ``cylinder``, ``capsule``, ``ellipsoid``.
+        size: MJCF size (half extents / radius, half length) in [m].
+        pos: Position in the body frame in [m].
+        mass_share: Fraction of the object mass carried by this geom [-].
+    """
+
+    type: str
+    size: tuple[float, ...]
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    euler: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mass_share: float = 1.0
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A graspable object.
+
+    Attributes:
+        name: Library key.
+        description: What it is and where it comes from.
+        mass: Total mass in [kg].
+        geoms: Primitives; the body origin is at the geometric centre.
+        rest_height: Height of the body origin above the table top when resting, in [m].
+        surface: Surface finish (key of `SURFACES`).
+        rgba: Colour.
+        fragility: Largest total hand normal force before damage, in [N] (inf: unbreakable).
+        contact_timeconst: Contact softness, MuJoCo solref time constant in [s]
+            (0.004 rigid ... 0.03 very soft).
+        chain: Number of identical bodies tied in a row by strings (tied blocks: 3).
+        string_length: Length of each string between consecutive bodies in [m].
+        grasp_height: Height of the palm (TCP) above the body origin for a top grasp, in [m].
+    """
+
+    name: str
+    description: str
+    mass: float
+    geoms: tuple[GeomSpec, ...]
+    rest_height: float
+    surface: str
+    rgba: tuple[float, float, float, float]
+    fragility: float = math.inf
+    contact_timeconst: float = 0.004
+    chain: int = 1
+    string_length: float = 0.0
+    grasp_height: float = 0.0
+
+    @property
+    def friction(self) -> float:
+        return SURFACES[self.surface].friction
+
+
+def _cyl(r: float, h: float) -> tuple[GeomSpec, ...]:
+    return (GeomSpec("cylinder", (r, h / 2)),)
+
+
+def _lib() -> dict[str, ObjectSpec]:
+    objs = [
+        ObjectSpec(
+            "mug",
+            "ceramic mug, 82 mm x 100 mm, 0.35 kg (001 §8, Fig. 8)",
+            0.35,
+            (
+                GeomSpec("cylinder", (0.041, 0.05), mass_share=0.97),
+                GeomSpec("box", (0.008, 0.006, 0.03), pos=(0.05, 0.0, 0.0), mass_share=0.03),
+            ),
+            0.05,
+            "ceramic",
+            (0.9, 0.9, 0.85, 1.0),
+            fragility=400.0,
+            grasp_height=0.03,
+        ),
+        ObjectSpec(
+            "soft_ball",
+            "soft deformable foam ball, 70 mm, 80 g (001 §4)",
+            0.08,
+            (GeomSpec("sphere", (0.035,)),),
+            0.035,
+            "plastic",
+            (0.2, 0.6, 0.9, 1.0),
+            contact_timeconst=0.03,
+            grasp_height=0.02,
+        ),
+        ObjectSpec(
+            "tied_blocks",
+            "three 40 mm wooden blocks tied by 8 cm strings; the load "
+            "grows as each leaves the table (000 §IV)",
+            0.05,
+            (GeomSpec("box", (0.02, 0.02, 0.02)),),
+            0.02,
+            "wood",
+            (0.75, 0.55, 0.3, 1.0),
+            chain=3,
+            string_length=0.08,
+            grasp_height=0.015,
+        ),
+        ObjectSpec(
+            "block_tape",
+            "block covered in tape; shape and mass as block_wood/block_sandpaper (000 §IV)",
+            0.15,
+            (GeomSpec("box", (0.025, 0.025, 0.04)),),
+            0.04,
+            "tape",
+            (0.9, 0.85, 0.2, 1.0),
+            grasp_height=0.02,
+        ),
+        ObjectSpec(
+            "block_wood",
+            "bare wooden block (000 §IV)",
+            0.15,
+            (GeomSpec("box", (0.025, 0.025, 0.04)),),
+            0.04,
+            "wood",
+            (0.75, 0.55, 0.3, 1.0),
+            grasp_height=0.02,
+        ),
+        ObjectSpec(
+            "block_sandpaper",
+            "block covered in sandpaper no. 40 (000 §IV)",
+            0.15,
+            (GeomSpec("box", (0.025, 0.025, 0.04)),),
+            0.04,
+            "sandpaper40",
+            (0.45, 0.35, 0.25, 1.0),
+            grasp_height=0.02,
+        ),
+        ObjectSpec(
+            "paper_cup",
+            "paper cup, 4.8 g, rice can be added while held (004 Table II)",
+            0.0048,
+            _cyl(0.036, 0.09),
+            0.045,
+            "paper",
+            (0.95, 0.95, 0.95, 1.0),
+            fragility=10.0,
+            contact_timeconst=0.01,
+            grasp_height=0.025,
+        ),
+        ObjectSpec(
+            "glass",
+            "drinking glass, 78 mm diameter, 50 g (002 §IV)",
+            0.05,
+            _cyl(0.039, 0.10),
+            0.05,
+            "glass",
+            (0.7, 0.85, 0.95, 0.6),
+            fragility=60.0,
+            grasp_height=0.025,
+        ),
+        ObjectSpec(
+            "ball_60",
+            "ball, 60 mm, 58 g (002 §IV)",
+            0.058,
+            (GeomSpec("sphere", (0.03,)),),
+            0.03,
+            "plastic",
+            (0.9, 0.3, 0.3, 1.0),
+            grasp_height=0.015,
+        ),
+        ObjectSpec(
+            "ball_35",
+            "ball, 35 mm, 17 g (002 §IV)",
+            0.017,
+            (GeomSpec("sphere", (0.0175,)),),
+            0.0175,
+            "plastic",
+            (0.3, 0.8, 0.3, 1.0),
+            grasp_height=0.01,
+        ),
+        ObjectSpec(
+            "bar_smooth",
+            "plastic bar 30 mm x 180 mm, smooth (001 §5.3)",
+            0.12,
+            (GeomSpec("box", (0.09, 0.015, 0.015)),),
+            0.015,
+            "smooth",
+            (0.85, 0.85, 0.95, 1.0),
+            grasp_height=0.01,
+        ),
+        ObjectSpec(
+            "bar_sandpaper",
+            "plastic bar 30 mm x 180 mm covered in sandpaper no. 40 (001 §5.3)",
+            0.12,
+            (GeomSpec("box", (0.09, 0.015, 0.015)),),
+            0.015,
+            "sandpaper40",
+            (0.45, 0.35, 0.25, 1.0),
+            grasp_height=0.01,
+        ),
+        ObjectSpec(
+            "apple",
+            "apple, 80 mm, 180 g (003 §V)",
+            0.18,
+            (GeomSpec("sphere", (0.04,)),),
+            0.04,
+            "fruit",
+            (0.8, 0.1, 0.1, 1.0),
+            fragility=80.0,
+            contact_timeconst=0.008,
+            grasp_height=0.02,
+        ),
+        ObjectSpec(
+            "orange",
+            "orange, 80 mm, 200 g (003 §V)",
+            0.20,
+            (GeomSpec("sphere", (0.04,)),),
+            0.04,
+            "fruit",
+            (1.0, 0.55, 0.0, 1.0),
+            fragility=60.0,
+            contact_timeconst=0.012,
+            grasp_height=0.02,
+        ),
+        ObjectSpec(
+            "file_parallel",
+            "round file, parallel cut, 16 mm x 200 mm (001 §8.3)",
+            0.10,
+            (GeomSpec("capsule", (0.008, 0.09), euler=(0.0, 90.0, 0.0)),),
+            0.008,
+            "file_parallel",
+            (0.5, 0.5, 0.55, 1.0),
+            grasp_height=0.005,
+        ),
+        ObjectSpec(
+            "file_crosscut",
+            "round file, cross cut, 16 mm x 200 mm (001 §8.3)",
+            0.10,
+            (GeomSpec("capsule", (0.008, 0.09), euler=(0.0, 90.0, 0.0)),),
+            0.008,
+            "file_crosscut",
+            (0.45, 0.45, 0.5, 1.0),
+            grasp_height=0.005,
+        ),
+        ObjectSpec(
+            "egg",
+            "raw egg, 44 x 58 mm, 60 g; breaks above ~15 N of squeeze (003 §V)",
+            0.06,
+            (GeomSpec("ellipsoid", (0.022, 0.022, 0.029)),),
+            0.029,
+            "shell",
+            (0.95, 0.9, 0.8, 1.0),
+            fragility=15.0,
+            grasp_height=0.015,
+        ),
+        ObjectSpec(
+            "bottle",
+            "full bottle, 80 mm x 250 mm, 1.13 kg (004 Table II: 1133.8 g)",
+            1.1338,
+            _cyl(0.04, 0.25),
+            0.125,
+            "plastic",
+            (0.3, 0.5, 0.9, 0.8),
+            grasp_height=0.1,
+        ),
+    ]
+    return {o.name: o for o in objs}
+
+
+OBJECTS: dict[str, ObjectSpec] = _lib()
+
+
+def object_names() -> tuple[str, ...]:
+    """Names of all library objects."""
+    return tuple(OBJECTS)
+
+
+def get_object(name: str) -> ObjectSpec:
+    """Look up an object; raises ConfigError listing the valid names."""
+    try:
+        return OBJECTS[name]
+    except KeyError:
+        raise ConfigError(
+            f"object: unknown name {name!r}; choose one of {sorted(OBJECTS)}"
+        ) from None

@@ -1,0 +1,362 @@
+"""The simulated plant: SoftHand-like hand on a 7-DoF arm, one object, sensors, device models.
+
+The plant is the sole owner of its ``MjData``. Per physics step it applies the transmission
+friction of each actuation group, steps MuJoCo, and samples the accelerometers (with the
+texture model). Per control period it runs the arm's Cartesian impedance (the arm's own
+controller, as on a KUKA) and updates the object monitor. Hand controllers act only through
+:meth:`Plant.set_motor_current` and read only :meth:`Plant.read_sensors`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from controllers.arm_impedance import ArmImpedanceParams
+from controllers.arm_trajectory import Pose, Segment
+from sim.arm_driver import ArmDriver
+from sim.errors import ConfigError
+from sim.object_monitor import ObjectMonitor
+from sim.scene import SceneConfig, build_model
+from sim.segments import HOME_POSITION, R_PALM_DOWN, SEGMENT_NAMES, plan_segment
+from sim.sensors import (
+    FTReading,
+    GroundTruth,
+    ObjectStatus,
+    SensorFrame,
+    contact_centroid_capsule,
+    fsr_model,
+    quantise,
+)
+from sim.texture import TextureVibration
+
+#: Accelerometer noise, ADXL327 (250 ug/sqrt(Hz) over ~1 kHz) [m/s^2 RMS].
+ACCEL_NOISE = 0.08
+_ARM_GUESS = np.array([0.0, 0.9, 0.0, -1.3, 0.0, -0.85, 0.0])
+
+
+class _Motor:
+    """Resolved ids and parameters of one actuation group."""
+
+    def __init__(self, model: mujoco.MjModel, group) -> None:
+        self.spec = group.motor
+        self.group = group
+        self.current_limit = group.motor.current_limit
+        jid = model.joint(f"{group.name}_motor").id
+        self.qadr = model.jnt_qposadr[jid]
+        self.dof = model.jnt_dofadr[jid]
+        self.act = model.actuator(f"{group.name}_motor").id
+        self.tendon = model.tendon(group.name).id
+        self.encoder_step = 2.0 * math.pi / 2**group.motor.encoder_bits
+        self.torque_per_amp = group.motor.gear_ratio * group.motor.torque_constant
+
+
+class Plant:
+    """Hand + arm + object simulation with the papers' sensors.
+
+    Args:
+        config: Scene description (validated).
+        arm_params: Cartesian impedance gains of the arm.
+    """
+
+    def __init__(
+        self, config: SceneConfig | None = None, arm_params: ArmImpedanceParams | None = None
+    ):
+        self.config = config or SceneConfig()
+        self.config.validate()
+        self.model = build_model(self.config)
+        self.data = mujoco.MjData(self.model)
+        self.hand = self.config.hand
+        m = self.model
+        self.dt = float(m.opt.timestep)
+        self.substeps = self.config.substeps
+        self.motors = [_Motor(m, g) for g in self.hand.actuation]
+        self.motor = self.motors[0]
+        self.hand_qadr = np.array([m.jnt_qposadr[m.joint(j.name).id] for j in self.hand.joints])
+        self.arm = ArmDriver(m, self.data, arm_params or ArmImpedanceParams())
+        s = self.hand.sensors
+        self._ft = {
+            f: (self._sensor_adr(f"{f}_force"), self._sensor_adr(f"{f}_torque")) for f in s.ft
+        }
+        self._fsr = {f: self._sensor_adr(f"{f}_touch") for f in s.fsr}
+        self.accel_fingers = tuple(s.accelerometer)
+        self._acc_adr = np.array([self._sensor_adr(f"{f}_acc") for f in self.accel_fingers])
+        self._acc_site = np.array([m.site(f"{f}_imu").id for f in self.accel_fingers])
+        self._tip_geom = {f.name: m.geom(f"{f.name}_tip_g").id for f in self.hand.fingers}
+        self._tip_site = {f.name: m.site(f"{f.name}_ft").id for f in self.hand.fingers}
+        # geom -> index of accelerometer finger whose tip shell it is (-1 otherwise)
+        self._geom_acc_finger = np.full(m.ngeom, -1)
+        for i, f in enumerate(self.accel_fingers):
+            self._geom_acc_finger[self._tip_geom[f]] = i
+        self.monitor = ObjectMonitor(m, self.data, self.config.object_name, self._tip_geom)
+        self._texture_of_geom = self.monitor.surface_table()
+        self.rng = np.random.default_rng(self.config.seed)
+        self.texture = TextureVibration(len(self.accel_fingers), self.dt, self.rng)
+        self._acc_idx = self._acc_adr[:, None] + np.arange(3)  # (n_acc, 3) into sensordata
+        self._acc_raw = np.zeros((self.substeps, len(self.accel_fingers), 3))
+        self._acc_i = 0
+        self._frc = np.zeros(6)
+        self._vel = np.zeros(6)
+        self.reset()
+
+    # ------------------------------------------------------------------ set-up
+    def _sensor_adr(self, name: str) -> int:
+        return int(self.model.sensor_adr[self.model.sensor(name).id])
+
+    @property
+    def segment_names(self) -> tuple[str, ...]:
+        """Arm trajectory segments accepted by :meth:`start_segment`."""
+        return SEGMENT_NAMES
+
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    def reset(self) -> None:
+        """Hand open, arm at home above the table, object at rest; clears all flags."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        home = Pose(self.home_position(), R_PALM_DOWN.copy())
+        q = self.arm.solve_ik(home.p, home.R, _ARM_GUESS)
+        self.arm.q_null = q.copy()
+        mujoco.mj_forward(m, d)
+        self._target = home
+        self._queue: list[Segment] = []
+        self._segment: Segment | None = None
+        self._segment_t0 = 0.0
+        self._steps = 0
+        self._acc_i = 0
+        self._acc_raw[:] = 0.0
+        self._current_cmd = np.zeros(len(self.motors))
+        self._friction = np.zeros(len(self.motors))
+        self.texture.reset()
+        self.monitor.reset()
+
+    def home_position(self) -> np.ndarray:
+        """TCP home position [m] (`sim.segments.HOME_POSITION`)."""
+        return HOME_POSITION.copy()
+
+    # ------------------------------------------------------------------ commands
+    def set_motor_current(self, amps: float, motor: int = 0) -> float:
+        """Command a motor current [A]; returns the value applied after clipping to the limit.
+
+        Non-finite commands are rejected with ConfigError and leave the command unchanged.
+        """
+        if not math.isfinite(amps):
+            raise ConfigError(f"motor current must be finite, got {amps}")
+        mo = self.motors[motor]
+        applied = float(np.clip(amps, -mo.current_limit, mo.current_limit))
+        self._current_cmd[motor] = applied
+        self.data.ctrl[mo.act] = applied
+        return applied
+
+    def start_segment(self, name: str, **params: float) -> None:
+        """Start an arm trajectory segment from the current set-point (see `sim.segments`)."""
+        segs = plan_segment(name, self._target, self.monitor, params)
+        self._queue = list(segs)
+        self._next_segment()
+
+    @property
+    def segment_active(self) -> str | None:
+        """Name of the running segment, or None when the arm holds its set-point."""
+        return self._segment.name if self._segment else None
+
+    def _next_segment(self) -> None:
+        self._segment = self._queue.pop(0) if self._queue else None
+        self._segment_t0 = self.time
+
+    @property
+    def target(self) -> Pose:
+        """Current Cartesian set-point of the TCP."""
+        return self._target
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, n: int = 1) -> None:
+        """Advance `n` physics steps."""
+        m, d = self.model, self.data
+        for _ in range(n):
+            if self._steps % self.substeps == 0:
+                self._control_tick()
+            for i, mo in enumerate(self.motors):
+                self._friction[i] = self._transmission_friction(mo)
+                d.qfrc_applied[mo.dof] = self._friction[i]
+            mujoco.mj_step(m, d)
+            self._sample_accelerometers()
+            self._steps += 1
+
+    def _control_tick(self) -> None:
+        if self._segment is not None:
+            t = self.time - self._segment_t0
+            self._target = self._segment.sample(t)
+            if self._segment.done(t):
+                self._next_segment()
+        self.arm.control(self._target.p, self._target.R)
+        self.monitor.update(self.time)
+
+    def _tension(self, mo: _Motor) -> float:
+        return mo.group.tendon_stiffness * max(float(self.data.ten_length[mo.tendon]), 0.0)
+
+    def _transmission_friction(self, mo: _Motor) -> float:
+        """Friction torque [Nm] at the output shaft (001 eq. 9 terms), opposing the motion."""
+        fr = mo.group.friction
+        qd = float(self.data.qvel[mo.dof])
+        tau_te = mo.group.spool_radius * self._tension(mo)
+        closing = qd > 0.0
+        n = fr.n_close if closing else fr.n_open
+        visc = fr.viscous_close if closing else fr.viscous_open
+        return -((n * tau_te + fr.coulomb) * math.tanh(qd / fr.smoothing) + visc * qd)
+
+    def _sample_accelerometers(self) -> None:
+        """Store this step's raw accelerometer sample plus texture vibration (noise and
+        saturation are applied when the frame is read)."""
+        row = self._acc_raw[self._acc_i % self.substeps]
+        row[:] = self.data.sensordata[self._acc_idx]
+        vib = self._texture_step()
+        if vib is not None:
+            row[:, 0] += vib
+            row[:, 2] += 0.3 * vib
+        self._acc_i += 1
+
+    def _texture_step(self) -> np.ndarray | None:
+        """Texture vibration (n_acc,) [m/s^2] of each accelerometer finger from its tip
+        contact's slip speed, normal force and surface; None when no tip touches a texture."""
+        d, m = self.data, self.model
+        if not d.ncon:
+            return None
+        geoms = d.contact.geom[: d.ncon]
+        fing = self._geom_acc_finger[geoms]  # (ncon, 2)
+        hits = np.nonzero((fing >= 0).any(axis=1))[0]
+        if hits.size == 0:
+            return None
+        n_acc = len(self.accel_fingers)
+        speed = np.zeros(n_acc)
+        force = np.zeros(n_acc)
+        lam = np.ones(n_acc)
+        rough = np.zeros(n_acc)
+        irr = np.zeros(n_acc)
+        for c in hits:
+            side = 0 if fing[c, 0] >= 0 else 1
+            i = fing[c, side]
+            other = geoms[c, 1 - side]
+            tex = self._texture_of_geom[other]
+            if tex is None:
+                continue
+            mujoco.mj_contactForce(m, d, int(c), self._frc)
+            fn = abs(self._frc[0])
+            if fn <= force[i]:
+                continue
+            normal = d.contact.frame[c][:3]
+            v_rel = self._point_velocity(int(geoms[c, side])) - self._point_velocity(int(other))
+            v_t = v_rel - (v_rel @ normal) * normal
+            speed[i] = float(np.linalg.norm(v_t))
+            force[i] = fn
+            lam[i], rough[i], irr[i] = tex.wavelength, tex.roughness, tex.irregularity
+        return self.texture.step(speed, force, lam, rough, irr)
+
+    def _point_velocity(self, geom: int) -> np.ndarray:
+        body = int(self.model.geom_bodyid[geom])
+        if body == 0:
+            return np.zeros(3)
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_GEOM, geom, self._vel, 0
+        )
+        return self._vel[3:].copy()
+
+    # ------------------------------------------------------------------ reading
+    def read_sensors(self) -> SensorFrame:
+        """The devices' view of the plant now (quantised, noisy, saturated)."""
+        d = self.data
+        angles = np.array([quantise(d.qpos[mo.qadr], mo.encoder_step) for mo in self.motors])
+        currents = np.array(
+            [
+                d.act[self.model.actuator_actadr[mo.act]]
+                + mo.spec.current_noise * self.rng.standard_normal()
+                for mo in self.motors
+            ]
+        )
+        s = self.hand.sensors
+        fsr = {
+            f: fsr_model(float(d.sensordata[a]), s.fsr_range, s.fsr_threshold, s.fsr_resolution)
+            for f, a in self._fsr.items()
+        }
+        ft = {f: self._ft_reading(f) for f in self._ft}
+        p, R = self.arm.tcp_pose()
+        return SensorFrame(
+            t=self.time,
+            motor_angle=angles,
+            motor_current=currents,
+            ft=ft,
+            fsr=fsr,
+            accel=self._accel_samples(),
+            accel_fingers=self.accel_fingers,
+            arm_q=d.qpos[self.arm.qadr].copy(),
+            arm_qd=d.qvel[self.arm.dofs].copy(),
+            tcp_pos=p,
+            tcp_rot=R,
+        )
+
+    def _accel_samples(self) -> np.ndarray:
+        """Samples of the last control period (n_acc, substeps, 3) [m/s^2], oldest first,
+        with ADXL327-like noise and +-2 g saturation."""
+        k = self._acc_i % self.substeps
+        raw = np.roll(self._acc_raw, -k, axis=0).transpose(1, 0, 2)
+        raw = raw + ACCEL_NOISE * self.rng.standard_normal(raw.shape)
+        lim = self.hand.sensors.accel_range
+        return np.clip(raw, -lim, lim)
+
+    def _ft_reading(self, finger: str) -> FTReading:
+        """F/T of the tip shell, expressed as the wrench the object applies (sensor frame)."""
+        d, m = self.data, self.model
+        fa, ta = self._ft[finger]
+        # MuJoCo's force/torque sensors give the wrench the child exerts... on the parent side;
+        # subtract the shell's own weight so an untouched fingertip reads ~0.
+        f = d.sensordata[fa : fa + 3].copy()
+        tq = d.sensordata[ta : ta + 3].copy()
+        site = self._tip_site[finger]
+        R = d.site_xmat[site].reshape(3, 3)
+        body = m.site_bodyid[site]
+        w = m.body_mass[body] * (R.T @ m.opt.gravity)
+        com = m.body_ipos[body] - m.site_pos[site]
+        f_ext = -(f + w)
+        t_ext = -(tq + np.cross(com, w))
+        geom = self._tip_geom[finger]
+        half = m.geom_size[geom][1]
+        radius = m.geom_size[geom][0]
+        gpos = m.geom_pos[geom] - m.site_pos[site]
+        a, b = gpos - np.array([half, 0, 0]), gpos + np.array([half, 0, 0])
+        cen = contact_centroid_capsule(f_ext, t_ext, a, b, radius)
+        if np.all(np.isfinite(cen)):
+            s0 = np.clip((cen - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+            nrm = cen - (a + s0 * (b - a))
+            nrm /= max(np.linalg.norm(nrm), 1e-12)
+            fn = float(-(f_ext @ nrm))
+            ft_vec = f_ext + fn * nrm
+            tau = float(t_ext @ nrm - np.cross(cen, f_ext) @ nrm)
+        else:
+            fn, ft_vec, tau = 0.0, np.zeros(3), 0.0
+        return FTReading(f_ext, t_ext, max(fn, 0.0), float(np.linalg.norm(ft_vec)), tau, cen)
+
+    def truth(self) -> GroundTruth:
+        """Simulator ground truth (never for controllers)."""
+        d, m = self.data, self.model
+        act = np.array([d.act[m.actuator_actadr[mo.act]] for mo in self.motors])
+        return GroundTruth(
+            t=self.time,
+            motor_angle=np.array([d.qpos[mo.qadr] for mo in self.motors]),
+            motor_velocity=np.array([d.qvel[mo.dof] for mo in self.motors]),
+            motor_current=act,
+            motor_torque=act * np.array([mo.torque_per_amp for mo in self.motors]),
+            friction_torque=self._friction.copy(),
+            tendon_tension=np.array([self._tension(mo) for mo in self.motors]),
+            hand_q=d.qpos[self.hand_qadr].copy(),
+            tip_normal_force=self.monitor.tip_normal_forces(),
+            object_grip_force=self.monitor.grip_force,
+            object_load=self.monitor.hand_load(),
+        )
+
+    def object_status(self) -> ObjectStatus:
+        """Lifted / dropped / damaged flags of the object."""
+        return self.monitor.status()

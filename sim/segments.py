@@ -1,0 +1,125 @@
+"""Named, parameterised arm trajectory segments (001 §8: approach, grasp, lift-off 15 cm,
+slide; 004: rotation disturbance), planned from the current set-point and the object.
+
+Every segment is a short list of minimum-jerk moves of the TCP (palm centre) set-point. The
+arm follows through its Cartesian impedance, so contact forces arise from set-point offsets:
+``slide`` presses ``normal_force / k_trans`` below the surface it touches.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from controllers.arm_trajectory import Pose, Segment, rotation_from_axis_angle
+from sim.errors import ConfigError
+from sim.scene import TABLE_TOP
+
+SEGMENT_NAMES = ("home", "approach", "lift", "hold", "slide", "rotate", "place", "retreat")
+
+#: name -> {param: (default, lo, hi, unit)}
+SEGMENT_PARAMS: dict[str, dict[str, tuple[float, float, float, str]]] = {
+    "home": {"duration": (2.0, 0.2, 20.0, "s")},
+    "approach": {
+        "duration": (2.5, 0.5, 20.0, "s"),
+        "clearance": (0.08, 0.02, 0.3, "m"),
+        "dx": (-0.035, -0.1, 0.1, "m"),
+        "dy": (0.0, -0.1, 0.1, "m"),
+        "dz": (0.0, -0.05, 0.1, "m"),
+    },
+    "lift": {"duration": (2.0, 0.2, 20.0, "s"), "height": (0.15, 0.0, 0.4, "m")},
+    "hold": {"duration": (1.0, 0.01, 600.0, "s")},
+    "slide": {
+        "speed": (0.05, 0.005, 0.3, "m/s"),
+        "distance": (0.08, 0.0, 0.3, "m"),
+        "normal_force": (5.0, 0.0, 30.0, "N"),
+        "direction_deg": (0.0, -180.0, 180.0, "deg"),
+        "k_trans": (1500.0, 100.0, 5000.0, "N/m"),
+    },
+    "rotate": {"duration": (1.0, 0.1, 20.0, "s"), "angle_deg": (45.0, -90.0, 90.0, "deg")},
+    "place": {"duration": (2.0, 0.2, 20.0, "s"), "height": (0.15, 0.0, 0.4, "m")},
+    "retreat": {"duration": (2.0, 0.2, 20.0, "s"), "height": (0.10, 0.0, 0.4, "m")},
+}
+
+#: Home TCP position [m]: 25 cm above the table, in front of the robot.
+HOME_POSITION = np.array([0.62, 0.0, TABLE_TOP + 0.25])
+#: Home TCP orientation: palm facing down, fingers pointing away from the robot (+x).
+R_PALM_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+def _resolve(name: str, params: dict[str, float]) -> dict[str, float]:
+    if name not in SEGMENT_PARAMS:
+        raise ConfigError(f"segment: unknown name {name!r}; choose one of {list(SEGMENT_NAMES)}")
+    spec = SEGMENT_PARAMS[name]
+    unknown = sorted(set(params) - set(spec))
+    if unknown:
+        raise ConfigError(f"segment {name}: unknown parameters {unknown}; allowed {sorted(spec)}")
+    out = {}
+    for key, (default, lo, hi, unit) in spec.items():
+        v = float(params.get(key, default))
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise ConfigError(f"segment {name}: {key} must be in [{lo}, {hi}] {unit}, got {v}")
+        out[key] = v
+    return out
+
+
+def _move(name: str, start: Pose, p: np.ndarray, R: np.ndarray, duration: float) -> Segment:
+    return Segment(name, start, Pose(np.asarray(p, float), np.asarray(R, float)), duration)
+
+
+def plan_segment(name: str, target: Pose, monitor, params: dict[str, float]) -> list[Segment]:
+    """Moves for segment `name` starting at the current set-point `target`.
+
+    Args:
+        name: One of `SEGMENT_NAMES`.
+        target: Current TCP set-point.
+        monitor: The plant's ObjectMonitor (object position and spec).
+        params: Overrides of `SEGMENT_PARAMS[name]` defaults (validated).
+    """
+    P = _resolve(name, params)
+    p0, R0 = target.p, target.R
+    if name == "home":
+        return [_move(name, target, HOME_POSITION, R_PALM_DOWN, P["duration"])]
+    if name == "approach":
+        spec = monitor.spec
+        if spec is None:
+            raise ConfigError("segment approach: the scene has no object")
+        obj = monitor.object_position
+        top = obj[2] + spec.rest_height
+        grasp = np.array([obj[0] + P["dx"], obj[1] + P["dy"], top + 0.005 + P["dz"]])
+        pre = grasp + np.array([0.0, 0.0, P["clearance"]])
+        first = _move("approach", target, pre, R0, 0.6 * P["duration"])
+        second = _move("approach", first.goal, grasp, R0, 0.4 * P["duration"])
+        return [first, second]
+    if name == "lift":
+        return [_move(name, target, p0 + [0.0, 0.0, P["height"]], R0, P["duration"])]
+    if name == "place":
+        return [_move(name, target, p0 - [0.0, 0.0, P["height"]], R0, P["duration"])]
+    if name == "hold":
+        return [_move(name, target, p0, R0, P["duration"])]
+    if name == "retreat":
+        return [_move(name, target, p0 + [0.0, 0.0, P["height"]], R0, P["duration"])]
+    if name == "rotate":
+        axis = R0[:, 0]  # the hand's x axis: wrist pronation/supination
+        R = rotation_from_axis_angle(axis * math.radians(P["angle_deg"])) @ R0
+        return [_move(name, target, p0, R, P["duration"])]
+    # slide: press down by F / k, then drag horizontally at constant speed
+    press = p0 - np.array([0.0, 0.0, P["normal_force"] / P["k_trans"]])
+    a = math.radians(P["direction_deg"])
+    direction = np.array([math.cos(a), math.sin(a), 0.0])
+    end = press + P["distance"] * direction
+    drag_time = max(P["distance"] / P["speed"], 0.01)
+    return [_move("slide", target, press, R0, 0.3), _linear("slide", press, end, R0, drag_time)]
+
+
+class _LinearSegment(Segment):
+    """Constant-velocity move (the slide's drag phase)."""
+
+    def sample(self, t: float) -> Pose:
+        u = min(max(t / self.duration, 0.0), 1.0)
+        return Pose(self.start.p + u * (self.goal.p - self.start.p), self.start.R)
+
+
+def _linear(name: str, p0: np.ndarray, p1: np.ndarray, R: np.ndarray, duration: float) -> Segment:
+    return _LinearSegment(name, Pose(p0, R), Pose(np.asarray(p1, float), R), duration)

@@ -1,0 +1,220 @@
+"""Draw a MuJoCo model in a viser scene as a few batched (instanced) mesh nodes.
+
+The geometry is converted once by :mod:`web_ui.geometry`; each frame
+:meth:`SceneView.update` pushes the instance poses of every node inside one
+``server.atomic()`` block (one message per node), and colours only when the
+geom colours changed. Call it from a single thread, with arrays copied off the
+simulation thread (the view never touches ``MjData``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+from collections.abc import Mapping
+
+import mujoco
+import numpy as np
+import viser
+
+from web_ui.geometry import (
+    PRIMITIVES,
+    SceneGeometry,
+    build_scene_geometry,
+    geom_colors,
+    instance_colors,
+    scene_poses,
+    unit_mesh,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraPreset:
+    """A camera pose in the world frame.
+
+    Attributes:
+        position: Camera position [m], (x, y, z).
+        look_at: Point the camera looks at [m], (x, y, z).
+        fov: Vertical field of view [rad].
+    """
+
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    fov: float = 0.9
+
+
+CAMERA_PRESETS: Mapping[str, CameraPreset] = types.MappingProxyType(
+    {
+        # Whole arm (base at z 0.72 m, up to ~2.2 m when straight), table and object.
+        "overview": CameraPreset(position=(2.4, -2.0, 1.9), look_at=(0.4, 0.0, 1.05)),
+        # Close-up of the grasp area on the table.
+        "hand": CameraPreset(position=(0.95, -0.45, 1.05), look_at=(0.6, 0.0, 0.85), fov=0.7),
+    }
+)
+"""Named camera presets for :meth:`SceneView.set_camera_preset`."""
+
+
+_Node = tuple[str, viser.BatchedMeshHandle, str, slice]
+"""(key, handle, instance-set name, rows of that set drawn by the handle)."""
+
+
+class SceneViewError(ValueError):
+    """Invalid argument to :class:`SceneView`."""
+
+
+class SceneView:
+    """Batched-mesh rendering of one ``MjModel`` under the scene node ``root``.
+
+    Args:
+        server: The viser server to draw into.
+        model: The model to draw; its geometry is read once, here.
+        root: Scene-tree name of the root frame; every node of this view lives below it.
+        camera: Initial camera preset name (a key of :data:`CAMERA_PRESETS`).
+        grid: Whether to draw a 4 m × 4 m ground grid (0.1 m cells) at z = 0.
+    """
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        model: mujoco.MjModel,
+        *,
+        root: str = "/scene",
+        camera: str = "overview",
+        grid: bool = True,
+    ) -> None:
+        self._server = server
+        self._model = model
+        self._root = root.rstrip("/")
+        self._camera = self._check_preset(camera)
+        self.geometry: SceneGeometry = build_scene_geometry(model)
+        self._last_rgba = np.array(model.geom_rgba, dtype=np.float32)
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        with server.atomic():
+            self._frame = server.scene.add_frame(self._root, show_axes=False)
+            self._grid = (
+                server.scene.add_grid(
+                    f"{self._root}/grid",
+                    width=4.0,
+                    height=4.0,
+                    cell_size=0.1,
+                    section_size=0.5,
+                    position=(0.0, 0.0, 0.001),
+                )
+                if grid
+                else None
+            )
+            self._nodes = self._add_nodes(data.geom_xpos, data.geom_xquat)
+        self._handles = {key: h for key, h, _, _ in self._nodes}
+        server.on_client_connect(self._on_connect)
+        self.set_camera_preset(camera)
+
+    @property
+    def handles(self) -> Mapping[str, viser.BatchedMeshHandle]:
+        """Batched mesh nodes keyed by primitive name or ``"mesh/<k>"`` (k-th mesh asset)."""
+        return types.MappingProxyType(self._handles)
+
+    @property
+    def camera_preset(self) -> str:
+        """Name of the camera preset last applied."""
+        return self._camera
+
+    def _add_nodes(self, geom_xpos: np.ndarray, geom_xquat: np.ndarray) -> list[_Node]:
+        g = self.geometry
+        poses = scene_poses(g, geom_xpos, geom_xquat)
+        rgba = geom_colors(self._model)
+        nodes: list[_Node] = []
+        meshes = [(k, k, *unit_mesh(k), slice(None)) for k in PRIMITIVES if len(g.instances[k])]
+        meshes += [
+            (f"mesh/{k}", "mesh", a.vertices, a.faces, slice(k, k + 1))
+            for k, a in enumerate(g.mesh_assets)
+        ]
+        for key, kind, verts, faces, rows in meshes:
+            inst = g.instances[kind]
+            rgb, alpha = instance_colors(inst, rgba)
+            handle = self._server.scene.add_batched_meshes_simple(
+                f"{self._root}/{key}",
+                verts,
+                faces,
+                batched_wxyzs=poses[kind].wxyzs[rows],
+                batched_positions=poses[kind].positions[rows],
+                batched_scales=inst.scales[rows],
+                batched_colors=rgb[rows],
+                batched_opacities=alpha[rows] if np.any(alpha[rows] < 1.0) else None,
+                lod="off",
+            )
+            nodes.append((key, handle, kind, rows))
+        return nodes
+
+    def update(
+        self,
+        geom_xpos: np.ndarray,
+        geom_xquat: np.ndarray,
+        geom_rgba: np.ndarray | None = None,
+    ) -> None:
+        """Push one frame: instance poses always, colours only if ``geom_rgba`` changed.
+
+        Args:
+            geom_xpos: Geom positions in the world frame [m], shape (ngeom, 3).
+            geom_xquat: Geom orientations, shape (ngeom, 4), ``wxyz``.
+            geom_rgba: Geom colours in [0, 1], shape (ngeom, 4), e.g. a copy of
+                ``model.geom_rgba``; None keeps the current colours. Opacity changes are
+                shown only on nodes that were built with a translucent instance.
+        """
+        poses = scene_poses(self.geometry, geom_xpos, geom_xquat)
+        colors = None
+        if geom_rgba is not None and not np.array_equal(geom_rgba, self._last_rgba):
+            self._last_rgba = np.array(geom_rgba, dtype=np.float32)
+            rgba = geom_colors(self._model, self._last_rgba)
+            colors = {k: instance_colors(s, rgba) for k, s in self.geometry.instances.items()}
+        with self._server.atomic():
+            for _, h, kind, rows in self._nodes:
+                h.batched_positions = poses[kind].positions[rows]
+                h.batched_wxyzs = poses[kind].wxyzs[rows]
+                if colors is not None:
+                    rgb, alpha = colors[kind]
+                    h.batched_colors = rgb[rows]
+                    if h.batched_opacities is not None:
+                        h.batched_opacities = alpha[rows]
+
+    def set_camera_preset(self, name: str) -> None:
+        """Move every connected client's camera to preset ``name``; new clients start there.
+
+        Raises:
+            SceneViewError: ``name`` is not a key of :data:`CAMERA_PRESETS`.
+        """
+        self._camera = self._check_preset(name)
+        preset = CAMERA_PRESETS[name]
+        cam = self._server.initial_camera
+        cam.position, cam.look_at, cam.fov = preset.position, preset.look_at, preset.fov
+        for client in self._server.get_clients().values():
+            _apply_preset(client, preset)
+
+    def remove(self) -> None:
+        """Remove every node of this view from the scene (the view is unusable afterwards)."""
+        with self._server.atomic():
+            for h in self._handles.values():
+                h.remove()
+            if self._grid is not None:
+                self._grid.remove()
+            self._frame.remove()
+        self._nodes, self._handles = [], {}
+
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        if self._handles:
+            _apply_preset(client, CAMERA_PRESETS[self._camera])
+
+    @staticmethod
+    def _check_preset(name: str) -> str:
+        if name not in CAMERA_PRESETS:
+            raise SceneViewError(
+                f"unknown camera preset {name!r}; choose one of {tuple(CAMERA_PRESETS)}"
+            )
+        return name
+
+
+def _apply_preset(client: viser.ClientHandle, preset: CameraPreset) -> None:
+    with client.atomic():
+        client.camera.position = preset.position
+        client.camera.look_at = preset.look_at
+        client.camera.fov = preset.fov
