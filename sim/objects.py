@@ -65,6 +65,7 @@ class GeomSpec:
         type: MJCF geom type: ``sphere``, ``box``, ``cylinder``, ``capsule``, ``ellipsoid``.
         size: MJCF size (half extents / radius, half length) in [m].
         pos: Position in the body frame in [m].
+        euler: Orientation in the body frame, XYZ Euler angles in [rad].
         mass_share: Fraction of the object mass carried by this geom [-].
     """
 
@@ -278,7 +279,7 @@ def _lib() -> dict[str, ObjectSpec]:
             "file_parallel",
             "round file, parallel cut, 16 mm x 200 mm (001 §8.3)",
             0.10,
-            (GeomSpec("capsule", (0.008, 0.09), euler=(0.0, 90.0, 0.0)),),
+            (GeomSpec("capsule", (0.008, 0.09), euler=(0.0, math.pi / 2, 0.0)),),
             0.008,
             "file_parallel",
             (0.5, 0.5, 0.55, 1.0),
@@ -288,7 +289,7 @@ def _lib() -> dict[str, ObjectSpec]:
             "file_crosscut",
             "round file, cross cut, 16 mm x 200 mm (001 §8.3)",
             0.10,
-            (GeomSpec("capsule", (0.008, 0.09), euler=(0.0, 90.0, 0.0)),),
+            (GeomSpec("capsule", (0.008, 0.09), euler=(0.0, math.pi / 2, 0.0)),),
             0.008,
             "file_crosscut",
             (0.45, 0.45, 0.5, 1.0),
