@@ -77,7 +77,8 @@ def machine() -> str:
                 break
     except OSError:
         pass
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, mujoco {mujoco.__version__}"
+    py, mj = platform.python_version(), mujoco.__version__
+    return f"{cpu}, {os.cpu_count()} cores, Python {py}, mujoco {mj}"
 
 
 def write_markdown(res: dict[str, object], path: Path) -> None:

@@ -90,11 +90,11 @@ def arm_xml(base_pos: tuple[float, float, float], hand_xml: str) -> str:
     return "\n".join(parts)
 
 
-def arm_actuator_xml() -> str:
-    """Joint torque motors (the Cartesian impedance controller commands torques)."""
+def arm_actuator_rows() -> str:
+    """Joint torque motors, MJCF rows for ``<actuator>`` (the impedance commands torques)."""
     rows = [
         f'<motor name="{name}" joint="{name}" ctrllimited="true" '
         f'ctrlrange="{-lk.torque_limit:.6g} {lk.torque_limit:.6g}"/>'
         for name, lk in zip(ARM_JOINTS, IIWA7_LINKS, strict=True)
     ]
-    return "<actuator>" + "".join(rows) + "</actuator>"
+    return "".join(rows)

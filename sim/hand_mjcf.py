@@ -28,6 +28,11 @@ def _f(values) -> str:
     return " ".join(f"{float(v):.6g}" for v in np.atleast_1d(values))
 
 
+def _rod_inertia(mass: float, radius: float, length: float) -> list[float]:
+    """Principal inertia [kg m^2] of a rod along x: (axial, transverse, transverse)."""
+    return [mass * radius**2 * 0.4] + [mass * length**2 / 12] * 2
+
+
 def _joint_xml(j) -> str:
     axis = "0 -1 0" if j.kind == "flex" else "0 0 1"
     return (
@@ -59,7 +64,7 @@ def _finger_xml(f: FingerSpec, sensed: set[str]) -> str:
             # Distal phalanx: the mass sits here, the contact surface on the welded tip shell.
             body.append(
                 f'<inertial pos="{inertial_pos}" mass="{p.mass * 0.8:.6g}" '
-                f'diaginertia="{_f([p.mass * p.radius**2 * 0.4] + [p.mass * seg_end**2 / 12] * 2)}"/>'
+                f'diaginertia="{_f(_rod_inertia(p.mass, p.radius, seg_end))}"/>'
             )
             body.append(_tip_xml(f, p.radius, p.mass * 0.2, seg_end, sensed))
         opened.append("\n".join(body))
@@ -69,12 +74,13 @@ def _finger_xml(f: FingerSpec, sensed: set[str]) -> str:
 def _tip_xml(f: FingerSpec, r: float, mass: float, seg_end: float, sensed: set[str]) -> str:
     """The fingertip shell body with its geom and sensor sites."""
     pad_half = _f((seg_end / 2 + r, r * 0.9, r * 0.6))
+    rgba = _TIP_RGBA if f.name in sensed else _SKIN_RGBA
     return "\n".join(
         [
             f'<body name="{f.name}_tip" pos="0 0 0">',
             f'<site name="{f.name}_ft" pos="0 0 0" size="0.003" rgba="1 0.5 0 0.5"/>',
             f'<geom name="{f.name}_tip_g" type="capsule" fromto="0 0 0 {seg_end:.6g} 0 0" '
-            f'size="{r:.6g}" mass="{mass:.6g}" rgba="{_TIP_RGBA if f.name in sensed else _SKIN_RGBA}"/>',
+            f'size="{r:.6g}" mass="{mass:.6g}" rgba="{rgba}"/>',
             f'<site name="{f.name}_tip" pos="{seg_end + r:.6g} 0 0" size="0.002" rgba="1 0 0 0"/>',
             f'<site name="{f.name}_pad" type="box" pos="{seg_end / 2:.6g} 0 {r * 0.6:.6g}" '
             f'size="{pad_half}" rgba="0 1 0 0"/>',
@@ -157,7 +163,7 @@ def tendon_xml(spec: HandSpec) -> str:
     return "<tendon>" + "".join(parts) + "</tendon>"
 
 
-def actuator_xml(spec: HandSpec) -> str:
+def actuator_rows(spec: HandSpec) -> str:
     """Current-driven motors: ctrl = commanded current [A], act = actual current after the
     first-order current-loop lag, joint torque = N K_t act (output side)."""
     rows = []
@@ -170,7 +176,7 @@ def actuator_xml(spec: HandSpec) -> str:
             f'ctrlrange="{-m.current_limit:.6g} {m.current_limit:.6g}" '
             f'gear="{m.gear_ratio * m.torque_constant:.6g}"/>'
         )
-    return "<actuator>" + "".join(rows) + "</actuator>"
+    return "".join(rows)
 
 
 def sensor_xml(spec: HandSpec) -> str:

@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from sim.arm_mjcf import arm_actuator_xml, arm_xml
+from sim.arm_mjcf import arm_actuator_rows, arm_xml
 from sim.errors import ConfigError
-from sim.hand_mjcf import actuator_xml, hand_body_xml, hand_default_xml, sensor_xml, tendon_xml
+from sim.hand_mjcf import actuator_rows, hand_body_xml, hand_default_xml, sensor_xml, tendon_xml
 from sim.hand_spec import HandSpec
 from sim.objects import ObjectSpec, get_object
 from sim.softhand import softhand_spec
@@ -103,8 +103,9 @@ def _object_xml(obj: ObjectSpec, xy: tuple[float, float]) -> tuple[str, str]:
         geoms = []
         for i, g in enumerate(obj.geoms):
             gname = f"{name}_g{i}" if k else f"object_g{i}"
+            size = " ".join(f"{s:.6g}" for s in g.size)
             geoms.append(
-                f'<geom name="{gname}" type="{g.type}" size="{" ".join(f"{s:.6g}" for s in g.size)}"'
+                f'<geom name="{gname}" type="{g.type}" size="{size}"'
                 f' pos="{" ".join(map(str, g.pos))}" euler="{" ".join(map(str, g.euler))}"'
                 f' mass="{obj.mass * g.mass_share:.6g}" friction="{mu:.4g} 0.005 0.0001"'
                 f' solref="{solref}" solimp="0.9 0.99 0.002" condim="4" priority="1"'
@@ -168,7 +169,7 @@ def build_xml(config: SceneConfig) -> str:
   </worldbody>
   {tendon_xml(hand)}
   {obj_tendons}
-  <actuator>{arm_actuator_xml()[len("<actuator>") : -len("</actuator>")]}{actuator_xml(hand)[len("<actuator>") : -len("</actuator>")]}</actuator>
+  <actuator>{arm_actuator_rows()}{actuator_rows(hand)}</actuator>
   {sensor_xml(hand)}
 </mujoco>
 """

@@ -191,7 +191,8 @@ class PlantDemo:
                     f"sim time {t:.3f} s (RTF {self.rtf:.2f}, resyncs {self.resyncs})",
                     f"motor angle {s.motor_angle[0]:.3f} rad",
                     f"motor current {s.motor_current[0]:.3f} A",
-                    f"tendon tension {truth.tendon_tension[0]:.2f} N, grip {truth.object_grip_force:.1f} N",
+                    f"tendon tension {truth.tendon_tension[0]:.2f} N",
+                    f"grip force {truth.object_grip_force:.1f} N",
                     f"object: {', '.join(flags) or 'resting'}",
                 )
             )
