@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.errors import ParameterError
+from controllers.rotations import axis_angle
 
 
 @dataclass(frozen=True)
@@ -52,19 +53,7 @@ class ArmImpedanceParams:
 
 def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Axis-angle vector (3,) [rad] of R_desired R^T, in the world frame."""
-    Re = R_desired @ R.T
-    cos = np.clip((np.trace(Re) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos))
-    v = np.array([Re[2, 1] - Re[1, 2], Re[0, 2] - Re[2, 0], Re[1, 0] - Re[0, 1]])
-    s = np.sin(angle)
-    if s < 1e-6:
-        if cos > 0:  # small angle: log(R) ~ vee(R - R^T) / 2
-            return 0.5 * v
-        # angle ~ pi: axis from the symmetric part
-        axis = np.sqrt(np.clip((np.diag(Re) + 1.0) / 2.0, 0.0, None))
-        axis *= np.sign(v + (v == 0))
-        return angle * axis / max(np.linalg.norm(axis), 1e-12)
-    return angle / (2.0 * s) * v
+    return axis_angle(R_desired @ R.T)
 
 
 def _sqrtm_psd(A: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.errors import ParameterError
+from controllers.rotations import axis_angle, rotation_from_axis_angle
 
 
 @dataclass(frozen=True)
@@ -20,25 +21,6 @@ class Pose:
 
     p: np.ndarray
     R: np.ndarray
-
-
-def _axis_angle(R: np.ndarray) -> np.ndarray:
-    cos = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos))
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-9:
-        return 0.5 * v
-    return angle / (2.0 * np.sin(angle)) * v
-
-
-def rotation_from_axis_angle(w: np.ndarray) -> np.ndarray:
-    """Rodrigues: rotation matrix (3, 3) of the axis-angle vector w (3,) [rad]."""
-    angle = float(np.linalg.norm(w))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = w / angle
-    Kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * Kx + (1 - np.cos(angle)) * Kx @ Kx
 
 
 def min_jerk(u: float) -> float:
@@ -71,7 +53,7 @@ class Segment:
         """Set-point at time t [s] since the segment started."""
         s = min_jerk(t / self.duration)
         p = self.start.p + s * (self.goal.p - self.start.p)
-        w = _axis_angle(self.goal.R @ self.start.R.T)
+        w = axis_angle(self.goal.R @ self.start.R.T)
         return Pose(p, rotation_from_axis_angle(s * w) @ self.start.R)
 
     def done(self, t: float) -> bool:

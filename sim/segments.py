@@ -12,7 +12,8 @@ import math
 
 import numpy as np
 
-from controllers.arm_trajectory import Pose, Segment, rotation_from_axis_angle
+from controllers.arm_trajectory import Pose, Segment
+from controllers.rotations import rotation_from_axis_angle
 from sim.errors import ConfigError
 from sim.scene import TABLE_TOP
 

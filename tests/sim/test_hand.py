@@ -56,13 +56,16 @@ def test_free_closure_follows_synergy_equilibrium() -> None:
     )
 
 
-def _index_blocker_position() -> tuple[float, float, float]:
-    """A point 3 cm along the index proximal phalanx, 2.2 cm on its palmar side (world)."""
+def _point_at_home(kind: str, name: str, offset: tuple[float, float, float]) -> tuple[float, ...]:
+    """World position of `offset` [m] in the frame of body/geom `name` with the arm at home."""
     p = Plant(SceneConfig(object_name=None))
-    b = p.model.body("index_p1").id
-    R = p.data.xmat[b].reshape(3, 3)
-    pos = p.data.xpos[b] + R @ np.array([0.03, 0.0, 0.022])
-    return tuple(float(v) for v in pos)
+    if kind == "body":
+        i = p.model.body(name).id
+        pos, R = p.data.xpos[i], p.data.xmat[i].reshape(3, 3)
+    else:
+        i = p.model.geom(name).id
+        pos, R = p.data.geom_xpos[i], p.data.geom_xmat[i].reshape(3, 3)
+    return tuple(float(v) for v in pos + R @ np.array(offset))
 
 
 def hold_motor_angle(plant: Plant, q_ref: float, seconds: float, kp: float = 3.0) -> None:
@@ -80,7 +83,11 @@ def test_blocked_finger_stops_while_the_others_close_further() -> None:
     """Motor held at one angle (as in the prototype): blocking the index MCP stretches the
     tendon more, so the tension rises and the free joints take up the travel."""
     free = Plant(SceneConfig(object_name=None))
-    blocked = Plant(SceneConfig(object_name=None, blocker=_index_blocker_position()))
+    blocked = Plant(
+        SceneConfig(
+            object_name=None, blocker=_point_at_home("body", "index_p1", (0.03, 0.0, 0.022))
+        )
+    )
     for p in (free, blocked):
         hold_motor_angle(p, 1.8, 1.5)
     names = [j.name for j in SPEC.joints]
@@ -133,18 +140,14 @@ def test_accelerometers_sample_every_physics_step_with_gravity() -> None:
     assert not np.array_equal(frame.accel[:, 0], frame.accel[:, 1])  # two distinct samples
 
 
-def _middle_tip_blocker() -> tuple[float, float, float]:
-    p = Plant(SceneConfig(object_name=None))
-    g = p.model.geom("middle_tip_g").id
-    R = p.data.geom_xmat[g].reshape(3, 3)
-    pos = p.data.geom_xpos[g] + R @ np.array([0.0, 0.0, 0.024])
-    return tuple(float(v) for v in pos)
-
-
 def test_fingertip_ft_agrees_with_contact_forces() -> None:
     """The middle tip presses a fixed box; the F/T wrench equals the contact force on the shell
     (tolerance: the 2 g shell's weight is compensated, its inertia at rest is ~0)."""
-    plant = Plant(SceneConfig(object_name=None, blocker=_middle_tip_blocker()))
+    plant = Plant(
+        SceneConfig(
+            object_name=None, blocker=_point_at_home("geom", "middle_tip_g", (0.0, 0.0, 0.024))
+        )
+    )
     plant.set_motor_current(0.35)
     settle(plant, 1.0)
     m, d = plant.model, plant.data
