@@ -1,0 +1,85 @@
+"""Electrotactile grasp-force channel (003 §III-B): one stimulator on the upper arm whose pulse
+frequency rises from 0 to 100 Hz with the grasp force, in 8 grades.
+
+    grade = 0                                         if F <= F_min
+          = min(ceil(n (F - F_min) / (F_max - F_min)), n)   otherwise       [-]
+    f     = f_max * grade / n                                                 [Hz]
+
+003 states a +-20 V, <= 10 mA sinusoidal stimulator with eight intensity grades whose pulse
+frequency increases 0-100 Hz with the grasping force; the stimulus voltage is kept constant.
+Here the eight grades quantise the force range, so the frequency steps by f_max / 8 = 12.5 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from controllers.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class ElectrotactileParams:
+    """Attributes:
+    force_min: Grasp force at which stimulation starts (grade 1 just above it) [N]
+        (our choice 0.2 N, the FSR threshold of 002).
+    force_max: Grasp force that reaches the top grade [N] (our choice 20 N, the FSR full
+        scale of 002; configurable).
+    freq_max: Pulse frequency at the top grade [Hz] (003 §III-B: 100 Hz).
+    n_grades: Number of intensity grades [-] (003 §III-B: 8).
+    voltage: Stimulus amplitude [V] (003 §III-B: +-20 V, kept constant; reported only).
+    """
+
+    force_min: float = 0.2
+    force_max: float = 20.0
+    freq_max: float = 100.0  # 003 §III-B
+    n_grades: int = 8  # 003 §III-B
+    voltage: float = 20.0  # 003 §III-B
+
+    def validate(self) -> None:
+        """Raise ParameterError naming the first bad field and its range."""
+        for name, v, lo, hi, unit in (
+            ("electro.force_min", self.force_min, 0.0, 1000.0, "N"),
+            ("electro.force_max", self.force_max, 0.0, 1000.0, "N"),
+            ("electro.freq_max", self.freq_max, 0.0, 100.0, "Hz"),
+            ("electro.voltage", self.voltage, 0.0, 20.0, "V"),
+        ):
+            if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
+                raise ParameterError(f"{name} must be in [{lo}, {hi}] {unit}, got {v!r}")
+        if not self.force_min < self.force_max:
+            raise ParameterError(
+                f"electro.force_max must be > force_min ({self.force_min} N), got {self.force_max}"
+            )
+        if not (isinstance(self.n_grades, int) and 1 <= self.n_grades <= 64):
+            raise ParameterError(
+                f"electro.n_grades must be an integer in [1, 64], got {self.n_grades!r}"
+            )
+
+
+class Electrotactile:
+    """Maps grasp force to (pulse frequency [Hz], grade [-]); stateless apart from outputs."""
+
+    def __init__(self, params: ElectrotactileParams):
+        params.validate()
+        self.params = params
+        self._scale = params.n_grades / (params.force_max - params.force_min)
+        self._f_per_grade = params.freq_max / params.n_grades
+        self.grade = 0
+        self.frequency = 0.0
+
+    def reset(self) -> None:
+        self.grade = 0
+        self.frequency = 0.0
+
+    def grade_of(self, force: float) -> int:
+        """Grade (0 = off ... n_grades) for a grasp force [N] (finite)."""
+        p = self.params
+        if force <= p.force_min:
+            return 0
+        return min(math.ceil((force - p.force_min) * self._scale), p.n_grades)
+
+    def update(self, force: float, enabled: bool = True) -> float:
+        """Set the outputs for grasp force [N]; returns the pulse frequency [Hz]."""
+        self.grade = self.grade_of(force) if enabled else 0
+        self.frequency = self.grade * self._f_per_grade
+        return self.frequency
