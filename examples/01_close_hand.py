@@ -7,7 +7,7 @@ from sim.plant import Plant
 from sim.scene import SceneConfig
 
 plant = Plant(SceneConfig(object_name="mug"))
-plant.start_segment("approach", dx=-0.04)  # palm over the mug
+plant.start_segment("approach")  # side grasp: thumb behind the mug, fingers around it
 plant.step(int(3.0 / plant.dt))
 plant.set_motor_current(1.5)  # [A]; the limit is plant.motor.current_limit
 plant.step(int(1.5 / plant.dt))

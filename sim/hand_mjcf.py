@@ -34,9 +34,8 @@ def _rod_inertia(mass: float, radius: float, length: float) -> list[float]:
 
 
 def _joint_xml(j) -> str:
-    axis = "0 -1 0" if j.kind == "flex" else "0 0 1"
     return (
-        f'<joint name="{j.name}" type="hinge" axis="{axis}" range="{_f(j.range)}" '
+        f'<joint name="{j.name}" type="hinge" axis="{_f(j.hinge_axis)}" range="{_f(j.range)}" '
         f'stiffness="{j.stiffness:.6g}" springref="{j.springref:.6g}" damping="{j.damping:.6g}" '
         f'armature="{j.armature:.6g}"/>'
     )

@@ -34,6 +34,8 @@ class JointSpec:
         springref: Rest angle of the ligament spring in [rad].
         damping: Viscous damping in [Nm s/rad].
         armature: Rotor-like inertia added to the joint in [kg m^2] (numerical stability).
+        axis: Hinge axis in the phalanx frame, overriding the kind's default (e.g. a thumb's
+            opposition joint that swings it out of the palm plane); None: by kind.
     """
 
     name: str
@@ -43,8 +45,24 @@ class JointSpec:
     springref: float = 0.0
     damping: float = 0.002
     armature: float = 2e-5
+    axis: tuple[float, float, float] | None = None
+
+    @property
+    def hinge_axis(self) -> tuple[float, float, float]:
+        """Unit hinge axis in the phalanx frame."""
+        if self.axis is None:
+            return (0.0, -1.0, 0.0) if self.kind == "flex" else (0.0, 0.0, 1.0)
+        a = np.asarray(self.axis, dtype=float)
+        return tuple(float(v) for v in a / np.linalg.norm(a))  # type: ignore[return-value]
 
     def validate(self) -> None:
+        if self.axis is not None:
+            a = np.asarray(self.axis, dtype=float)
+            if a.shape != (3,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) < 1e-6:
+                raise ConfigError(
+                    f"joint {self.name}: axis must be 3 finite numbers, not all zero, got "
+                    f"{self.axis}"
+                )
         if self.kind not in ("flex", "abd"):
             raise ConfigError(
                 f"joint {self.name}: kind must be one of ('flex', 'abd'), got {self.kind!r}"

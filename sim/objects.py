@@ -76,6 +76,41 @@ class GeomSpec:
     mass_share: float = 1.0
 
 
+GRASP_KINDS = ("top", "side")
+#: Centre distance of the bodies of a chained object [m].
+CHAIN_SPACING = 0.07
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """Where the `approach` segment puts the palm (TCP) for this object.
+
+    ``top``: palm down above the object, fingers pointing away from the robot (+x); the TCP
+    ends ``dz`` above the object's top. ``side``: thumb up, palm facing -y, the hand coming in
+    along +x beside the object so that the thumb passes behind it; the TCP ends at the
+    object's +y face, ``dz`` above its body origin. In both, ``dx`` is the TCP's offset along
+    +x from the object's centre [m] (negative: the fingers reach past the object).
+    """
+
+    kind: str = "top"
+    dx: float = -0.04
+    dz: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in GRASP_KINDS:
+            raise ConfigError(f"grasp: kind must be one of {GRASP_KINDS}, got {self.kind!r}")
+        for f in ("dx", "dz"):
+            v = getattr(self, f)
+            if not (math.isfinite(v) and abs(v) <= 0.1):
+                raise ConfigError(f"grasp: {f} must be in [-0.1, 0.1] m, got {v}")
+
+    def half_width_y(self, geom: GeomSpec) -> float:
+        """Half extent along y of the object's main primitive (upright, unrotated about z)."""
+        if geom.type in ("sphere", "cylinder", "capsule"):
+            return geom.size[0]
+        return geom.size[1]
+
+
 @dataclass(frozen=True)
 class ObjectSpec:
     """A graspable object.
@@ -91,9 +126,10 @@ class ObjectSpec:
         fragility: Largest total hand normal force before damage, in [N] (inf: unbreakable).
         contact_timeconst: Contact softness, MuJoCo solref time constant in [s]
             (0.004 rigid ... 0.03 very soft).
-        chain: Number of identical bodies tied in a row by strings (tied blocks: 3).
+        chain: Number of identical bodies tied in a row by strings (tied blocks: 3); the row
+            runs along -y, away from the hand of a side grasp, ``CHAIN_SPACING`` apart.
         string_length: Length of each string between consecutive bodies in [m].
-        grasp_height: Height of the palm (TCP) above the body origin for a top grasp, in [m].
+        grasp: How the hand takes it (see :class:`Grasp`).
     """
 
     name: str
@@ -107,7 +143,7 @@ class ObjectSpec:
     contact_timeconst: float = 0.004
     chain: int = 1
     string_length: float = 0.0
-    grasp_height: float = 0.0
+    grasp: Grasp = Grasp()
 
     @property
     def friction(self) -> float:
@@ -132,7 +168,7 @@ def _lib() -> dict[str, ObjectSpec]:
             "ceramic",
             (0.9, 0.9, 0.85, 1.0),
             fragility=400.0,
-            grasp_height=0.03,
+            grasp=Grasp("side", dx=-0.03),
         ),
         ObjectSpec(
             "soft_ball",
@@ -143,20 +179,20 @@ def _lib() -> dict[str, ObjectSpec]:
             "plastic",
             (0.2, 0.6, 0.9, 1.0),
             contact_timeconst=0.03,
-            grasp_height=0.02,
+            grasp=Grasp("top", dx=-0.04),
         ),
         ObjectSpec(
             "tied_blocks",
-            "three 40 mm wooden blocks tied by 8 cm strings; the load "
-            "grows as each leaves the table (000 §IV)",
+            "three 50 x 50 x 100 mm wooden blocks, 0.1 kg each, tied top to top by 9 cm "
+            "strings in a row; the load grows as each leaves the table (000 §IV, Fig. 4)",
+            0.10,
+            (GeomSpec("box", (0.025, 0.025, 0.05)),),
             0.05,
-            (GeomSpec("box", (0.02, 0.02, 0.02)),),
-            0.02,
             "wood",
             (0.75, 0.55, 0.3, 1.0),
             chain=3,
-            string_length=0.08,
-            grasp_height=0.015,
+            string_length=0.09,
+            grasp=Grasp("side", dx=-0.03),
         ),
         ObjectSpec(
             "block_tape",
@@ -166,7 +202,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.04,
             "tape",
             (0.9, 0.85, 0.2, 1.0),
-            grasp_height=0.02,
+            grasp=Grasp("side", dx=-0.03, dz=0.01),
         ),
         ObjectSpec(
             "block_wood",
@@ -176,7 +212,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.04,
             "wood",
             (0.75, 0.55, 0.3, 1.0),
-            grasp_height=0.02,
+            grasp=Grasp("side", dx=-0.03, dz=0.01),
         ),
         ObjectSpec(
             "block_sandpaper",
@@ -186,7 +222,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.04,
             "sandpaper40",
             (0.45, 0.35, 0.25, 1.0),
-            grasp_height=0.02,
+            grasp=Grasp("side", dx=-0.03, dz=0.01),
         ),
         ObjectSpec(
             "paper_cup",
@@ -198,7 +234,7 @@ def _lib() -> dict[str, ObjectSpec]:
             (0.95, 0.95, 0.95, 1.0),
             fragility=10.0,
             contact_timeconst=0.01,
-            grasp_height=0.025,
+            grasp=Grasp("side", dx=-0.055, dz=0.005),
         ),
         ObjectSpec(
             "glass",
@@ -209,7 +245,7 @@ def _lib() -> dict[str, ObjectSpec]:
             "glass",
             (0.7, 0.85, 0.95, 0.6),
             fragility=60.0,
-            grasp_height=0.025,
+            grasp=Grasp("side", dx=-0.04),
         ),
         ObjectSpec(
             "ball_60",
@@ -219,7 +255,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.03,
             "plastic",
             (0.9, 0.3, 0.3, 1.0),
-            grasp_height=0.015,
+            grasp=Grasp("top", dx=-0.06, dz=-0.01),
         ),
         ObjectSpec(
             "ball_35",
@@ -229,7 +265,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.0175,
             "plastic",
             (0.3, 0.8, 0.3, 1.0),
-            grasp_height=0.01,
+            grasp=Grasp("top", dx=-0.05, dz=-0.005),
         ),
         ObjectSpec(
             "bar_smooth",
@@ -239,7 +275,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.015,
             "smooth",
             (0.85, 0.85, 0.95, 1.0),
-            grasp_height=0.01,
+            grasp=Grasp("top", dx=-0.04),
         ),
         ObjectSpec(
             "bar_sandpaper",
@@ -249,7 +285,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.015,
             "sandpaper40",
             (0.45, 0.35, 0.25, 1.0),
-            grasp_height=0.01,
+            grasp=Grasp("top", dx=-0.04),
         ),
         ObjectSpec(
             "apple",
@@ -261,7 +297,7 @@ def _lib() -> dict[str, ObjectSpec]:
             (0.8, 0.1, 0.1, 1.0),
             fragility=80.0,
             contact_timeconst=0.008,
-            grasp_height=0.02,
+            grasp=Grasp("side", dx=-0.03, dz=0.01),
         ),
         ObjectSpec(
             "orange",
@@ -273,7 +309,7 @@ def _lib() -> dict[str, ObjectSpec]:
             (1.0, 0.55, 0.0, 1.0),
             fragility=60.0,
             contact_timeconst=0.012,
-            grasp_height=0.02,
+            grasp=Grasp("side", dx=-0.03, dz=0.01),
         ),
         ObjectSpec(
             "file_parallel",
@@ -283,7 +319,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.008,
             "file_parallel",
             (0.5, 0.5, 0.55, 1.0),
-            grasp_height=0.005,
+            grasp=Grasp("top", dx=-0.04),
         ),
         ObjectSpec(
             "file_crosscut",
@@ -293,18 +329,18 @@ def _lib() -> dict[str, ObjectSpec]:
             0.008,
             "file_crosscut",
             (0.45, 0.45, 0.5, 1.0),
-            grasp_height=0.005,
+            grasp=Grasp("top", dx=-0.04),
         ),
         ObjectSpec(
             "egg",
-            "raw egg, 44 x 58 mm, 60 g; breaks above ~15 N of squeeze (003 §V)",
+            "raw egg lying on its side, 44 x 58 mm, 60 g; breaks above ~15 N of squeeze (003 §V)",
             0.06,
-            (GeomSpec("ellipsoid", (0.022, 0.022, 0.029)),),
-            0.029,
+            (GeomSpec("ellipsoid", (0.022, 0.022, 0.029), euler=(0.0, math.pi / 2, 0.0)),),
+            0.022,
             "shell",
             (0.95, 0.9, 0.8, 1.0),
             fragility=15.0,
-            grasp_height=0.015,
+            grasp=Grasp("top", dx=-0.06, dz=-0.01),
         ),
         ObjectSpec(
             "bottle",
@@ -314,7 +350,7 @@ def _lib() -> dict[str, ObjectSpec]:
             0.125,
             "plastic",
             (0.3, 0.5, 0.9, 0.8),
-            grasp_height=0.1,
+            grasp=Grasp("side", dx=0.0),
         ),
     ]
     return {o.name: o for o in objs}

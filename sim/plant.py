@@ -34,6 +34,8 @@ from sim.texture import TextureVibration
 
 #: Accelerometer noise, ADXL327 (250 ug/sqrt(Hz) over ~1 kHz) [m/s^2 RMS].
 ACCEL_NOISE = 0.08
+#: Largest total mass that may be added to an object while held [kg].
+MAX_ADDED_MASS = 2.0
 _ARM_GUESS = np.array([0.0, 0.9, 0.0, -1.3, 0.0, -0.85, 0.0])
 
 
@@ -99,6 +101,9 @@ class Plant:
         self._acc_i = 0
         self._frc = np.zeros(6)
         self._vel = np.zeros(6)
+        self._body_mass0 = self.model.body_mass.copy()
+        self._body_inertia0 = self.model.body_inertia.copy()
+        self.added_mass = 0.0
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -118,7 +123,12 @@ class Plant:
     def reset(self) -> None:
         """Hand open, arm at home above the table, object at rest; clears all flags."""
         m, d = self.model, self.data
+        if self.added_mass:
+            m.body_mass[:] = self._body_mass0
+            m.body_inertia[:] = self._body_inertia0
+            self.added_mass = 0.0
         mujoco.mj_resetData(m, d)
+        mujoco.mj_setConst(m, d)
         home = Pose(self.home_position(), R_PALM_DOWN.copy())
         q = self.arm.solve_ik(home.p, home.R, _ARM_GUESS)
         self.arm.q_null = q.copy()
@@ -152,6 +162,29 @@ class Plant:
         self._current_cmd[motor] = applied
         self.data.ctrl[mo.act] = applied
         return applied
+
+    def add_object_mass(self, mass: float) -> float:
+        """Add `mass` [kg] to the (first) object body, e.g. rice poured into the paper cup.
+
+        The inertia scales with the mass (the added mass fills the object's shape). The total
+        added since the last reset must stay within [0, ``MAX_ADDED_MASS``] kg; returns it.
+        """
+        if self.monitor.spec is None:
+            raise ConfigError("add_object_mass: the scene has no object")
+        total = self.added_mass + float(mass)
+        if not (math.isfinite(mass) and 0.0 <= total <= MAX_ADDED_MASS):
+            raise ConfigError(
+                f"add_object_mass: mass must keep the added total in [0, {MAX_ADDED_MASS}] kg "
+                f"(now {self.added_mass:.3f} kg), got {mass}"
+            )
+        b = self.monitor.object_bodies[0]
+        m0 = self._body_mass0[b]
+        scale = (m0 + total) / m0
+        self.model.body_mass[b] = m0 * scale
+        self.model.body_inertia[b] = self._body_inertia0[b] * scale
+        mujoco.mj_setConst(self.model, self.data)
+        self.added_mass = total
+        return total
 
     def start_segment(self, name: str, **params: float) -> None:
         """Start an arm trajectory segment from the current set-point (see `sim.segments`)."""

@@ -16,7 +16,7 @@ from sim.arm_mjcf import arm_actuator_rows, arm_xml
 from sim.errors import ConfigError
 from sim.hand_mjcf import actuator_rows, hand_body_xml, hand_default_xml, sensor_xml, tendon_xml
 from sim.hand_spec import HandSpec
-from sim.objects import ObjectSpec, get_object
+from sim.objects import CHAIN_SPACING, ObjectSpec, get_object
 from sim.softhand import softhand_spec
 
 #: Height of the table top above the floor [m].
@@ -95,10 +95,9 @@ def _object_xml(obj: ObjectSpec, xy: tuple[float, float]) -> tuple[str, str]:
     bodies, strings = [], []
     mu = obj.friction
     solref = f"{obj.contact_timeconst:.6g} 1"
-    spacing = 0.05
     for k in range(obj.chain):
         name = "object" if k == 0 else f"object_b{k + 1}"
-        x = xy[0] + k * spacing
+        x, y = xy[0], xy[1] - k * CHAIN_SPACING
         z = TABLE_TOP + obj.rest_height + 1e-4
         geoms = []
         for i, g in enumerate(obj.geoms):
@@ -114,7 +113,7 @@ def _object_xml(obj: ObjectSpec, xy: tuple[float, float]) -> tuple[str, str]:
             )
         top = obj.rest_height
         bodies.append(
-            f'<body name="{name}" pos="{x:.6g} {xy[1]:.6g} {z:.6g}">'
+            f'<body name="{name}" pos="{x:.6g} {y:.6g} {z:.6g}">'
             f'<freejoint name="{name}_free"/>'
             + "".join(geoms)
             + f'<site name="{name}_top" pos="0 0 {top:.6g}" size="0.002"/>'

@@ -23,9 +23,9 @@ SEGMENT_NAMES = ("home", "approach", "lift", "hold", "slide", "rotate", "place",
 SEGMENT_PARAMS: dict[str, dict[str, tuple[float, float, float, str]]] = {
     "home": {"duration": (2.0, 0.2, 20.0, "s")},
     "approach": {
-        "duration": (2.5, 0.5, 20.0, "s"),
+        "duration": (3.0, 0.5, 20.0, "s"),
         "clearance": (0.08, 0.02, 0.3, "m"),
-        "dx": (-0.035, -0.1, 0.1, "m"),
+        "dx": (0.0, -0.1, 0.1, "m"),
         "dy": (0.0, -0.1, 0.1, "m"),
         "dz": (0.0, -0.05, 0.1, "m"),
     },
@@ -47,6 +47,10 @@ SEGMENT_PARAMS: dict[str, dict[str, tuple[float, float, float, str]]] = {
 HOME_POSITION = np.array([0.62, 0.0, TABLE_TOP + 0.25])
 #: Home TCP orientation: palm facing down, fingers pointing away from the robot (+x).
 R_PALM_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+#: Side-grasp orientation: fingers +x, thumb up (+z), palm facing -y.
+R_SIDE = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+#: A side grasp comes in along +x from this far behind its final pose [m].
+SIDE_RUN_IN = 0.13
 
 
 def _resolve(name: str, params: dict[str, float]) -> dict[str, float]:
@@ -83,16 +87,7 @@ def plan_segment(name: str, target: Pose, monitor, params: dict[str, float]) -> 
     if name == "home":
         return [_move(name, target, HOME_POSITION, R_PALM_DOWN, P["duration"])]
     if name == "approach":
-        spec = monitor.spec
-        if spec is None:
-            raise ConfigError("segment approach: the scene has no object")
-        obj = monitor.object_position
-        top = obj[2] + spec.rest_height
-        grasp = np.array([obj[0] + P["dx"], obj[1] + P["dy"], top + 0.005 + P["dz"]])
-        pre = grasp + np.array([0.0, 0.0, P["clearance"]])
-        first = _move("approach", target, pre, R0, 0.6 * P["duration"])
-        second = _move("approach", first.goal, grasp, R0, 0.4 * P["duration"])
-        return [first, second]
+        return _approach(target, monitor, P)
     if name == "lift":
         return [_move(name, target, p0 + [0.0, 0.0, P["height"]], R0, P["duration"])]
     if name == "place":
@@ -112,6 +107,31 @@ def plan_segment(name: str, target: Pose, monitor, params: dict[str, float]) -> 
     end = press + P["distance"] * direction
     drag_time = max(P["distance"] / P["speed"], 0.01)
     return [_move("slide", target, press, R0, 0.3), _linear("slide", press, end, R0, drag_time)]
+
+
+def _approach(target: Pose, monitor, P: dict[str, float]) -> list[Segment]:
+    """Pre-grasp and grasp poses of the object's `Grasp` (sim.objects), shifted by dx/dy/dz."""
+    spec = monitor.spec
+    if spec is None:
+        raise ConfigError("segment approach: the scene has no object")
+    obj = monitor.object_position
+    g = spec.grasp
+    offset = np.array([g.dx + P["dx"], P["dy"], P["dz"]])
+    if g.kind == "top":
+        top = obj[2] + spec.rest_height
+        grasp = np.array([obj[0], obj[1], top + 0.005 + g.dz]) + offset
+        pre = grasp + np.array([0.0, 0.0, P["clearance"]])
+        first = _move("approach", target, pre, R_PALM_DOWN, 0.6 * P["duration"])
+        return [first, _move("approach", first.goal, grasp, R_PALM_DOWN, 0.4 * P["duration"])]
+    # side: from above and behind the object, down beside it, then in along +x
+    y_face = obj[1] + g.half_width_y(spec.geoms[0]) + 0.003
+    grasp = np.array([obj[0], y_face, obj[2] + g.dz]) + offset
+    behind = grasp - np.array([SIDE_RUN_IN, 0.0, 0.0])
+    high = behind + np.array([0.0, 0.0, P["clearance"]])
+    d = P["duration"]
+    first = _move("approach", target, high, R_SIDE, 0.45 * d)
+    second = _move("approach", first.goal, behind, R_SIDE, 0.2 * d)
+    return [first, second, _move("approach", second.goal, grasp, R_SIDE, 0.35 * d)]
 
 
 class _LinearSegment(Segment):

@@ -15,6 +15,8 @@ Design of the synergy (our choice, documented in docs/model.md):
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from sim.hand_spec import (
@@ -86,15 +88,43 @@ def _yaw_axes(yaw: float) -> tuple[float, float, float, float, float, float]:
     return (c, s, 0.0, -s, c, 0.0)
 
 
-def _thumb_axes() -> tuple[float, float, float, float, float, float]:
-    """Thumb base frame: points forward, radially and volar; flexes across the palm."""
-    x = np.array([0.50, 0.62, 0.60])
-    x /= np.linalg.norm(x)
-    z_hint = np.array([0.25, -1.0, 0.35])
-    z = z_hint - x * (z_hint @ x)
-    z /= np.linalg.norm(z)
-    y = np.cross(z, x)
-    return (*map(float, x), *map(float, y))
+#: Thumb geometry (hand frame). The open thumb lies near the palm plane, pointing forward and
+#: radially (``_THUMB_REST``); its CMC joint swings it out of the palm into opposition
+#: (``_THUMB_OPPOSED``, reached at the CMC's limit); MCP and IP then flex it towards the
+#: fingers (``_THUMB_FLEX``, the direction its tip moves once opposed).
+_THUMB_BASE = (0.025, 0.035, 0.02)
+_THUMB_REST = (0.45, 0.85, 0.2)
+_THUMB_OPPOSED = (0.3, -0.25, 0.92)
+_THUMB_FLEX = (1.0, 0.0, -0.4)
+
+
+def _unit(v) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    return a / np.linalg.norm(a)
+
+
+def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues rotation of `v` about unit `axis` by `angle` [rad]."""
+    c, s = np.cos(angle), np.sin(angle)
+    return v * c + np.cross(axis, v) * s + axis * (axis @ v) * (1.0 - c)
+
+
+def _thumb_frame() -> tuple[tuple[float, ...], tuple[float, float, float], float]:
+    """Thumb base frame (xyaxes), CMC axis in that frame, and CMC range [rad].
+
+    The CMC axis is perpendicular to the rest and opposed directions, so a CMC rotation by
+    the angle between them carries one onto the other; the base frame's z is chosen so that
+    after this rotation the MCP/IP flexion moves the tip along ``_THUMB_FLEX``.
+    """
+    d0, d1 = _unit(_THUMB_REST), _unit(_THUMB_OPPOSED)
+    axis = _unit(np.cross(d0, d1))
+    angle = float(np.arccos(np.clip(d0 @ d1, -1.0, 1.0)))
+    z = _rotate(_unit(_THUMB_FLEX), axis, -angle)
+    z = _unit(z - d0 * (z @ d0))
+    y = np.cross(z, d0)
+    frame = np.stack([d0, y, z])  # rows: thumb axes in the hand frame
+    cmc_axis = frame @ axis
+    return (*map(float, d0), *map(float, y)), tuple(map(float, cmc_axis)), angle  # type: ignore[return-value]
 
 
 def softhand_spec() -> HandSpec:
@@ -112,12 +142,15 @@ def softhand_spec() -> HandSpec:
             PhalanxSpec(lengths[2], _RADII[2], _MASSES[2], (flex[2],)),
         )
         fingers.append(FingerSpec(name, pos, _yaw_axes(yaw), phalanges))
-    thumb_joints = [_flex_joint(f"thumb_{sfx}", rng, c, t) for sfx, rng, c, t in _THUMB]
+    thumb_xyaxes, cmc_axis, cmc_angle = _thumb_frame()
+    thumb_rows = (("cmc", (0.0, cmc_angle), *_THUMB[0][2:]), *_THUMB[1:])
+    thumb_joints = [_flex_joint(f"thumb_{sfx}", rng, c, t) for sfx, rng, c, t in thumb_rows]
+    thumb_joints[0] = replace(thumb_joints[0], axis=cmc_axis)
     coefficients.update({j.name: row[2] for j, row in zip(thumb_joints, _THUMB, strict=True)})
     thumb = FingerSpec(
         "thumb",
-        (0.028, 0.036, 0.012),
-        _thumb_axes(),
+        _THUMB_BASE,
+        thumb_xyaxes,
         tuple(
             PhalanxSpec(length, r, m, (j,))
             for length, r, m, j in zip(
