@@ -136,6 +136,7 @@ def hand_default_xml() -> str:
         '<default class="hand">'
         f'<geom contype="{HAND_CONTYPE}" conaffinity="{HAND_CONAFFINITY}" condim="4" '
         'friction="1 0.01 0.0001" solref="0.004 1" solimp="0.95 0.99 0.001"/>'
+        '<joint solreflimit="0.002 1" solimplimit="0.95 0.99 0.001"/>'
         '<site group="4"/>'
         "</default>"
     )

@@ -340,7 +340,7 @@ def _lib() -> dict[str, ObjectSpec]:
             "shell",
             (0.95, 0.9, 0.8, 1.0),
             fragility=15.0,
-            grasp=Grasp("top", dx=-0.06, dz=-0.01),
+            grasp=Grasp("top", dx=-0.08, dz=-0.01),
         ),
         ObjectSpec(
             "bottle",

@@ -30,6 +30,7 @@ from sim.sensors import (
     fsr_model,
     quantise,
 )
+from sim.statics import FreeHandStatics
 from sim.texture import TextureVibration
 
 #: Accelerometer noise, ADXL327 (250 ug/sqrt(Hz) over ~1 kHz) [m/s^2 RMS].
@@ -76,6 +77,7 @@ class Plant:
         self.substeps = self.config.substeps
         self.motors = [_Motor(m, g) for g in self.hand.actuation]
         self.motor = self.motors[0]
+        self.statics = [FreeHandStatics(self.hand, mo.group) for mo in self.motors]
         self.hand_qadr = np.array([m.jnt_qposadr[m.joint(j.name).id] for j in self.hand.joints])
         self.arm = ArmDriver(m, self.data, arm_params or ArmImpedanceParams())
         s = self.hand.sensors
@@ -141,7 +143,6 @@ class Plant:
         self._acc_i = 0
         self._acc_raw[:] = 0.0
         self._current_cmd = np.zeros(len(self.motors))
-        self._friction = np.zeros(len(self.motors))
         self.texture.reset()
         self.monitor.reset()
 
@@ -213,9 +214,8 @@ class Plant:
         for _ in range(n):
             if self._steps % self.substeps == 0:
                 self._control_tick()
-            for i, mo in enumerate(self.motors):
-                self._friction[i] = self._transmission_friction(mo)
-                d.qfrc_applied[mo.dof] = self._friction[i]
+            for mo in self.motors:
+                self._set_transmission_friction(mo)
             mujoco.mj_step(m, d)
             self._sample_accelerometers()
             self._steps += 1
@@ -232,15 +232,28 @@ class Plant:
     def _tension(self, mo: _Motor) -> float:
         return mo.group.tendon_stiffness * max(float(self.data.ten_length[mo.tendon]), 0.0)
 
-    def _transmission_friction(self, mo: _Motor) -> float:
-        """Friction torque [Nm] at the output shaft (001 eq. 9 terms), opposing the motion."""
+    def _set_transmission_friction(self, mo: _Motor) -> None:
+        """Load- and direction-dependent friction of the transmission (001 eq. 9 terms).
+
+        Applied through MuJoCo's implicit dry friction (``dof_frictionloss``, which also
+        gives true stiction) and joint damping, updated every step from the tendon torque and
+        the direction of motion: an explicit friction torque on the light rotor chatters.
+        """
         fr = mo.group.friction
-        qd = float(self.data.qvel[mo.dof])
+        closing = float(self.data.qvel[mo.dof]) >= 0.0
         tau_te = mo.group.spool_radius * self._tension(mo)
-        closing = qd > 0.0
         n = fr.n_close if closing else fr.n_open
-        visc = fr.viscous_close if closing else fr.viscous_open
-        return -((n * tau_te + fr.coulomb) * math.tanh(qd / fr.smoothing) + visc * qd)
+        self.model.dof_frictionloss[mo.dof] = n * tau_te + fr.coulomb
+        self.model.dof_damping[mo.dof] = fr.viscous_close if closing else fr.viscous_open
+
+    def _friction_torque(self, mo: _Motor) -> float:
+        """Transmission friction torque [Nm] acting on the output shaft after the last step."""
+        d = self.data
+        rows = (d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF) & (
+            d.efc_id[: d.nefc] == mo.dof
+        )
+        coulomb = float(d.efc_force[: d.nefc][rows].sum()) if rows.any() else 0.0
+        return coulomb + float(d.qfrc_damper[mo.dof])
 
     def _sample_accelerometers(self) -> None:
         """Store this step's raw accelerometer sample plus texture vibration (noise and
@@ -376,14 +389,20 @@ class Plant:
         """Simulator ground truth (never for controllers)."""
         d, m = self.data, self.model
         act = np.array([d.act[m.actuator_actadr[mo.act]] for mo in self.motors])
+        tension = np.array([self._tension(mo) for mo in self.motors])
+        q_m = np.array([d.qpos[mo.qadr] for mo in self.motors])
+        tau_int = np.array(
+            [s.interaction_torque(q, t) for s, q, t in zip(self.statics, q_m, tension, strict=True)]
+        )
         return GroundTruth(
             t=self.time,
-            motor_angle=np.array([d.qpos[mo.qadr] for mo in self.motors]),
+            motor_angle=q_m,
             motor_velocity=np.array([d.qvel[mo.dof] for mo in self.motors]),
             motor_current=act,
             motor_torque=act * np.array([mo.torque_per_amp for mo in self.motors]),
-            friction_torque=self._friction.copy(),
-            tendon_tension=np.array([self._tension(mo) for mo in self.motors]),
+            friction_torque=np.array([self._friction_torque(mo) for mo in self.motors]),
+            tendon_tension=tension,
+            interaction_torque=tau_int,
             hand_q=d.qpos[self.hand_qadr].copy(),
             tip_normal_force=self.monitor.tip_normal_forces(),
             object_grip_force=self.monitor.grip_force,

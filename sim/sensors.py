@@ -77,6 +77,8 @@ class GroundTruth:
         motor_torque: Motor torque at the output shaft, N K_t I (n_motors,) [Nm].
         friction_torque: Transmission friction torque at the output shaft (n_motors,) [Nm].
         tendon_tension: Tension of each actuation tendon (n_motors,) [N].
+        interaction_torque: Output-shaft torque of each motor spent on contacts,
+            r (T - T_free(q_m)) (n_motors,) [Nm] (`sim.statics`); ~0 for a free hand.
         hand_q: Hand joint angles (n_joints,) [rad], in `HandSpec.joints` order.
         tip_normal_force: True normal contact force on each fingertip shell by finger [N].
         object_grip_force: Sum of the normal forces the hand presses on the object [N].
@@ -91,6 +93,7 @@ class GroundTruth:
     motor_torque: np.ndarray
     friction_torque: np.ndarray
     tendon_tension: np.ndarray
+    interaction_torque: np.ndarray
     hand_q: np.ndarray
     tip_normal_force: dict[str, float]
     object_grip_force: float

@@ -148,7 +148,7 @@ def test_fingertip_ft_agrees_with_contact_forces() -> None:
             object_name=None, blocker=_point_at_home("geom", "middle_tip_g", (0.0, 0.0, 0.024))
         )
     )
-    plant.set_motor_current(0.35)
+    plant.set_motor_current(0.45)
     settle(plant, 1.0)
     m, d = plant.model, plant.data
     tip = m.geom("middle_tip_g").id
@@ -181,3 +181,21 @@ def test_fsr_threshold_saturation_and_resolution() -> None:
     assert fsr_model(5.07, 20.0, 0.2, 0.2) == pytest.approx(5.0)
     assert fsr_model(35.0, 20.0, 0.2, 0.2) == 20.0
     assert fsr_model(float("nan"), 20.0, 0.2, 0.2) == 0.0
+
+
+def test_true_interaction_torque_is_zero_free_and_positive_on_an_object() -> None:
+    """tau_int = r (T - T_free(q_m)) (sim/statics.py). Free closure: only finger weight and
+    soft joint limits separate the hand from the static model, a few mNm; the tolerance
+    0.03 Nm is 1.5 % of the 2 Nm holding torque. Grasping the mug, contacts take most of it."""
+    free = Plant(SceneConfig(object_name=None))
+    for amps in (0.3, 0.8, 2.0):
+        free.set_motor_current(amps)
+        settle(free, 0.8)
+        assert abs(free.truth().interaction_torque[0]) < 0.03, amps
+    grasp = Plant(SceneConfig(object_name="mug"))
+    grasp.start_segment("approach")
+    settle(grasp, 3.2)
+    grasp.set_motor_current(1.5)
+    settle(grasp, 1.0)
+    t = grasp.truth()
+    assert t.interaction_torque[0] > 0.5 * t.motor_torque[0]
