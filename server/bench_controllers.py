@@ -1,0 +1,61 @@
+"""Benchmark of one 1 kHz hand-controller tick (issue 3): EMG processing of 2 raw samples per
+channel + synergy + impedance loop + disturbance feed-forward + observer.
+
+``bench_controller_tick()`` returns median and p99 in [us]; goal <= 30 us median.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from controllers.disturbance import DisturbanceParams
+from controllers.emg import EmgProcessor, SyntheticEmg
+from controllers.interfaces import ActuatorLimits, ControlFrame
+from controllers.teleimpedance import TeleimpedanceController
+
+_LIMITS = ActuatorLimits(np.array([2.0 / 0.924]), np.array([0.924]), np.array([[0.0, 5.5]]))
+_DIST = DisturbanceParams(
+    q_o=0.57,
+    knots=(1.46, 2.35, 3.23),
+    k_close=(0.14, 0.147, 0.143, 0.28),
+    k_open=(0.071, 0.078, 0.072, 0.139),
+    c_close=0.011,
+    c_open=-0.008,
+    d_close=0.045,
+    d_open=0.032,
+)
+
+
+def bench_controller_tick(n: int = 20000, warmup: int = 2000) -> dict[str, float]:
+    """Per-tick cost of EMG processing (2, 2) + TeleimpedanceController.tick, in [us]."""
+    gen = SyntheticEmg(seed=0)
+    gen.set_activation(0.6, 0.4)
+    raw = gen.generate(2 * (n + warmup)).reshape(2, n + warmup, 2).transpose(1, 0, 2).copy()
+    proc = EmgProcessor()
+    ctl = TeleimpedanceController(_LIMITS, disturbance=_DIST)
+    ctl.set_mode("teleimpedance")
+    q = 2.0 + 0.5 * np.sin(np.linspace(0, 20 * np.pi, n + warmup))
+    current = np.zeros(1)
+    ctl.reset(ControlFrame(0.0, 0.001, np.array([q[0]]), current))
+    times = np.empty(n)
+    clock = time.perf_counter_ns
+    for i in range(n + warmup):
+        t0 = clock()
+        a = proc.process(raw[i])
+        frame = ControlFrame(i * 1e-3, 1e-3, np.array([q[i]]), current, {"fds": a[0], "edc": a[1]})
+        ctl.tick(frame)
+        t1 = clock()
+        if i >= warmup:
+            times[i - warmup] = (t1 - t0) * 1e-3
+    return {
+        "controller_tick_median_us": float(np.median(times)),
+        "controller_tick_p99_us": float(np.percentile(times, 99)),
+        "controller_tick_goal_us": 30.0,
+        "n": n,
+    }
+
+
+if __name__ == "__main__":
+    print(bench_controller_tick())
