@@ -2,6 +2,9 @@
 
 Commands:
     view    Start the browser view of the plant (http://127.0.0.1:8080 by default).
+    engine  Run the real-time engine on the Zenoh bus (own process).
+    serve   Start the engine (supervised) and the console: REST API, viser console.
+    export  Export a recorded session (MCAP) to CSV files.
     bench   Run the benchmarks and write docs/benchmarks.md.
 """
 
@@ -10,19 +13,39 @@ from __future__ import annotations
 import argparse
 import sys
 
+_COMMANDS = {
+    "view": "browser view of the plant (viser)",
+    "engine": "real-time engine on the Zenoh bus",
+    "serve": "engine + REST API + console",
+    "export": "export FILE.mcap --csv DIR",
+    "bench": "run benchmarks, write docs/benchmarks.md",
+}
+
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the sub-command and run it; returns the process exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(prog="teleimpedance", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("view", help="browser view of the plant (viser)", add_help=False)
-    sub.add_parser("bench", help="run benchmarks, write docs/benchmarks.md", add_help=False)
+    for name, text in _COMMANDS.items():
+        sub.add_parser(name, help=text, add_help=False)
     args, rest = parser.parse_known_args(argv)
     if args.command == "view":
         from web_ui.plant_demo import main as view_main
 
         return view_main(rest)
+    if args.command == "engine":
+        from server.engine import main as engine_main
+
+        return engine_main(rest)
+    if args.command == "serve":
+        from server.supervisor import main as serve_main
+
+        return serve_main(rest)
+    if args.command == "export":
+        from server.recording import main as export_main
+
+        return export_main(rest)
     from server.bench import main as bench_main
 
     return bench_main(rest)

@@ -1,0 +1,278 @@
+"""Zenoh sessions of the engine and of its clients (console, REST API, tests, tools).
+
+Defaults (feasibility §3.1): peer mode, multicast and gossip scouting off, the engine listens
+on ``tcp/127.0.0.1:7447`` and clients connect there; nothing else is opened. ``--listen``,
+``--connect`` and ``--zenoh-config FILE`` (JSON5) override, in that order of precedence.
+
+The engine's output publishers use congestion control DROP: a slow subscriber never blocks
+the loop. Commands are put reliably with congestion control BLOCK. The engine receives the
+high-rate ``cmd/emg`` stream into a bounded Rust-side ring channel (no Python callback per
+sample competes with the loop for the GIL), and every other command through a tiny callback
+into one bounded queue, so that their arrival order is kept (a ``reset`` followed by a
+disturbance stays in that order). Both are drained once per tick with a bound per tick; under a
+flood the oldest entries are dropped.
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+import threading
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import zenoh
+
+from server.protocol import COMMANDS, DEFAULT_ENDPOINT, Keys, decode, encode
+
+#: Capacity of the EMG ring (messages; the stream runs at up to ~1 kHz).
+EMG_RING = 256
+#: Capacity of the queue of all other commands (messages).
+CONTROL_QUEUE = 256
+#: Largest number of EMG messages / other commands handled per tick (bounds a flood's cost).
+EMG_PER_TICK = 8
+CONTROL_PER_TICK = 4
+
+
+@dataclass(frozen=True)
+class BusConfig:
+    """Where and how to join the bus.
+
+    Attributes:
+        instance: Engine instance id (keys under ``teleimpedance/<instance>/``).
+        listen: Endpoints to listen on (None: the role's default).
+        connect: Endpoints to connect to (None: the role's default).
+        config_file: Optional Zenoh JSON5 configuration loaded first.
+    """
+
+    instance: str = "sim0"
+    listen: tuple[str, ...] | None = None
+    connect: tuple[str, ...] | None = None
+    config_file: str | None = None
+
+    @property
+    def keys(self) -> Keys:
+        return Keys(self.instance)
+
+    @staticmethod
+    def loopback(port: int, instance: str = "sim0") -> tuple[BusConfig, BusConfig]:
+        """(engine, client) configs for an engine on ``tcp/127.0.0.1:<port>``."""
+        ep = f"tcp/127.0.0.1:{port}"
+        return BusConfig(instance, listen=(ep,)), BusConfig(instance, connect=(ep,))
+
+
+def zenoh_config(cfg: BusConfig, role: str) -> zenoh.Config:
+    """Zenoh configuration for `role` ``"engine"`` (listens) or ``"client"`` (connects)."""
+    if role not in ("engine", "client"):
+        raise ValueError(f"role must be 'engine' or 'client', got {role!r}")
+    if cfg.config_file:
+        conf = zenoh.Config.from_file(str(Path(cfg.config_file)))
+    else:
+        conf = zenoh.Config()
+        conf.insert_json5("mode", '"peer"')
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        conf.insert_json5("scouting/gossip/enabled", "false")
+        default_listen = [DEFAULT_ENDPOINT] if role == "engine" else []
+        default_connect = [] if role == "engine" else [DEFAULT_ENDPOINT]
+        conf.insert_json5("listen/endpoints", json.dumps(default_listen))
+        conf.insert_json5("connect/endpoints", json.dumps(default_connect))
+    if cfg.listen is not None:
+        conf.insert_json5("listen/endpoints", json.dumps(list(cfg.listen)))
+    if cfg.connect is not None:
+        conf.insert_json5("connect/endpoints", json.dumps(list(cfg.connect)))
+    return conf
+
+
+@dataclass
+class Received:
+    """One command as received by the engine: its name, raw payload and receive time."""
+
+    command: str
+    payload: bytes
+    t_recv: float = field(default_factory=time.perf_counter)
+
+
+class EngineBus:
+    """The engine's side of the bus: output publishers, command rings, info, liveliness.
+
+    Args:
+        cfg: Bus configuration (role ``engine``).
+        info: Callable returning the current info message (served by the queryable).
+    """
+
+    def __init__(self, cfg: BusConfig, info: Callable[[], dict[str, Any]]) -> None:
+        self.keys = cfg.keys
+        self.session = zenoh.open(zenoh_config(cfg, "engine"))
+        drop = zenoh.CongestionControl.DROP
+        self._pubs = {
+            name: self.session.declare_publisher(key, congestion_control=drop)
+            for name, key in self.keys.published().items()
+        }
+        self._emg = self.session.declare_subscriber(
+            self.keys.cmd("emg"), zenoh.handlers.RingChannel(EMG_RING)
+        )
+        self._control: collections.deque[Received] = collections.deque(maxlen=CONTROL_QUEUE)
+        self.control_dropped = 0
+        self._subs = [
+            self.session.declare_subscriber(self.keys.cmd(name), self._enqueue(name))
+            for name in COMMANDS
+            if name != "emg"
+        ]
+        self._info = info
+        self._queryable = self.session.declare_queryable(self.keys.info, self._on_info)
+        self._token = self.session.liveliness().declare_token(self.keys.alive)
+
+    def _enqueue(self, name: str) -> Callable[[zenoh.Sample], None]:
+        queue = self._control
+
+        def cb(sample: zenoh.Sample) -> None:
+            if len(queue) == queue.maxlen:
+                self.control_dropped += 1
+            queue.append(Received(name, sample.payload.to_bytes()))
+
+        return cb
+
+    def _on_info(self, query: zenoh.Query) -> None:
+        try:
+            query.reply(self.keys.info, encode(self._info()))
+        except Exception as exc:  # noqa: BLE001 - a zenoh thread must never raise
+            query.reply_err(str(exc))
+
+    def publish(self, name: str, payload: bytes) -> None:
+        """Put on output stream `name` (``state``, ``haptics/cuff``, ...); never blocks."""
+        self._pubs[name].put(payload)
+
+    def drain(self) -> list[Received]:
+        """Commands received since the last call: up to ``EMG_PER_TICK`` EMG messages, then up
+        to ``CONTROL_PER_TICK`` other commands in arrival order."""
+        out: list[Received] = []
+        for _ in range(EMG_PER_TICK):
+            sample = self._emg.try_recv()
+            if sample is None:
+                break
+            out.append(Received("emg", sample.payload.to_bytes()))
+        queue = self._control
+        for _ in range(CONTROL_PER_TICK):
+            if not queue:
+                break
+            out.append(queue.popleft())
+        return out
+
+    def close(self) -> None:
+        try:
+            self._token.undeclare()
+        finally:
+            self.session.close()
+
+
+class BusClient:
+    """A client of one engine instance: latest state, recent events, commands, info.
+
+    Thread-safe for readers; the callbacks only store the newest message.
+
+    Args:
+        cfg: Bus configuration (role ``client``).
+        events: How many recent events to keep.
+        on_event: Optional callback for every event (runs on a Zenoh thread; keep it short).
+    """
+
+    def __init__(
+        self,
+        cfg: BusConfig,
+        events: int = 1000,
+        on_event: Callable[[dict[str, Any]], None] | None = None,
+        streams: Iterable[str] = ("state",),
+    ) -> None:
+        self.keys = cfg.keys
+        self.session = zenoh.open(zenoh_config(cfg, "client"))
+        self._lock = threading.Lock()
+        self._latest: dict[str, tuple[float, dict[str, Any]]] = {}
+        self.events: collections.deque[dict[str, Any]] = collections.deque(maxlen=events)
+        self._on_event = on_event
+        self._alive = False
+        published = self.keys.published()
+        self._subs = [
+            self.session.declare_subscriber(published[s], self._store(s)) for s in streams
+        ]
+        self._subs.append(self.session.declare_subscriber(self.keys.events, self._event))
+        self._live = self.session.liveliness().declare_subscriber(
+            self.keys.alive, self._liveliness, history=True
+        )
+        self._pubs = {
+            name: self.session.declare_publisher(
+                self.keys.cmd(name),
+                congestion_control=zenoh.CongestionControl.BLOCK,
+                reliability=zenoh.Reliability.RELIABLE,
+            )
+            for name in COMMANDS
+        }
+
+    def _store(self, name: str) -> Callable[[zenoh.Sample], None]:
+        def cb(sample: zenoh.Sample) -> None:
+            try:
+                msg = decode(sample.payload.to_bytes())
+            except ValueError:
+                return
+            with self._lock:
+                self._latest[name] = (time.monotonic(), msg)
+
+        return cb
+
+    def _event(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = decode(sample.payload.to_bytes())
+        except ValueError:
+            return
+        self.events.append(msg)
+        if self._on_event is not None:
+            self._on_event(msg)
+
+    def _liveliness(self, sample: zenoh.Sample) -> None:
+        self._alive = sample.kind == zenoh.SampleKind.PUT
+
+    @property
+    def engine_alive(self) -> bool:
+        """True while the engine's liveliness token is seen."""
+        return self._alive
+
+    def latest(self, name: str = "state") -> tuple[float, dict[str, Any]] | None:
+        """(monotonic receive time [s], message) of the newest message of `name`, or None."""
+        with self._lock:
+            return self._latest.get(name)
+
+    def state(self, max_age: float = 1.0) -> dict[str, Any] | None:
+        """Newest state if received within `max_age` [s], else None."""
+        got = self.latest("state")
+        if got is None or time.monotonic() - got[0] > max_age:
+            return None
+        return got[1]
+
+    def wait_state(
+        self, predicate: Callable[[dict[str, Any]], bool], timeout: float = 5.0
+    ) -> dict[str, Any] | None:
+        """Poll the newest state until `predicate` holds (returns it) or `timeout` [s]."""
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end:
+            s = self.state()
+            if s is not None and predicate(s):
+                return s
+            time.sleep(0.005)
+        return None
+
+    def put(self, command: str, payload: dict[str, Any] | bytes) -> None:
+        """Send a command (``emg``, ``controller``, ...); bytes are sent verbatim."""
+        data = payload if isinstance(payload, bytes) else encode(payload)
+        self._pubs[command].put(data)
+
+    def info(self, timeout: float = 2.0) -> dict[str, Any] | None:
+        """The engine's info message, or None if no engine answers within `timeout` [s]."""
+        for reply in self.session.get(self.keys.info, timeout=timeout):
+            if reply.ok is not None:
+                return decode(reply.ok.payload.to_bytes())
+        return None
+
+    def close(self) -> None:
+        self.session.close()

@@ -1,0 +1,359 @@
+"""The one validation schema for commands, shared by the Zenoh and REST transports.
+
+A command arrives as JSON bytes on ``teleimpedance/<instance>/cmd/<name>`` (Zenoh) or as a
+request body (REST). :func:`parse_command` turns it into a frozen pydantic model or raises
+:class:`CommandError`, whose message names the offending field and its allowed range. Models
+forbid unknown fields, reject NaN/inf, coerce nothing (``"0.5"`` is not a number) and bound
+every array. Only the engine loop applies commands (``Session.apply``).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+import annotated_types as at
+import pydantic
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+
+from server.protocol import COMMANDS, MAX_COMMAND_BYTES
+from sim.objects import object_names
+from sim.segments import SEGMENT_NAMES, SEGMENT_PARAMS
+
+#: Controller modes the engine accepts (TeleimpedanceController.set_mode).
+CONTROLLER_MODES = ("stiff", "compliant", "teleimpedance", "open", "hold")
+#: Haptic feedback modes (HapticsChain.set_mode).
+HAPTICS_MODES = ("off", "mech", "half", "full")
+#: Largest raw EMG block [samples per channel] (200 ms at 2 kHz).
+MAX_EMG_BLOCK = 400
+#: Sampling rate of raw EMG blocks [Hz].
+EMG_FS = 2000
+
+Unit = Annotated[float, Field(ge=0.0, le=1.0)]
+Id = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:\-]+$")]
+
+
+class CommandError(ValueError):
+    """A rejected command.
+
+    Attributes:
+        command: Command name (``emg``, ``controller``, ...).
+        field: Dotted path of the offending field (``""`` for the whole payload).
+        reason: What is wrong and what is allowed.
+    """
+
+    def __init__(self, command: str, field: str, reason: str) -> None:
+        super().__init__(f"cmd/{command}: {field or 'payload'}: {reason}")
+        self.command, self.field, self.reason = command, field, reason
+
+    def as_dict(self) -> dict[str, str]:
+        return {"command": self.command, "field": self.field, "reason": self.reason}
+
+
+class _Command(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True, frozen=True)
+
+    id: Id | None = None
+    """Optional client id; the engine answers with an ``accepted``/``rejected`` event
+    carrying it (REST always sets one)."""
+
+
+class EmgActivations(_Command):
+    """Processed activations of the two channels, each in [0, 1].
+
+    ``source="external"`` (default) is a stream sample: it overrides the synthetic sliders
+    while fresh and is watched by the watchdog. ``source="synthetic"`` moves the synthetic
+    generator's sliders (persistent, never stale).
+    """
+
+    fds: Unit
+    """Flexor digitorum superficialis activation [0-1]."""
+    edc: Unit
+    """Extensor digitorum communis activation [0-1]."""
+    source: Literal["external", "synthetic"] = "external"
+    stamp: float | None = None
+    """Sender's ``time.perf_counter()`` [s] (same host only), for latency statistics."""
+
+
+class EmgBlock(_Command):
+    """A raw 2 kHz block of both channels [arbitrary units, e.g. V], oldest sample first."""
+
+    fs: Literal[2000]
+    """Sampling rate [Hz]; must be 2000."""
+    fds: Annotated[list[Annotated[float, Field(ge=-10.0, le=10.0)]], at.Len(1, MAX_EMG_BLOCK)]
+    edc: Annotated[list[Annotated[float, Field(ge=-10.0, le=10.0)]], at.Len(1, MAX_EMG_BLOCK)]
+    stamp: float | None = None
+    """Sender's ``time.perf_counter()`` [s] at the newest sample, for latency statistics."""
+
+    @field_validator("edc")
+    @classmethod
+    def _same_length(cls, v: list[float], info: ValidationInfo) -> list[float]:
+        fds = info.data.get("fds")
+        if fds is not None and len(fds) != len(v):
+            raise ValueError(f"must have as many samples as fds ({len(fds)}), got {len(v)}")
+        return v
+
+
+class ControllerCommand(_Command):
+    """Controller mode, gains and haptic feedback mode."""
+
+    mode: Literal[CONTROLLER_MODES] | None = None  # type: ignore[valid-type]
+    params: dict[Annotated[str, Field(max_length=64)], float] | None = Field(
+        default=None, max_length=32
+    )
+    """Controller parameters by name (TeleimpedanceController.set_params)."""
+    haptics: Literal[HAPTICS_MODES] | None = None  # type: ignore[valid-type]
+
+
+class ForceDisturbance(_Command):
+    """A force on the object's centre of mass for `duration` (an impulse when short)."""
+
+    kind: Literal["force"]
+    magnitude: Annotated[float, Field(ge=0.0, le=1.0e4)]
+    """Force magnitude [N]."""
+    direction: Annotated[list[float], at.Len(3, 3)] = [0.0, 0.0, 1.0]
+    """Direction in world (3,), normalised by the engine; must not be zero."""
+    duration: Annotated[float, Field(ge=0.0005, le=10.0)] = 0.05
+    """Duration [s]."""
+
+    @field_validator("direction")
+    @classmethod
+    def _nonzero(cls, v: list[float]) -> list[float]:
+        if sum(x * x for x in v) < 1e-12:
+            raise ValueError("direction must be a non-zero 3-vector")
+        return v
+
+
+class MassDisturbance(_Command):
+    """Add mass to the object (until reset)."""
+
+    kind: Literal["mass"]
+    add: Annotated[float, Field(ge=0.0, le=5.0)]
+    """Added mass [kg]."""
+
+
+class FrictionDisturbance(_Command):
+    """Set the sliding friction coefficient of the object's surface (until reset)."""
+
+    kind: Literal["friction"]
+    mu: Annotated[float, Field(ge=0.01, le=3.0)]
+    """Coulomb friction coefficient [-]."""
+
+
+class EmgNoiseDisturbance(_Command):
+    """Add Gaussian noise to the processed activations for `duration`."""
+
+    kind: Literal["emg_noise"]
+    std: Annotated[float, Field(ge=0.0, le=1.0)]
+    """Noise standard deviation [activation units, 0-1]."""
+    duration: Annotated[float, Field(ge=0.0, le=600.0)] = 1.0
+    """Duration [s]."""
+
+
+class EmgDropoutDisturbance(_Command):
+    """Lose the EMG signal for `duration` (synthetic reads 0; external samples are dropped,
+    so the watchdog trips after its timeout)."""
+
+    kind: Literal["emg_dropout"]
+    duration: Annotated[float, Field(ge=0.001, le=60.0)]
+    """Duration [s]."""
+
+
+Disturbance = Annotated[
+    ForceDisturbance
+    | MassDisturbance
+    | FrictionDisturbance
+    | EmgNoiseDisturbance
+    | EmgDropoutDisturbance,
+    Field(discriminator="kind"),
+]
+
+
+class DisturbanceCommand(_Command):
+    """Wrapper so the discriminated union validates with the same options."""
+
+    disturbance: Disturbance
+
+
+#: Scripted arm protocols: name -> (segment, params) sequence. The hand is driven by EMG.
+PROTOCOLS: dict[str, tuple[tuple[str, dict[str, float]], ...]] = {
+    "none": (),
+    "pick_and_place": (
+        ("approach", {}),
+        ("hold", {"duration": 2.0}),
+        ("lift", {}),
+        ("hold", {"duration": 2.0}),
+        ("place", {}),
+        ("hold", {"duration": 1.0}),
+        ("retreat", {}),
+    ),
+    "lift_and_hold": (("approach", {}), ("hold", {"duration": 2.0}), ("lift", {})),
+    "slide": (("approach", {"dz": -0.005}), ("hold", {"duration": 1.5}), ("slide", {})),
+}
+
+
+class ScenarioCommand(_Command):
+    """Change the object (rebuilds the plant) and/or start a scripted arm protocol."""
+
+    object: str | None = None
+    """Library object (``sim.objects.object_names()``) or ``"none"`` for an empty table."""
+    protocol: str | None = None
+    """Arm protocol (:data:`PROTOCOLS`)."""
+
+    @field_validator("object")
+    @classmethod
+    def _known_object(cls, v: str | None) -> str | None:
+        if v is not None and v != "none" and v not in object_names():
+            raise ValueError(f"unknown object {v!r}; choose one of {['none', *object_names()]}")
+        return v
+
+    @field_validator("protocol")
+    @classmethod
+    def _known_protocol(cls, v: str | None) -> str | None:
+        if v is not None and v not in PROTOCOLS:
+            raise ValueError(f"unknown protocol {v!r}; choose one of {list(PROTOCOLS)}")
+        return v
+
+
+class ArmCommand(_Command):
+    """Start an arm trajectory segment (``sim.segments``) from the current set-point."""
+
+    segment: Literal[SEGMENT_NAMES]  # type: ignore[valid-type]
+    params: dict[str, float] = Field(default_factory=dict, max_length=8)
+    """Segment parameters; names and ranges in ``sim.segments.SEGMENT_PARAMS``."""
+
+    @field_validator("params")
+    @classmethod
+    def _params_in_range(cls, v: dict[str, float], info: ValidationInfo) -> dict[str, float]:
+        segment = info.data.get("segment")
+        if segment is None:
+            return v
+        spec = SEGMENT_PARAMS[segment]
+        for key, value in v.items():
+            if key not in spec:
+                raise ValueError(
+                    f"segment {segment}: unknown parameter {key!r}; allowed {sorted(spec)}"
+                )
+            _, lo, hi, unit = spec[key]
+            if not lo <= value <= hi:
+                raise ValueError(
+                    f"segment {segment}: {key} must be in [{lo}, {hi}] {unit}, got {value}"
+                )
+        return v
+
+
+class ResetCommand(_Command):
+    """Reset the scenario: plant, controller, haptics, disturbances (object unchanged)."""
+
+
+_MODELS: dict[str, type[_Command]] = {
+    "controller": ControllerCommand,
+    "scenario": ScenarioCommand,
+    "arm": ArmCommand,
+    "reset": ResetCommand,
+}
+
+Command = (
+    EmgActivations
+    | EmgBlock
+    | ControllerCommand
+    | DisturbanceCommand
+    | ScenarioCommand
+    | ArmCommand
+    | ResetCommand
+)
+
+
+def _allowed(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    """Allowed range of the field at `loc`, from its Field constraints ('' if unknown)."""
+    if not loc or not isinstance(loc[0], str) or loc[0] not in model.model_fields:
+        return ""
+    info = model.model_fields[loc[0]]
+    lo = hi = None
+    for m in info.metadata:
+        lo = getattr(m, "ge", lo)
+        hi = getattr(m, "le", hi)
+    if lo is not None and hi is not None:
+        return f" (allowed [{lo}, {hi}])"
+    return ""
+
+
+def _error(command: str, model: type[BaseModel], exc: pydantic.ValidationError) -> CommandError:
+    err = exc.errors(include_url=False)[0]
+    loc = tuple(err["loc"])
+    field = ".".join(str(p) for p in loc)
+    reason = err["msg"].removeprefix("Value error, ") + _allowed(model, loc)
+    if err["type"] == "extra_forbidden":
+        allowed = sorted(model.model_fields)
+        reason = f"unknown field; allowed fields {allowed}"
+    return CommandError(command, field, reason)
+
+
+def parse_command(command: str, payload: bytes | str | dict[str, Any]) -> Command:
+    """Validate one command payload (JSON bytes/str or an already-decoded dict).
+
+    Raises:
+        CommandError: naming the field and what is allowed.
+    """
+    if command not in COMMANDS:
+        raise CommandError(command, "", f"unknown command; choose one of {list(COMMANDS)}")
+    data: Any = payload
+    if isinstance(payload, bytes | str):
+        if len(payload) > MAX_COMMAND_BYTES:
+            raise CommandError(
+                command, "", f"payload of {len(payload)} bytes exceeds {MAX_COMMAND_BYTES}"
+            )
+        try:
+            data = pydantic.TypeAdapter(Any).validate_json(payload or b"{}")
+        except pydantic.ValidationError:
+            raise CommandError(command, "", "payload is not valid JSON") from None
+    if not isinstance(data, dict):
+        raise CommandError(command, "", f"payload must be a JSON object, got {type(data).__name__}")
+    if command == "emg":
+        model: type[BaseModel] = EmgBlock if "fs" in data else EmgActivations
+    elif command == "disturbance":
+        model = DisturbanceCommand
+        ident = data.get("id")
+        data = {"disturbance": {k: v for k, v in data.items() if k != "id"}}
+        if ident is not None:
+            data["id"] = ident
+    else:
+        model = _MODELS[command]
+    try:
+        return model.model_validate(data)  # type: ignore[return-value]
+    except pydantic.ValidationError as exc:
+        err = _error(command, model, exc)
+        if command == "disturbance":  # report fields relative to the payload
+            sub = err.field.split(".")
+            field = ".".join(sub[2:] if len(sub) > 2 else sub[1:])
+            kind = data["disturbance"].get("kind")
+            sub_model = {
+                "force": ForceDisturbance,
+                "mass": MassDisturbance,
+                "friction": FrictionDisturbance,
+                "emg_noise": EmgNoiseDisturbance,
+                "emg_dropout": EmgDropoutDisturbance,
+            }.get(kind if isinstance(kind, str) else "")
+            reason = err.reason
+            if sub_model is not None:
+                e0 = exc.errors(include_url=False)[0]
+                if e0["type"] == "extra_forbidden":
+                    reason = f"unknown field; allowed fields {sorted(sub_model.model_fields)}"
+                else:
+                    reason = e0["msg"].removeprefix("Value error, ")
+                    reason += _allowed(sub_model, tuple(e0["loc"][2:]))
+            elif field in ("", "kind"):
+                field = "kind"
+                reason = "must be one of ['force', 'mass', 'friction', 'emg_noise', 'emg_dropout']"
+            err = CommandError(command, field, reason)
+        raise err from None
+
+
+def command_schema(command: str) -> dict[str, Any]:
+    """JSON schema of a command's payload (for OpenAPI and docs)."""
+    if command == "emg":
+        return {
+            "oneOf": [EmgActivations.model_json_schema(), EmgBlock.model_json_schema()],
+        }
+    if command == "disturbance":
+        return pydantic.TypeAdapter(Disturbance).json_schema()
+    return _MODELS[command].model_json_schema()

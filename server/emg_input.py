@@ -1,0 +1,226 @@
+"""Operator EMG input of a session: synthetic sliders, external streams and the watchdog.
+
+Sources, in order of precedence:
+
+* **external** — samples from a Zenoh/REST client: processed activations ``{fds, edc}`` or
+  raw 2 kHz blocks (processed here by an :class:`EmgProcessor`). While fresh they override
+  the sliders.
+* **synthetic** — :class:`SyntheticEmg` driven by the slider activations, processed by its
+  own :class:`EmgProcessor` every tick.
+
+Watchdog: once an external stream has been seen, if no sample arrives for ``timeout`` [s] the
+input is flagged ``stale`` and the activations drop to 0 (zero co-contraction = the
+controller's minimum stiffness). The session makes the controller reach its safe state within
+``ramp`` [s] (:attr:`WatchdogConfig.action`: minimum stiffness, ``hold`` or ``open``). Fresh
+external data resumes it; moving a synthetic slider hands control back to the sliders.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+try:  # controllers/emg.py is being written concurrently (issue 3)
+    from controllers.emg import EmgProcessor, SyntheticEmg
+except ImportError:  # pragma: no cover - until it lands
+    EmgProcessor = SyntheticEmg = None  # type: ignore[assignment,misc]
+
+#: Safe actions of the watchdog.
+WATCHDOG_ACTIONS = ("min_stiffness", "hold", "open")
+
+
+@dataclass(frozen=True)
+class WatchdogConfig:
+    """EMG watchdog.
+
+    Attributes:
+        timeout: Age of the newest external sample after which the stream is stale [s].
+        ramp: Time in which the controller reaches its safe state once stale [s] (a
+            bumpless ramp of the stiffness to k_min and, for hold/open, of the reference).
+        action: ``min_stiffness`` (ramp only), ``hold`` or ``open`` (also switch the
+            controller to that mode while stale).
+    """
+
+    timeout: float = 0.1
+    ramp: float = 0.05
+    action: str = "min_stiffness"
+
+    def validate(self) -> None:
+        if not (0.005 <= self.timeout <= 10.0):
+            raise ValueError(f"watchdog timeout must be in [0.005, 10] s, got {self.timeout}")
+        if not (0.005 <= self.ramp <= 0.1):
+            raise ValueError(f"watchdog ramp must be in [0.005, 0.1] s, got {self.ramp}")
+        if self.action not in WATCHDOG_ACTIONS:
+            raise ValueError(
+                f"watchdog action {self.action!r} unknown; choose one of {list(WATCHDOG_ACTIONS)}"
+            )
+
+
+@dataclass(frozen=True)
+class EmgReading:
+    """Activations used this tick.
+
+    Attributes:
+        fds: Flexor activation [0-1].
+        edc: Extensor activation [0-1].
+        source: ``synthetic`` or ``external``.
+        stale: External stream stopped (watchdog tripped).
+        stamp: Sender stamp (``perf_counter`` [s]) of the newest external sample applied
+            this tick, or None.
+    """
+
+    fds: float
+    edc: float
+    source: str
+    stale: bool
+    stamp: float | None = None
+
+
+class EmgInput:
+    """EMG sources, disturbances (noise, dropout) and watchdog for one session.
+
+    Args:
+        fs: Raw EMG sampling rate [Hz].
+        control_dt: Control period [s]; the synthetic source makes ``fs * control_dt`` samples
+            per tick.
+        seed: Seed of the synthetic source and of the noise disturbance.
+        watchdog: Watchdog configuration.
+        clock: Clock [s] of the watchdog (the engine passes ``time.monotonic``: a stream
+            stops in wall-clock time); None uses the simulation time.
+    """
+
+    def __init__(
+        self,
+        fs: float = 2000.0,
+        control_dt: float = 0.001,
+        seed: int = 0,
+        watchdog: WatchdogConfig | None = None,
+        clock: Callable[[], float] | None = None,
+    ) -> None:
+        self.clock = clock
+        self.fs = fs
+        self.control_dt = control_dt
+        self.samples_per_tick = max(1, round(fs * control_dt))
+        self.watchdog = watchdog or WatchdogConfig()
+        self.watchdog.validate()
+        self.seed = seed
+        self.reset()
+
+    @property
+    def processing(self) -> bool:
+        """True when raw EMG is synthesised and processed (controllers/emg.py available)."""
+        return SyntheticEmg is not None
+
+    def reset(self) -> None:
+        """Back to the sliders at rest; forget any external stream and disturbance."""
+        self.rng = np.random.default_rng(self.seed + 1)
+        self.slider = (0.0, 0.0)
+        self._synthetic_act = np.zeros(2)
+        if self.processing:
+            self._synth = SyntheticEmg(fs=self.fs, seed=self.seed)
+            self._synth.set_activation(0.0, 0.0)
+            self._synth_proc = EmgProcessor(fs=self.fs)
+            self._ext_proc = EmgProcessor(fs=self.fs)
+        self._ext: np.ndarray | None = None  # newest external activations (2,)
+        self._ext_t = -math.inf  # sim time of the newest external sample [s]
+        self._stamp: float | None = None
+        self._stale_from: float | None = None
+        self.clear_disturbances()
+        self.last = EmgReading(0.0, 0.0, "synthetic", False)
+
+    # ------------------------------------------------------------------ inputs
+    def set_slider(self, fds: float, edc: float) -> None:
+        """Synthetic source activations [0-1]; takes control back from an external stream."""
+        self.slider = (float(fds), float(edc))
+        if self.processing:
+            self._synth.set_activation(*self.slider)
+        self._ext = None
+        self._stale_from = None
+
+    def external_activations(self, fds: float, edc: float, t: float, stamp: float | None) -> None:
+        """An external sample of processed activations [0-1] at sim time `t` [s]."""
+        if t < self._dropout_until:
+            return
+        self._ext = np.array([fds, edc], dtype=float)
+        self._fresh(t, stamp)
+
+    def external_block(self, raw: np.ndarray, t: float, stamp: float | None) -> None:
+        """An external raw block (2, n) [raw units] at sim time `t` [s]."""
+        if t < self._dropout_until:
+            return
+        if self.processing:
+            act = np.asarray(self._ext_proc.process(raw), dtype=float)
+        else:  # no processor yet: mean rectified value as a stand-in is NOT provided
+            raise RuntimeError("raw EMG blocks need controllers/emg.py (EmgProcessor)")
+        self._ext = np.clip(act, 0.0, 1.0)
+        self._fresh(t, stamp)
+
+    def _now(self, t: float) -> float:
+        return t if self.clock is None else self.clock()
+
+    def _fresh(self, t: float, stamp: float | None) -> None:
+        self._ext_t = self._now(t)
+        self._stamp = stamp
+        self._stale_from = None
+
+    def add_noise(self, std: float, t: float, duration: float) -> None:
+        """Gaussian noise of `std` [activation] on the activations for `duration` [s]."""
+        self._noise_std = std
+        self._noise_until = t + duration
+
+    def dropout(self, t: float, duration: float) -> None:
+        """Lose the signal for `duration` [s]."""
+        self._dropout_until = t + duration
+
+    def clear_disturbances(self) -> None:
+        """End any noise or dropout disturbance."""
+        self._noise_std = 0.0
+        self._noise_until = -math.inf
+        self._dropout_until = -math.inf
+
+    def start_calibration(self) -> None:
+        """Start the processors' MVC calibration (controllers/emg.py)."""
+        if self.processing:
+            self._synth_proc.start_calibration()
+            self._ext_proc.start_calibration()
+
+    # ------------------------------------------------------------------ per tick
+    def update(self, t: float) -> EmgReading:
+        """Activations for the tick at sim time `t` [s]."""
+        dropout = t < self._dropout_until
+        if self.processing:
+            raw = self._synth.generate(self.samples_per_tick)
+            if dropout:
+                raw = np.zeros_like(raw)
+            self._synthetic_act = np.asarray(self._synth_proc.process(raw), dtype=float)
+        else:
+            self._synthetic_act = np.zeros(2) if dropout else np.array(self.slider)
+        stamp, self._stamp = self._stamp, None
+        stale = False
+        if self._ext is None:
+            act, source = self._synthetic_act, "synthetic"
+        else:
+            source = "external"
+            now = self._now(t)
+            if now - self._ext_t > self.watchdog.timeout:
+                stale = True
+                if self._stale_from is None:
+                    self._stale_from = now
+                act = np.zeros(2)
+            else:
+                act = self._ext
+        if t < self._noise_until and self._noise_std > 0:
+            act = act + self._noise_std * self.rng.standard_normal(2)
+        act = np.clip(act, 0.0, 1.0)
+        self.last = EmgReading(float(act[0]), float(act[1]), source, stale, stamp)
+        return self.last
+
+    def sample_age(self, t: float) -> float:
+        """Age [s] of the newest external sample (watchdog clock); inf if none."""
+        return self._now(t) - self._ext_t
+
+    def last_activations(self) -> np.ndarray:
+        return np.array([self.last.fds, self.last.edc])

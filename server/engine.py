@@ -1,0 +1,385 @@
+"""The real-time engine process (``teleimpedance engine``): a paced session on the Zenoh bus.
+
+The engine is the single owner of the MuJoCo state. Each 1 ms tick it waits for its
+deadline (``server/pacing.py``), drains the command rings (bounded per key), validates and
+applies the commands, ticks the :class:`~server.session.Session`, and publishes:
+
+=====================  ===========  ==================================================
+key (under prefix)     rate         payload (docs/protocol.md)
+=====================  ===========  ==================================================
+``state``              100 Hz       snapshot + ``timing``
+``haptics/cuff``       250 Hz       cuff force [N], pressure [kPa], current [A]
+``haptics/vibro``      100 Hz       blocks of every 2 kHz vibration sample (4, 20) [V]
+``viz``                50 Hz        ``qpos`` for a kinematic replica of the model
+``events``             on change    phase, object, watchdog, reset, rejected, accepted
+=====================  ===========  ==================================================
+
+It never raises in the loop: bad commands become ``rejected`` events, a controller or
+physics failure resets the scenario and publishes an event. SIGINT/SIGTERM stop it cleanly
+(the recording is finalised).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import os
+import signal
+import sys
+import threading
+import time
+from typing import Any
+
+import numpy as np
+
+from server.bus import BusConfig, EngineBus, Received
+from server.commands import (
+    CONTROLLER_MODES,
+    HAPTICS_MODES,
+    PROTOCOLS,
+    CommandError,
+    ScenarioCommand,
+    parse_command,
+)
+from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
+from server.pacing import Pacer
+from server.protocol import (
+    COMMANDS,
+    CUFF_HZ,
+    SCHEMA,
+    STATE_HZ,
+    VIBRO_BLOCK_HZ,
+    VIZ_HZ,
+    encode,
+)
+from server.recording import Recorder
+from server.session import Session
+from sim.objects import object_names
+from sim.scene import build_xml
+from sim.segments import SEGMENT_PARAMS
+
+#: Most ``rejected`` events published per second (the rest are counted as suppressed).
+REJECTED_PER_S = 50
+#: Timing statistics are recomputed every this many ticks.
+STATS_EVERY = 100
+
+
+class Engine:
+    """A session paced to the wall clock and connected to the bus.
+
+    Args:
+        session: The session to run (owned by the engine's loop thread from now on).
+        bus: Configuration of the engine's Zenoh session.
+        record: Optional MCAP file to record into.
+    """
+
+    def __init__(self, session: Session, bus: BusConfig, record: str | None = None) -> None:
+        self.session = session
+        self.instance = bus.instance
+        self.recorder = Recorder(record, {"instance": bus.instance}) if record else None
+        self._info_cache = self._build_info()
+        self.bus = EngineBus(bus, lambda: self._info_cache)
+        self.keys = self.bus.keys
+        ctrl = session.control_dt
+        self.pacer = Pacer(ctrl)
+        self._every = {
+            "state": max(1, round(1.0 / (STATE_HZ * ctrl))),
+            "cuff": max(1, round(1.0 / (CUFF_HZ * ctrl))),
+            "vibro": max(1, round(1.0 / (VIBRO_BLOCK_HZ * ctrl))),
+            "viz": max(1, round(1.0 / (VIZ_HZ * ctrl))),
+        }
+        self._vibro: list[np.ndarray] = []
+        self._timing: dict[str, Any] = {}
+        self._latency = np.zeros(2000)
+        self._n_latency = 0
+        self._rejected_window = (0.0, 0)
+        self.suppressed = 0
+        self.rejected = 0
+        self.accepted = 0
+        self.ticks = 0
+        self._stop = threading.Event()
+        self._t_start = time.monotonic()
+        self._seq = {"state": 0, "cuff": 0, "vibro": 0, "viz": 0, "events": 0}
+
+    # ------------------------------------------------------------------ info
+    def _build_info(self) -> dict[str, Any]:
+        s = self.session
+        m = s.plant.model
+        keys = BusConfig(self.instance).keys
+        return {
+            "schema": SCHEMA,
+            "instance": self.instance,
+            "pid": os.getpid(),
+            "model": {
+                "object": s.object_name,
+                "nq": int(m.nq),
+                "nv": int(m.nv),
+                "nbody": int(m.nbody),
+                "timestep": s.plant.dt,
+                "control_period": s.control_dt,
+                "current_limit": float(s.plant.motor.current_limit),
+                "xml": build_xml(s.plant.config),
+            },
+            "controller": {
+                "name": getattr(s.controller, "name", None),
+                "modes": list(CONTROLLER_MODES),
+                "haptics_modes": list(HAPTICS_MODES),
+            },
+            "objects": ["none", *object_names()],
+            "protocols": {k: [seg for seg, _ in v] for k, v in PROTOCOLS.items()},
+            "segments": {
+                name: {
+                    p: {"default": d, "min": lo, "max": hi, "unit": u}
+                    for p, (d, lo, hi, u) in spec.items()
+                }
+                for name, spec in SEGMENT_PARAMS.items()
+            },  # fmt: skip
+            "watchdog": {
+                "timeout": s.watchdog.timeout,
+                "ramp": s.watchdog.ramp,
+                "action": s.watchdog.action,
+            },
+            "rates_hz": {
+                "control": 1.0 / s.control_dt,
+                "physics": 1.0 / s.plant.dt,
+                "state": STATE_HZ,
+                "haptics/cuff": CUFF_HZ,
+                "haptics/vibro": VIBRO_BLOCK_HZ,
+                "viz": VIZ_HZ,
+            },
+            "keys": {
+                **keys.published(),
+                "info": keys.info,
+                "alive": keys.alive,
+                **{f"cmd/{c}": keys.cmd(c) for c in COMMANDS},
+            },
+        }
+
+    # ------------------------------------------------------------------ publishing
+    def _publish(self, name: str, body: dict[str, Any]) -> None:
+        seq_key = name.split("/")[-1]
+        body.setdefault("schema", SCHEMA)
+        body.setdefault("t", round(self.session.time, 6))
+        body["seq"] = self._seq[seq_key]
+        self._seq[seq_key] += 1
+        payload = encode(body)
+        self.bus.publish(name, payload)
+        if self.recorder is not None:
+            self.recorder.record(name, payload, self.session.time)
+
+    def _publish_event(self, event: dict[str, Any]) -> None:
+        self._publish("events", event)
+
+    def _reject(self, r: Received, err: CommandError, ident: str | None = None) -> None:
+        self.rejected += 1
+        if self.recorder is not None:
+            self.recorder.record_command(
+                r.command, r.payload, self.session.time, False, err.as_dict()
+            )
+        now = time.monotonic()
+        t0, n = self._rejected_window
+        if now - t0 >= 1.0:
+            t0, n = now, 0
+        if n >= REJECTED_PER_S:
+            self.suppressed += 1
+            self._rejected_window = (t0, n)
+            return
+        self._rejected_window = (t0, n + 1)
+        self._publish_event(
+            {
+                "type": "rejected",
+                "key": self.keys.cmd(r.command),
+                "command": r.command,
+                "field": err.field,
+                "reason": err.reason,
+                "id": ident,
+                "suppressed": self.suppressed,
+            }
+        )
+
+    def _handle(self, r: Received) -> None:
+        """Validate and apply one command; never raises."""
+        ident = None
+        try:
+            cmd = parse_command(r.command, r.payload)
+            ident = cmd.id
+            self.session.apply(cmd)
+        except CommandError as err:
+            self._reject(r, err, ident)
+            return
+        except Exception as exc:  # noqa: BLE001 - the loop must survive anything
+            self._reject(r, CommandError(r.command, "", f"internal error: {exc!r}"), ident)
+            return
+        self.accepted += 1
+        if self.recorder is not None:
+            self.recorder.record_command(r.command, r.payload, self.session.time, True)
+        if ident is not None:
+            self._publish_event({"type": "accepted", "command": r.command, "id": ident})
+        if isinstance(cmd, ScenarioCommand) and cmd.object is not None:
+            self._info_cache = self._build_info()
+            self.pacer.reanchor()  # the plant rebuild is a deliberate pause, not a stall
+
+    # ------------------------------------------------------------------ loop
+    def stop(self) -> None:
+        self._stop.set()
+
+    def timing(self) -> dict[str, Any]:
+        """Timing statistics and counters (the ``timing`` field of ``state``)."""
+        return dict(self._timing)
+
+    def _update_timing(self) -> None:
+        st = self.pacer.stats().as_dict()
+        n = min(self._n_latency, len(self._latency))
+        if n:
+            p50, p99 = np.percentile(self._latency[:n], (50, 99))
+            st["emg_latency_p50_ms"] = round(float(p50) * 1e3, 4)
+            st["emg_latency_p99_ms"] = round(float(p99) * 1e3, 4)
+            st["emg_latency_n"] = int(self._n_latency)
+        st["uptime_s"] = round(time.monotonic() - self._t_start, 3)
+        st["rejected"] = self.rejected
+        st["accepted"] = self.accepted
+        if self.recorder is not None:
+            st["recording"] = {
+                "path": str(self.recorder.path),
+                "written": self.recorder.written,
+                "dropped": self.recorder.dropped,
+            }
+        self._timing = st
+
+    def run(self, duration: float | None = None) -> None:
+        """Run until :meth:`stop` (or `duration` [s] of wall time)."""
+        s = self.session
+        t_end = None if duration is None else time.monotonic() + duration
+        every = self._every
+        self._publish_event({"type": "engine_started", "pid": os.getpid()})
+        self.pacer.reanchor()
+        while not self._stop.is_set():
+            self.pacer.wait()
+            for r in self.bus.drain():
+                self._handle(r)
+            try:
+                s.tick()
+            except Exception as exc:  # noqa: BLE001
+                s.event("engine_error", reason=repr(exc))
+                try:
+                    s.reset("engine error")
+                except Exception:  # noqa: BLE001
+                    pass
+            stamp = s.emg_stamp
+            if stamp is not None:
+                self._latency[self._n_latency % len(self._latency)] = time.perf_counter() - stamp
+                self._n_latency += 1
+            self.ticks += 1
+            k = self.ticks
+            block = s.vibro_block()
+            if block is not None:
+                self._vibro.append(block)
+            if k % every["cuff"] == 0:
+                self._publish("haptics/cuff", s.cuff())
+            if k % every["vibro"] == 0 and self._vibro:
+                data = np.concatenate(self._vibro, axis=1)
+                self._vibro.clear()
+                self._publish(
+                    "haptics/vibro",
+                    {"fs": 1.0 / s.plant.dt, "volts": np.round(data, 5).tolist()},
+                )
+            if k % every["viz"] == 0:
+                self._publish("viz", s.viz())
+            if k % STATS_EVERY == 0:
+                self._update_timing()
+            if k % every["state"] == 0:
+                snap = s.snapshot()
+                snap["timing"] = self._timing
+                snap["instance"] = self.instance
+                self._publish("state", snap)
+            for ev in s.pop_events():
+                self._publish_event(ev)
+            self.pacer.done()
+            if t_end is not None and time.monotonic() >= t_end:
+                break
+
+    def close(self) -> None:
+        """Undeclare the bus entities and finalise the recording."""
+        try:
+            self._publish_event({"type": "engine_stopping", "pid": os.getpid()})
+        except Exception:  # noqa: BLE001
+            pass
+        try:
+            self.bus.close()
+        finally:
+            if self.recorder is not None:
+                self.recorder.close()
+
+
+def add_bus_args(parser: argparse.ArgumentParser) -> None:
+    """``--instance``, ``--listen``, ``--connect``, ``--zenoh-config`` (shared by commands)."""
+    parser.add_argument("--instance", default="sim0", help="engine instance id (default sim0)")
+    parser.add_argument(
+        "--listen", action="append", help="Zenoh endpoint to listen on (repeatable)"
+    )
+    parser.add_argument(
+        "--connect", action="append", help="Zenoh endpoint to connect to (repeatable)"
+    )
+    parser.add_argument("--zenoh-config", help="Zenoh JSON5 config file (loaded first)")
+
+
+def bus_config(args: argparse.Namespace) -> BusConfig:
+    return BusConfig(
+        args.instance,
+        listen=tuple(args.listen) if args.listen else None,
+        connect=tuple(args.connect) if args.connect else None,
+        config_file=args.zenoh_config,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="teleimpedance engine", description="Real-time engine on the Zenoh bus."
+    )
+    add_bus_args(parser)
+    parser.add_argument("--object", default="mug", help="initial object ('none': empty table)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    parser.add_argument("--record", help="record every stream and command to FILE.mcap")
+    parser.add_argument("--duration", type=float, help="stop after this many seconds")
+    parser.add_argument("--watchdog-timeout", type=float, default=0.1, help="EMG stale after [s]")
+    parser.add_argument(
+        "--watchdog-action", default="min_stiffness", choices=WATCHDOG_ACTIONS,
+        help="safe state when the external EMG goes stale",
+    )  # fmt: skip
+    parser.add_argument(
+        "--rt-priority", type=int, default=0, help="SCHED_FIFO priority (0: normal scheduling)"
+    )
+    args = parser.parse_args(argv)
+    obj = None if args.object == "none" else args.object
+    try:
+        watchdog = WatchdogConfig(timeout=args.watchdog_timeout, action=args.watchdog_action)
+        watchdog.validate()
+        session = Session(obj, seed=args.seed, watchdog=watchdog, clock=time.monotonic)
+    except ValueError as exc:
+        print(f"teleimpedance engine: {exc}", file=sys.stderr)
+        return 2
+    engine = Engine(session, bus_config(args), record=args.record)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: engine.stop())
+    if args.rt_priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
+        except (PermissionError, OSError) as exc:
+            print(f"teleimpedance engine: SCHED_FIFO not available ({exc})", file=sys.stderr)
+    sys.setswitchinterval(0.0005)  # the writer/zenoh threads yield the GIL quickly
+    gc.collect()
+    gc.freeze()  # long-lived objects out of the collector's way
+    print(
+        f"teleimpedance engine: instance {args.instance} on "
+        f"{', '.join(args.listen or ['tcp/127.0.0.1:7447'])}",
+        flush=True,
+    )
+    try:
+        engine.run(args.duration)
+    finally:
+        engine.close()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,127 @@
+"""Wall-clock pacing of the control loop and its timing statistics (feasibility §4.1).
+
+Hybrid pacing: sleep until ``SPIN_S`` before the deadline, then spin on
+``time.perf_counter()``. Deadlines are absolute (no drift). When the loop falls more than
+``STALL_PERIODS`` periods behind (a VM stall, a plant rebuild) the schedule is re-anchored
+instead of racing to catch up, and the stall is counted.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Spin (instead of sleep) during the last part of each period [s].
+SPIN_S = 200e-6
+#: Re-anchor the schedule when this many periods behind.
+STALL_PERIODS = 5
+
+
+@dataclass(frozen=True)
+class TimingStats:
+    """Timing of the last window of ticks.
+
+    Attributes:
+        rtf: Real-time factor: sim time advanced / wall time elapsed over the window [-].
+        tick_cost_p50: Median compute time of one tick [s].
+        tick_cost_p99: 99th percentile of the tick compute time [s].
+        lateness_p50: Median wake-up lateness after the deadline [s].
+        lateness_p99: 99th percentile lateness [s].
+        overruns: Ticks that started more than one period late, since start.
+        stalls: Re-anchors of the schedule after a stall, since start.
+        ticks: Ticks since start.
+    """
+
+    rtf: float
+    tick_cost_p50: float
+    tick_cost_p99: float
+    lateness_p50: float
+    lateness_p99: float
+    overruns: int
+    stalls: int
+    ticks: int
+
+    def as_dict(self) -> dict[str, float | int]:
+        return {
+            "rtf": round(self.rtf, 5),
+            "tick_cost_p50_ms": round(self.tick_cost_p50 * 1e3, 4),
+            "tick_cost_p99_ms": round(self.tick_cost_p99 * 1e3, 4),
+            "lateness_p50_ms": round(self.lateness_p50 * 1e3, 4),
+            "lateness_p99_ms": round(self.lateness_p99 * 1e3, 4),
+            "overruns": self.overruns,
+            "stalls": self.stalls,
+            "ticks": self.ticks,
+        }
+
+
+class Pacer:
+    """Paces a loop to `period` [s] of wall clock and records tick timing.
+
+    Args:
+        period: Loop period [s] (the control period, 1 ms).
+        window: Number of recent ticks kept for the statistics.
+    """
+
+    def __init__(self, period: float, window: int = 2000) -> None:
+        if not period > 0:
+            raise ValueError(f"period must be > 0 s, got {period}")
+        self.period = period
+        self._cost = np.zeros(window)
+        self._late = np.zeros(window)
+        self._wall = np.zeros(window)  # wall time at each tick start
+        self._i = 0
+        self.overruns = 0
+        self.stalls = 0
+        self._next = time.perf_counter() + period
+        self._t_start = 0.0
+
+    def reanchor(self) -> None:
+        """Start a fresh schedule one period from now (after a deliberate pause)."""
+        self._next = time.perf_counter() + self.period
+
+    def wait(self) -> float:
+        """Block until the next deadline; returns the lateness [s] of this wake-up."""
+        rem = self._next - time.perf_counter()
+        if rem > SPIN_S + 50e-6:
+            time.sleep(rem - SPIN_S)
+        now = time.perf_counter()
+        while now < self._next:
+            now = time.perf_counter()
+        late = now - self._next
+        if late > self.period:
+            self.overruns += 1
+        if late > STALL_PERIODS * self.period:
+            self.stalls += 1
+            self._next = now + self.period
+        else:
+            self._next += self.period
+        k = self._i % len(self._late)
+        self._late[k] = late
+        self._wall[k] = now
+        self._t_start = now
+        return late
+
+    def done(self) -> None:
+        """Mark the end of this tick's work (records its cost)."""
+        self._cost[self._i % len(self._cost)] = time.perf_counter() - self._t_start
+        self._i += 1
+
+    def stats(self, sim_dt_per_tick: float | None = None) -> TimingStats:
+        """Statistics of the recent window; RTF assumes ``sim_dt_per_tick`` [s] per tick
+        (default: one period)."""
+        n = min(self._i, len(self._cost))
+        if n < 2:
+            return TimingStats(0.0, 0.0, 0.0, 0.0, 0.0, self.overruns, self.stalls, self._i)
+        cost, late = self._cost[:n], self._late[:n]
+        wall = self._wall[:n]
+        span = float(wall.max() - wall.min())
+        dt = self.period if sim_dt_per_tick is None else sim_dt_per_tick
+        rtf = (n - 1) * dt / span if span > 0 else 0.0
+        c50, c99 = np.percentile(cost, (50, 99))
+        l50, l99 = np.percentile(late, (50, 99))
+        return TimingStats(
+            float(rtf), float(c50), float(c99), float(l50), float(l99),
+            self.overruns, self.stalls, self._i,
+        )  # fmt: skip

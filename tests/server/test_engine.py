@@ -1,0 +1,251 @@
+"""The real-time engine as a subprocess on a real Zenoh loopback bus: EMG injection and the
+eq 5 stiffness, raw blocks, info and liveliness, bad input, the watchdog, disturbances,
+scenarios, divergence recovery and a loose real-time check."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from server_helpers import EngineProc, wait_event
+
+from controllers.emg import SyntheticEmg
+from controllers.synergy import SynergyParams, stiffness_command
+from server.protocol import SCHEMA
+
+K_MIN = SynergyParams().k_min
+
+
+def stream(engine: EngineProc, fds: float, edc: float, seconds: float, hz: float = 500.0) -> None:
+    """Inject external activations at `hz` for `seconds`."""
+    period = 1.0 / hz
+    t_end = time.monotonic() + seconds
+    while time.monotonic() < t_end:
+        engine.client.put("emg", {"fds": fds, "edc": edc, "stamp": time.perf_counter()})
+        time.sleep(period)
+
+
+def test_info_and_liveliness(engine: EngineProc) -> None:
+    info = engine.client.info()
+    assert info is not None
+    assert info["schema"] == SCHEMA and info["instance"] == engine.instance
+    assert info["keys"]["state"] == f"teleimpedance/{engine.instance}/state"
+    assert info["keys"]["cmd/emg"].endswith("/cmd/emg")
+    assert info["model"]["timestep"] == 0.0005 and info["model"]["control_period"] == 0.001
+    assert info["model"]["xml"].startswith("<mujoco")
+    assert engine.client.engine_alive
+
+
+def test_state_has_the_documented_fields(engine: EngineProc) -> None:
+    s = engine.client.wait_state(lambda s: "rtf" in s.get("timing", {}), timeout=5)
+    assert s is not None
+    for path in [
+        "schema", "t", "seq", "controller.mode", "controller.stiffness", "controller.synergy_ref",
+        "emg.fds", "emg.edc", "emg.source", "emg.stale", "motor.q", "motor.current",
+        "observer.tau_int", "observer.tau_int_true", "haptics.cuff.force", "haptics.cuff.pressure",
+        "haptics.vibro.volts", "object.name", "object.lifted", "object.dropped", "object.damaged",
+        "timing.rtf", "timing.tick_cost_p99_ms", "timing.lateness_p99_ms", "timing.overruns",
+    ]:  # fmt: skip
+        node = s
+        for part in path.split("."):
+            assert part in node, f"state lacks {path}"
+            node = node[part]
+    assert len(s["haptics"]["vibro"]["volts"]) == 4
+    assert s["schema"] == SCHEMA
+
+
+def test_haptics_streams_and_rates(engine: EngineProc) -> None:
+    c = engine.client
+    first = {k: c.latest(k) for k in ("state", "haptics/cuff", "haptics/vibro")}
+    time.sleep(1.0)
+    last = {k: c.latest(k) for k in first}
+    rates = {}
+    for k in first:
+        assert first[k] is not None and last[k] is not None, k
+        rates[k] = (last[k][1]["seq"] - first[k][1]["seq"]) / (last[k][1]["t"] - first[k][1]["t"])
+    # per sim second: state 100 Hz, cuff 250 Hz, vibro blocks 100 Hz
+    assert rates["state"] == pytest.approx(100, rel=0.05)
+    assert rates["haptics/cuff"] == pytest.approx(250, rel=0.05)
+    vib = last["haptics/vibro"][1]
+    assert vib["fs"] == 2000.0
+    assert np.asarray(vib["volts"]).shape == (4, 20)  # every 2 kHz sample, 10 ms blocks
+    assert np.all(np.abs(vib["volts"]) <= 1.8)
+    cuff = last["haptics/cuff"][1]
+    assert set(cuff) >= {"force", "pressure", "current", "t", "seq"}
+
+
+@pytest.mark.parametrize(("fds", "edc"), [(0.8, 0.6), (0.3, 0.1)])
+def test_injected_activations_drive_eq5_stiffness(
+    fresh: EngineProc, fds: float, edc: float
+) -> None:
+    stream(fresh, fds, edc, 0.4)
+    s = fresh.client.state()
+    assert s is not None
+    assert s["emg"]["source"] == "external" and not s["emg"]["stale"]
+    assert s["emg"]["fds"] == pytest.approx(fds) and s["emg"]["edc"] == pytest.approx(edc)
+    assert s["controller"]["mode"] == "teleimpedance"
+    expected = stiffness_command(fds, edc, SynergyParams())
+    assert s["controller"]["stiffness"] == pytest.approx(expected, abs=0.5)
+    timing = s["timing"]
+    assert timing["emg_latency_n"] > 0 and timing["emg_latency_p50_ms"] < 50
+
+
+def test_raw_blocks_are_processed(fresh: EngineProc) -> None:
+    src = SyntheticEmg(fs=2000.0, seed=3)
+    src.set_activation(0.7, 0.1)
+    t_end = time.monotonic() + 1.5
+    while time.monotonic() < t_end:
+        raw = src.generate(20)
+        fresh.client.put("emg", {"fs": 2000, "fds": raw[0].tolist(), "edc": raw[1].tolist()})
+        time.sleep(0.01)
+    s = fresh.client.state()
+    assert s["emg"]["source"] == "external" and not s["emg"]["stale"]
+    assert s["emg"]["fds"] > 0.3 > s["emg"]["edc"]
+    expected = stiffness_command(s["emg"]["fds"], s["emg"]["edc"], SynergyParams())
+    assert s["controller"]["stiffness"] == pytest.approx(expected, abs=3.0)
+
+
+def test_watchdog_goes_safe_within_200ms_and_resumes(fresh: EngineProc) -> None:
+    stream(fresh, 0.9, 0.9, 0.3)
+    s = fresh.client.state()
+    assert s["controller"]["stiffness"] > 40
+    t_stop = time.monotonic()
+    safe = fresh.client.wait_state(
+        lambda s: s["emg"]["stale"] and s["controller"]["stiffness"] <= K_MIN + 0.5, timeout=2.0
+    )
+    elapsed = time.monotonic() - t_stop
+    assert safe is not None, "no safe state after the stream stopped"
+    # measured in the engine from the newest sample's arrival to k_min (watchdog 100 ms +
+    # the controller's bumpless ramp <= 90 ms)
+    ev = wait_event(fresh.client, lambda e: e["type"] == "emg_safe")
+    assert ev is not None and ev["since_last_sample_s"] < 0.2, ev
+    # seen by this client: + bus latency, the 10 ms state period and polling
+    assert elapsed < 0.3, f"safe state seen after {elapsed * 1e3:.0f} ms"
+    assert wait_event(fresh.client, lambda e: e["type"] == "emg_stale") is not None
+    stream(fresh, 0.5, 0.5, 0.2)
+    s = fresh.client.state()
+    assert not s["emg"]["stale"] and s["emg"]["fds"] == pytest.approx(0.5)
+
+
+def _alive_and_ticking(engine: EngineProc) -> None:
+    s0 = engine.client.state()
+    time.sleep(0.2)
+    s1 = engine.client.state()
+    assert engine.proc.poll() is None
+    assert s1 is not None and s1["seq"] > s0["seq"]
+
+
+def test_bad_commands_are_rejected_and_engine_survives(fresh: EngineProc) -> None:
+    c = fresh.client
+    bad = [
+        ("emg", b'{"fds": 3, "edc": 0}', "fds"),
+        ("emg", b"\xff\xfe garbage", ""),
+        ("controller", b'{"mode": "warp"}', "mode"),
+        ("disturbance", b'{"kind": "force", "magnitude": NaN}', "magnitude"),
+        ("arm", b'{"segment": "lift", "params": {"height": 5}}', "params"),
+        ("scenario", b'{"object": 42}', "object"),
+        ("reset", b'{"x": 1}', "x"),
+    ]
+    for command, payload, _ in bad:
+        c.put(command, payload)
+    for command, _, field in bad:
+        ev = wait_event(
+            c, lambda e, cm=command, f=field: e["type"] == "rejected" and e["command"] == cm
+            and e["field"] == f,
+        )  # fmt: skip
+        assert ev is not None, f"no rejected event for {command}.{field}"
+        assert ev["key"].endswith(f"/cmd/{command}") and ev["reason"]
+    _alive_and_ticking(fresh)
+
+
+def test_arm_config_error_at_runtime_is_rejected(engine: EngineProc) -> None:
+    c = engine.client
+    c.put("scenario", {"object": "none", "id": "s-none"})
+    assert wait_event(c, lambda e: e.get("id") == "s-none", timeout=10) is not None
+    c.put("arm", {"segment": "approach", "id": "a-none"})
+    ev = wait_event(c, lambda e: e.get("id") == "a-none")
+    assert ev is not None and ev["type"] == "rejected" and "no object" in ev["reason"]
+    c.put("scenario", {"object": "mug", "id": "s-mug"})
+    assert wait_event(c, lambda e: e.get("id") == "s-mug", timeout=10) is not None
+    s = c.wait_state(lambda s: s["object"]["name"] == "mug")
+    assert s is not None
+    _alive_and_ticking(engine)
+
+
+def test_flood_of_malformed_commands_keeps_real_time(fresh: EngineProc) -> None:
+    c = fresh.client
+    s0, w0 = c.state(), time.monotonic()
+    for i in range(3000):
+        c.put("emg" if i % 2 else "disturbance", b'{"kind": 1, "fds": "x"}')
+    time.sleep(1.0)
+    s1, w1 = c.state(), time.monotonic()
+    _alive_and_ticking(fresh)
+    assert s1["timing"]["rejected"] > s0["timing"]["rejected"] + 100
+    # the drain is bounded per tick: the flood does not stop the clock
+    rtf = (s1["t"] - s0["t"]) / (w1 - w0)
+    assert rtf > 0.8, f"RTF {rtf:.2f} during the flood"
+    ev = wait_event(c, lambda e: e["type"] == "rejected" and e["command"] == "disturbance")
+    assert ev is not None and ev["field"] == "kind"
+
+
+def test_disturbances_change_the_object(fresh: EngineProc) -> None:
+    c = fresh.client
+    c.put("disturbance", {"kind": "mass", "add": 0.2, "id": "m1"})
+    c.put("disturbance", {"kind": "friction", "mu": 1.2, "id": "f1"})
+    c.put("disturbance", {"kind": "force", "magnitude": 2.0, "duration": 1.0, "id": "p1"})
+    c.put("disturbance", {"kind": "emg_noise", "std": 0.05, "duration": 0.5, "id": "n1"})
+    for ident in ("m1", "f1", "p1", "n1"):
+        ev = wait_event(c, lambda e, i=ident: e.get("id") == i)
+        assert ev is not None and ev["type"] == "accepted", ev
+    s = c.wait_state(lambda s: s["disturbances"]["force"] is not None)
+    assert s["disturbances"]["added_mass"] == pytest.approx(0.2)
+    assert s["disturbances"]["friction"] == pytest.approx(1.2)
+    assert np.linalg.norm(s["disturbances"]["force"]) == pytest.approx(2.0)
+    c.put("reset", {"id": "r1"})
+    assert wait_event(c, lambda e: e.get("id") == "r1") is not None
+    s = c.wait_state(lambda s: s["disturbances"]["added_mass"] == 0.0)
+    assert s is not None and s["disturbances"]["friction"] is None
+
+
+def test_absurd_impulse_diverges_resets_and_engine_lives(fresh: EngineProc) -> None:
+    c = fresh.client
+    resets = c.state()["resets"]
+    c.put("disturbance", {"kind": "force", "magnitude": 10000.0, "duration": 0.5})
+    ev = wait_event(c, lambda e: e["type"] == "diverged", timeout=3)
+    assert ev is not None
+    ev = wait_event(c, lambda e: e["type"] == "reset" and e["reason"] == "physics diverged")
+    assert ev is not None
+    s = c.wait_state(lambda s: s["resets"] > resets and s["disturbances"]["force"] is None)
+    assert s is not None
+    _alive_and_ticking(fresh)
+
+
+def test_dropout_trips_the_watchdog(fresh: EngineProc) -> None:
+    c = fresh.client
+    c.put("disturbance", {"kind": "emg_dropout", "duration": 0.5})
+    stream(fresh, 0.6, 0.2, 0.35)
+    s = c.state()
+    assert s["emg"]["stale"], "samples during a dropout must not count as fresh"
+
+
+def test_real_time_factor_and_no_state_loss(fresh: EngineProc) -> None:
+    """Loose check only (feasibility §6.5): RTF > 0.9 over 5 s, no state message lost."""
+    c = fresh.client
+    seqs: list[int] = []
+    w0, s0 = time.monotonic(), c.state()
+    last = s0["seq"]
+    t_end = w0 + 5.0
+    while time.monotonic() < t_end:
+        s = c.state()
+        if s["seq"] != last:
+            seqs.append(s["seq"])
+            last = s["seq"]
+        time.sleep(0.002)
+    w1, s1 = time.monotonic(), c.state()
+    rtf = (s1["t"] - s0["t"]) / (w1 - w0)
+    print(f"RTF {rtf:.3f}, engine timing {s1['timing']}")
+    assert rtf > 0.9
+    # the polling thread can skip a message when two arrive within 2 ms; the engine's
+    # sequence must be gap-free over what the subscriber received (no drops on loopback)
+    assert len(seqs) > 0.9 * (s1["seq"] - s0["seq"])
