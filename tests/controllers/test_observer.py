@@ -69,3 +69,44 @@ def test_bad_cutoff_raises_naming_lambda_and_range(lam: float) -> None:
     with pytest.raises(ParameterError):
         obs.set_params(ObserverParams(cutoff=lam))
     assert obs.params.cutoff == 20.0
+
+
+def test_four_half_closures_with_an_obstacle_on_the_second_and_third() -> None:
+    """001 §4 validation on the real plant: a sine reference gives four half-closures; an
+    obstacle (a fixed block in the index finger's path, our stand-in for the soft ball) is there
+    on closures 2 and 3 only. The observer (identified model, K = 20) reads ~0 on 1 and 4 and a
+    clearly positive torque on 2 and 3."""
+    from controllers.disturbance import load_disturbance
+    from controllers.hand_impedance import ImpedanceParams
+    from controllers.teleimpedance import TeleimpedanceController, TeleimpedanceParams
+    from sim.adapters import actuator_limits, control_frame, motor_inertia
+    from sim.experiments.identification import DEFAULT_PARAMS_PATH, track
+    from sim.plant import Plant
+    from sim.scene import SceneConfig
+
+    home = Plant(SceneConfig(object_name=None))
+    b = home.model.body("index_p1").id
+    spot = home.data.xpos[b] + home.data.xmat[b].reshape(3, 3) @ np.array([0.03, 0.0, 0.022])
+    plant = Plant(SceneConfig(object_name=None, blocker=tuple(float(v) for v in spot)))
+    away = spot + np.array([0.0, 0.0, 1.0])
+    params = TeleimpedanceParams(k_compliant=20.0, impedance=ImpedanceParams(motor_inertia(plant)))
+    ctl = TeleimpedanceController(
+        actuator_limits(plant), params, load_disturbance(DEFAULT_PARAMS_PATH)
+    )
+    plant.data.mocap_pos[0] = away
+    ctl.reset(control_frame(plant, plant.read_sensors()))
+    ctl.set_mode("compliant")
+    lo, hi, f = 0.3, 3.0, 0.5
+    track(plant, ctl, lambda t: lo, 0.5)
+    peaks, means = [], []
+    for closure in range(4):
+        plant.data.mocap_pos[0] = spot if closure in (1, 2) else away
+        r = track(
+            plant, ctl, lambda t: lo + (hi - lo) * 0.5 * (1 - math.cos(2 * math.pi * f * t)), 1 / f
+        )
+        peaks.append(r["tau_int"].max())
+        means.append(r["tau_int"].mean())
+    free, blocked = max(peaks[0], peaks[3]), min(peaks[1], peaks[2])
+    assert free < 0.03  # Nm: model error of the free hand
+    assert blocked > 0.04 and blocked > 2.5 * free
+    assert min(means[1], means[2]) > 0.01 > max(abs(means[0]), abs(means[3]))
