@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -92,12 +93,14 @@ class TeleimpedanceParams:
         ObserverParams(self.observer_cutoff, self.impedance.inertia).validate()
 
 
-def _replace(params: TeleimpedanceParams, changes: dict[str, object]) -> TeleimpedanceParams:
+def _replace(params: TeleimpedanceParams, changes: dict[str, Any]) -> TeleimpedanceParams:
     """`params` with flat-named changes applied (top level, impedance.* or synergy.*)."""
     top = {f.name for f in dataclasses.fields(TeleimpedanceParams)}
     imp = {f.name for f in dataclasses.fields(ImpedanceParams)}
     syn = {f.name for f in dataclasses.fields(SynergyParams)}
-    t, i, s = {}, {}, {}
+    t: dict[str, Any] = {}
+    i: dict[str, Any] = {}
+    s: dict[str, Any] = {}
     for key, v in changes.items():
         if key in top:
             t[key] = v
@@ -177,7 +180,7 @@ class TeleimpedanceController:
         self._ff_a = math.exp(-2.0 * math.pi * p.ff_velocity_cutoff * self.dt)
 
     # ------------------------------------------------------------------ configuration
-    def set_params(self, params: TeleimpedanceParams | None = None, **changes: object) -> None:
+    def set_params(self, params: TeleimpedanceParams | None = None, **changes: Any) -> None:
         """Swap the parameters: a whole `params`, or flat-named changes (e.g. ``k_stiff=45``,
         ``observer_cutoff=30``, ``damping_ratio=0.8``, ``b_k=0.6``). Validated first: on
         ParameterError nothing changes. Filter and synergy states are kept."""

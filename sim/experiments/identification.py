@@ -17,12 +17,19 @@ ground truth (tendon tension) is recorded alongside for validation only.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from controllers.disturbance import DisturbanceFit, DisturbanceParams, fit_disturbance
+from controllers.disturbance import (
+    DisturbanceFit,
+    DisturbanceParams,
+    fit_disturbance,
+    save_disturbance,
+)
+from controllers.hand_impedance import ImpedanceParams
 from controllers.teleimpedance import TeleimpedanceController, TeleimpedanceParams
 from sim.adapters import actuator_limits, apply_command, control_frame, motor_inertia
 from sim.plant import Plant
@@ -63,9 +70,9 @@ def free_hand_plant(seed: int = 0) -> Plant:
     return Plant(SceneConfig(object_name=None, seed=seed))
 
 
-def _controller(plant: Plant, k: float, disturbance: DisturbanceParams | None, ff: bool):
-    from controllers.hand_impedance import ImpedanceParams
-
+def _controller(
+    plant: Plant, k: float, disturbance: DisturbanceParams | None, ff: bool
+) -> TeleimpedanceController:
     params = TeleimpedanceParams(
         k_compliant=k,
         ref_rate=1e3,
@@ -77,7 +84,12 @@ def _controller(plant: Plant, k: float, disturbance: DisturbanceParams | None, f
     return ctl
 
 
-def track(plant: Plant, ctl: TeleimpedanceController, reference, duration: float) -> dict:
+def track(
+    plant: Plant,
+    ctl: TeleimpedanceController,
+    reference: Callable[[float], float],
+    duration: float,
+) -> dict[str, np.ndarray]:
     """Run `ctl` on `plant` for `duration` [s] with reference(t) [rad] (t from the start);
     returns arrays t, q (encoder), q_true, q_ref, current, tension, tau_int."""
     n = int(round(duration / (plant.substeps * plant.dt)))
@@ -102,7 +114,7 @@ def track(plant: Plant, ctl: TeleimpedanceController, reference, duration: float
 
 def sweep_profile(
     q_lo: float, q_hi: float, speeds: tuple[float, ...], hold: float = 0.3
-) -> tuple[callable, float, callable]:
+) -> tuple[Callable[[float], float], float, Callable[[float], float]]:
     """Reference(t), total duration [s] and nominal speed(t) of open -> closed -> open ramps at
     each speed, with `hold` [s] at both ends."""
     segs = []  # (t_start, duration, q_start, speed)
@@ -183,13 +195,14 @@ def fit_sweeps(data: SweepData, n_segments: int = 4, q_o_grid: int = 41) -> Dist
     m = steady_mask(data)
     q, qd, tau = data.q[m], data.qd[m], data.tau[m]
     lo, hi = float(q.min()), float(q.max())
-    best = None
+    best: tuple[float, DisturbanceFit] | None = None
     for q_o in np.linspace(lo, lo + 0.5 * (hi - lo), q_o_grid):
         knots = tuple(np.linspace(q_o, hi, n_segments + 1)[1:-1])
         fit = fit_disturbance(q, qd, tau, q_o=float(q_o), knots=knots)
         sse = fit.close.rms**2 * fit.close.samples + fit.open.rms**2 * fit.open.samples
         if best is None or sse < best[0]:
             best = (sse, fit)
+    assert best is not None
     return best[1]
 
 
@@ -232,8 +245,6 @@ def identify(
 ) -> dict[str, object]:
     """Sweeps, fit and (optionally) the K = 5 sine check; JSON-ready summary. Saves the fitted
     parameters to `save_to` when given."""
-    from controllers.disturbance import save_disturbance
-
     data = run_sweeps(plant)
     fit = fit_sweeps(data)
     if save_to is not None:
