@@ -126,7 +126,7 @@ def read_messages(path: str | Path) -> Iterator[tuple[str, int, int, Any]]:
     stops quietly at the end of a truncated file (a killed recorder)."""
     with open(path, "rb") as f:
         reader = NonSeekingReader(f, validate_crcs=False)
-        it = reader.iter_messages()
+        it = reader.iter_messages(log_time_order=False)
         while True:
             try:
                 _, channel, message = next(it)

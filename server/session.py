@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -48,8 +49,10 @@ from sim.scene import SceneConfig
 
 # Pieces written concurrently by other issues; the session runs without them until they land.
 try:
+    from controllers.disturbance import load_disturbance
     from controllers.teleimpedance import TeleimpedanceController
     from sim.adapters import actuator_limits, control_frame
+    from sim.experiments.identification import DEFAULT_PARAMS_PATH
 except ImportError:  # pragma: no cover
     TeleimpedanceController = None  # type: ignore[assignment,misc]
 try:
@@ -82,6 +85,9 @@ class Session:
         watchdog: EMG watchdog configuration.
         clock: Wall clock [s] for the watchdog (real-time engine: ``time.monotonic``); None
             uses the simulation time (unpaced runs).
+        disturbance_model: JSON file of the identified hand disturbance model used for the
+            controller's feed-forward and observer (``"default"``: the SoftHand's,
+            sim/experiments/softhand_disturbance.json; None: no model).
     """
 
     def __init__(
@@ -90,8 +96,12 @@ class Session:
         seed: int = 0,
         watchdog: WatchdogConfig | None = None,
         clock: Callable[[], float] | None = None,
+        disturbance_model: str | Path | None = "default",
     ) -> None:
         self.seed = seed
+        if disturbance_model == "default":
+            disturbance_model = DEFAULT_PARAMS_PATH if TeleimpedanceController else None
+        self.disturbance_model = None if disturbance_model is None else Path(disturbance_model)
         self.watchdog = watchdog or WatchdogConfig()
         self.events: list[dict[str, Any]] = []
         self._build(object_name)
@@ -110,11 +120,20 @@ class Session:
         self.limits = None
         if TeleimpedanceController is not None:
             self.limits = actuator_limits(self.plant)
-            self.controller = TeleimpedanceController(self.limits, dt=self.control_dt)
+            self.controller = TeleimpedanceController(
+                self.limits, disturbance=self._disturbance_model(), dt=self.control_dt
+            )
         self.haptics = None
         if HapticsChain is not None:
             self.haptics = HapticsChain(physics_dt=self.plant.dt, control_dt=self.control_dt)
         self._warn0 = self._bad_warnings()
+
+    def _disturbance_model(self) -> Any:
+        """The identified hand disturbance model (001 eq 9) of sim/experiments, if present."""
+        path = self.disturbance_model
+        if path is None or not path.is_file():
+            return None
+        return load_disturbance(path)
 
     def _reset_runtime(self) -> None:
         self._protocol: list[tuple[str, dict[str, float]]] = []

@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import httpx
 import pytest
 
 from server.bus import BusClient, BusConfig
@@ -83,3 +84,83 @@ def wait_event(client: BusClient, pred, timeout: float = 3.0) -> dict | None:
                 return ev
         time.sleep(0.005)
     return None
+
+
+@dataclass
+class ConsoleProc:
+    proc: subprocess.Popen[bytes]
+    url: str
+
+
+def wait_http(url: str, timeout: float = START_TIMEOUT, status: int = 200) -> httpx.Response:
+    """GET `url` until it answers `status` (returns the response) or fail after `timeout`."""
+    t_end = time.monotonic() + timeout
+    last: object = None
+    while time.monotonic() < t_end:
+        try:
+            r = httpx.get(url, timeout=2.0)
+            if r.status_code == status:
+                return r
+            last = r.status_code
+        except httpx.HTTPError as exc:
+            last = exc
+        time.sleep(0.1)
+    pytest.fail(f"{url} did not answer {status} within {timeout} s (last: {last})")
+
+
+def start_serve(*args: str) -> ConsoleProc:
+    """``teleimpedance serve --headless`` on a free port with extra `args`."""
+    port = free_port()
+    argv = [sys.executable, "-m", "server.supervisor", "--headless", "--port", str(port), *args]
+    proc = subprocess.Popen(argv, cwd=ROOT)
+    return ConsoleProc(proc, f"http://127.0.0.1:{port}")
+
+
+def stop_proc(proc: subprocess.Popen[bytes], timeout: float = 20.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            return proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+            return -9
+    return int(proc.returncode)
+
+
+def _cpu_of_others() -> float:
+    """CPU share [cores] used over the last second by processes that are not this test
+    session's (this process and its children), from /proc."""
+
+    def sample() -> dict[int, int]:
+        out = {}
+        for d in Path("/proc").iterdir():
+            if d.name.isdigit():
+                try:
+                    f = (d / "stat").read_text().rsplit(")", 1)[1].split()
+                    out[int(d.name)] = (int(f[11]) + int(f[12]), int(f[1]))  # utime+stime, ppid
+                except (OSError, IndexError, ValueError):
+                    pass
+        return out
+
+    a = sample()
+    time.sleep(1.0)
+    b = sample()
+    mine = {os.getpid()}
+    for pid, (_, ppid) in b.items():  # children and grandchildren of this session
+        if ppid in mine:
+            mine.add(pid)
+    for pid, (_, ppid) in b.items():
+        if ppid in mine:
+            mine.add(pid)
+    ticks = sum(b[p][0] - a[p][0] for p in b if p in a and p not in mine)
+    return ticks / os.sysconf("SC_CLK_TCK")
+
+
+def host_load() -> str:
+    return f"other processes use {_cpu_of_others():.2f} of {os.cpu_count()} cores"
+
+
+def host_overloaded() -> bool:
+    """True when other processes take more than half a core (the engine needs ~one core)."""
+    return _cpu_of_others() > 0.5

@@ -1,0 +1,93 @@
+"""The console process: REST API (FastAPI/uvicorn) and, unless headless, the viser console.
+
+Both are plain Zenoh clients of one engine instance (:class:`server.bus.BusClient`).
+
+Hook for the viser console (issue 6): if ``web_ui/console.py`` defines
+``run(client: BusClient, host: str, port: int, stop: threading.Event) -> None``, it is started
+in a daemon thread with the shared client and must return soon after ``stop`` is set. Until
+it exists, ``serve`` runs the REST API only and says so.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import ipaddress
+import signal
+import threading
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import uvicorn
+
+from server.api import Acks, create_app
+from server.bus import BusClient, BusConfig
+
+
+def is_loopback(host: str) -> bool:
+    """True for 127.0.0.0/8, ::1 and ``localhost``."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def viser_console() -> Callable[..., Any] | None:
+    """``web_ui.console.run`` if the viser console is installed, else None."""
+    try:
+        mod = importlib.import_module("web_ui.console")
+    except ImportError:
+        return None
+    run = getattr(mod, "run", None)
+    return run if callable(run) else None
+
+
+class _Server(uvicorn.Server):
+    """uvicorn server whose signals are handled by :func:`run_console` (uvicorn's own
+    handling re-raises the signal after shutdown, which would skip our clean-up)."""
+
+    @contextlib.contextmanager
+    def capture_signals(self) -> Iterator[None]:
+        yield
+
+
+def run_console(
+    bus: BusConfig,
+    host: str = "127.0.0.1",
+    port: int = 8000,
+    viser_port: int = 8080,
+    token: str | None = None,
+    headless: bool = False,
+    on_ready: Callable[[], None] | None = None,
+) -> None:
+    """Serve the REST API (and the viser console) until SIGINT/SIGTERM."""
+    acks = Acks()
+    client = BusClient(bus, on_event=acks.on_event)
+    stop = threading.Event()
+    try:
+        app = create_app(client, acks, token)
+        if not headless:
+            run = viser_console()
+            if run is None:
+                print("teleimpedance: viser console not available yet (web_ui/console.py)")
+            else:
+                threading.Thread(
+                    target=run, args=(client, host, viser_port, stop), name="viser", daemon=True
+                ).start()
+        config = uvicorn.Config(app, host=host, port=port, log_level="warning", access_log=False)
+        server = _Server(config)
+
+        def on_signal(*_: Any) -> None:
+            server.should_exit = True
+
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, on_signal)
+        if on_ready is not None:
+            on_ready()
+        server.run()
+    finally:
+        stop.set()
+        client.close()
