@@ -34,10 +34,10 @@ def _timed(fn, n: int, repeats: int = 5) -> list[float]:
 
 
 def grasp_scene() -> Plant:
-    """The benchmark state: mug on the table, hand lowered over it and closed at 1.5 A."""
+    """The benchmark state: mug on the table, hand in its side grasp, closed at 1.5 A."""
     plant = Plant(SceneConfig(object_name="mug"))
-    plant.start_segment("approach", dx=-0.04)
-    plant.step(int(3.0 / plant.dt))
+    plant.start_segment("approach")
+    plant.step(int(3.2 / plant.dt))
     plant.set_motor_current(1.5)
     plant.step(int(1.5 / plant.dt))
     return plant
@@ -81,7 +81,7 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, Python {py}, mujoco {mj}"
 
 
-def write_markdown(res: dict[str, object], path: Path) -> None:
+def write_markdown(res: dict[str, object], path: Path, sections: list[str] | None = None) -> None:
     today = dt.date.today().isoformat()
     rows = [
         "# Benchmarks",
@@ -106,9 +106,59 @@ def write_markdown(res: dict[str, object], path: Path) -> None:
         f"| plant real-time factor at 2 kHz (physics only) | "
         f"{500.0 / float(res['plant_step_us']):.1f}x |",
         "",
+        *(sections or []),
     ]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(rows))
+
+
+def _optional(module: str, function: str) -> dict[str, object]:
+    """Run ``server.<module>.<function>()`` if that benchmark exists (other issues)."""
+    import importlib
+
+    try:
+        fn = getattr(importlib.import_module(f"server.{module}"), function)
+    except (ImportError, AttributeError):
+        return {}
+    return dict(fn())
+
+
+def engine_sections(engine_seconds: float) -> list[str]:
+    """Engine, controller-tick and haptics sections (server/bench_engine.py and friends)."""
+    from server.bench_engine import bench_headless, bench_realtime, markdown
+
+    today = dt.date.today().isoformat()
+    extra: dict[str, object] = {}
+    ctl = _optional("bench_controllers", "bench_controller_tick")
+    if ctl:
+        extra["controller tick (EMG 2 samples + synergy + impedance + observer) median / p99 "
+              f"[<= {ctl['controller_tick_goal_us']} us]"] = (
+            f"{ctl['controller_tick_median_us']:.1f} / {ctl['controller_tick_p99_us']:.1f} us"
+        )  # fmt: skip
+    hap = _optional("bench_haptics", "bench_haptics_update")
+    if hap:
+        extra[f"haptics update per physics step median / p99 [<= {hap['haptics_goal_us']} us]"] = (
+            f"{hap['haptics_update_median_us']:.1f} / {hap['haptics_update_p99_us']:.1f} us"
+        )
+    hl = bench_headless()
+    print("headless:", hl)
+    rt = bench_realtime(engine_seconds) if engine_seconds > 0 else None
+    print("real time:", rt)
+    lines = [f"## Engine ({today})", ""]
+    if rt is not None:
+        lines += [
+            f"Engine process paced at 1 kHz for {rt['seconds']} s with one console process "
+            f"(REST API, Zenoh client) and a Zenoh client injecting EMG at {rt['emg_sent_hz']} Hz; "
+            "percentiles over the whole run (10 us bins).",
+            "",
+        ]
+    lines += [
+        "Headless: the same session unpaced (mug scene, synthetic EMG 0.5 / 0.2).",
+        "",
+        *markdown(rt, hl, extra),
+        "",
+    ]
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,10 +167,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--out", default="docs/benchmarks.md", help="markdown file to write")
     parser.add_argument("--steps", type=int, default=4000, help="steps per timing run")
+    parser.add_argument(
+        "--engine-seconds", type=float, default=30.0, help="real-time engine run [s] (0: skip)"
+    )
     args = parser.parse_args(argv)
     res = run(args.steps)
     for k, v in res.items():
         print(f"{k}: {v:.1f}" if isinstance(v, float) else f"{k}: {v}")
-    write_markdown(res, Path(args.out))
+    sections = engine_sections(args.engine_seconds)
+    write_markdown(res, Path(args.out), sections)
     print(f"wrote {args.out}")
     return 0

@@ -38,10 +38,12 @@ class Surface:
 
 
 #: Surfaces. Sandpaper no. 40: grains ~0.43 mm (FEPA P40 median 425 um) -> ~118 Hz at 5 cm/s.
+#: Smooth: a fine in-band ripple (0.8 mm -> ~62 Hz) whose amplitude gives the drive-voltage
+#: ratio sandpaper/smooth ~2.2 of 001 §5.3 (docs/haptics.md, texture experiment).
 SURFACES: dict[str, Surface] = {
     s.name: s
     for s in (
-        Surface("smooth", 0.45, 2.0e-3, 0.35, 0.5),
+        Surface("smooth", 0.45, 0.8e-3, 1.9, 0.5),
         Surface("plastic", 0.5, 2.0e-3, 0.4, 0.5),
         Surface("glass", 0.45, 2.0e-3, 0.25, 0.5),
         Surface("ceramic", 0.6, 1.5e-3, 0.4, 0.5),

@@ -20,7 +20,13 @@ from sim.arm_driver import ArmDriver
 from sim.errors import ConfigError
 from sim.object_monitor import ObjectMonitor
 from sim.scene import SceneConfig, build_model
-from sim.segments import HOME_POSITION, R_PALM_DOWN, SEGMENT_NAMES, plan_segment
+from sim.segments import (
+    HOME_POSITION,
+    R_PALM_DOWN,
+    SEGMENT_NAMES,
+    SlideSegment,
+    plan_segment,
+)
 from sim.sensors import (
     FTReading,
     GroundTruth,
@@ -139,6 +145,7 @@ class Plant:
         self._queue: list[Segment] = []
         self._segment: Segment | None = None
         self._segment_t0 = 0.0
+        self._force_dz = 0.0
         self._steps = 0
         self._acc_i = 0
         self._acc_raw[:] = 0.0
@@ -187,8 +194,28 @@ class Plant:
         self.added_mass = total
         return total
 
+    def move_to(self, p: np.ndarray, R: np.ndarray, duration: float) -> None:
+        """Minimum-jerk move of the TCP set-point to position `p` [m] (world) and rotation `R`
+        (3x3, world) in `duration` [s] (experiments; the named segments cover the protocol)."""
+        p = np.asarray(p, dtype=float)
+        R = np.asarray(R, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ConfigError(f"move_to: p must be 3 finite numbers [m], got {p}")
+        if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6):
+            raise ConfigError("move_to: R must be a 3x3 rotation matrix")
+        if not (math.isfinite(duration) and 0.05 <= duration <= 60.0):
+            raise ConfigError(f"move_to: duration must be in [0.05, 60] s, got {duration}")
+        if self._force_dz:
+            self._target = Pose(self._target.p + [0.0, 0.0, self._force_dz], self._target.R)
+            self._force_dz = 0.0
+        self._queue = [Segment("move", self._target, Pose(p, R), duration)]
+        self._next_segment()
+
     def start_segment(self, name: str, **params: float) -> None:
         """Start an arm trajectory segment from the current set-point (see `sim.segments`)."""
+        if self._force_dz:  # a slide was interrupted: start from where the arm really is
+            self._target = Pose(self._target.p + [0.0, 0.0, self._force_dz], self._target.R)
+            self._force_dz = 0.0
         segs = plan_segment(name, self._target, self.monitor, params)
         self._queue = list(segs)
         self._next_segment()
@@ -221,13 +248,37 @@ class Plant:
             self._steps += 1
 
     def _control_tick(self) -> None:
-        if self._segment is not None:
+        seg = self._segment
+        if seg is not None:
             t = self.time - self._segment_t0
-            self._target = self._segment.sample(t)
-            if self._segment.done(t):
+            self._target = seg.sample(t)
+            if isinstance(seg, SlideSegment) and seg.force_gain > 0.0:
+                # normal-force loop on the most loaded F/T fingertip
+                err = seg.normal_force - self._ft_force_magnitude()
+                step = seg.force_gain * err * self.config.control_period
+                self._force_dz = float(np.clip(self._force_dz - step, -0.08, 0.02))
+            if seg.done(t):
                 self._next_segment()
-        self.arm.control(self._target.p, self._target.R)
+                if not isinstance(self._segment, SlideSegment) and self._force_dz:
+                    # bake the force loop's height into the set-point the arm now holds
+                    p = self._target.p + np.array([0.0, 0.0, self._force_dz])
+                    self._target = Pose(p, self._target.R)
+                    self._force_dz = 0.0
+        p_cmd = self._target.p
+        if self._force_dz:
+            p_cmd = p_cmd + np.array([0.0, 0.0, self._force_dz])
+        self.arm.control(p_cmd, self._target.R)
         self.monitor.update(self.time)
+
+    def _ft_force_magnitude(self) -> float:
+        """Largest vertical force [N] among the fingertip F/T sensors (raw, shell included):
+        the normal force on the horizontal surfaces that `slide` drags along."""
+        d = self.data
+        best = 0.0
+        for finger, (adr, _) in self._ft.items():
+            R = d.site_xmat[self._tip_site[finger]].reshape(3, 3)
+            best = max(best, abs(float(R[2] @ d.sensordata[adr : adr + 3])))
+        return best
 
     def _tension(self, mo: _Motor) -> float:
         return mo.group.tendon_stiffness * max(float(self.data.ten_length[mo.tendon]), 0.0)

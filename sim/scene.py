@@ -46,6 +46,8 @@ class SceneConfig:
         seed: Seed of the sensor-noise and texture random generators.
         impratio: Ratio of frictional to normal constraint impedance (10 holds grasps, see
             feasibility notes §1.2).
+        object_fixed: Fix the object to the table (no free joint), e.g. the textured bars of
+            the texture experiment, which a dragged fingertip must not push along.
         blocker: World position [m] of a small fixed box (e.g. in the path of one finger, for
             adaptation tests), or None.
     """
@@ -57,6 +59,7 @@ class SceneConfig:
     control_period: float = 0.001
     seed: int = 0
     impratio: float = 10.0
+    object_fixed: bool = False
     blocker: tuple[float, float, float] | None = None
 
     def validate(self) -> None:
@@ -90,7 +93,7 @@ class SceneConfig:
         return round(self.control_period / self.timestep)
 
 
-def _object_xml(obj: ObjectSpec, xy: tuple[float, float]) -> tuple[str, str]:
+def _object_xml(obj: ObjectSpec, xy: tuple[float, float], fixed: bool = False) -> tuple[str, str]:
     """Bodies and (for tied blocks) string tendons of one object."""
     bodies, strings = [], []
     mu = obj.friction
@@ -114,7 +117,7 @@ def _object_xml(obj: ObjectSpec, xy: tuple[float, float]) -> tuple[str, str]:
         top = obj.rest_height
         bodies.append(
             f'<body name="{name}" pos="{x:.6g} {y:.6g} {z:.6g}">'
-            f'<freejoint name="{name}_free"/>'
+            + ("" if fixed else f'<freejoint name="{name}_free"/>')
             + "".join(geoms)
             + f'<site name="{name}_top" pos="0 0 {top:.6g}" size="0.002"/>'
             + "</body>"
@@ -136,7 +139,9 @@ def build_xml(config: SceneConfig) -> str:
     hand_xml = hand_body_xml(hand, xyaxes=HAND_IN_FLANGE_XYAXES)
     obj_bodies, obj_tendons = "", ""
     if config.object_name is not None:
-        obj_bodies, obj_tendons = _object_xml(get_object(config.object_name), config.object_xy)
+        obj_bodies, obj_tendons = _object_xml(
+            get_object(config.object_name), config.object_xy, config.object_fixed
+        )
     tx0, tx1 = TABLE_X
     blocker = ""
     if config.blocker is not None:

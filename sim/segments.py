@@ -3,12 +3,16 @@ slide; 004: rotation disturbance), planned from the current set-point and the ob
 
 Every segment is a short list of minimum-jerk moves of the TCP (palm centre) set-point. The
 arm follows through its Cartesian impedance, so contact forces arise from set-point offsets:
-``slide`` presses ``normal_force / k_trans`` below the surface it touches.
+``slide`` presses ``normal_force / k_trans`` below the surface it touches and, with
+``force_gain > 0`` (the default), regulates the normal force that the fingertip F/T sensors
+measure by integrating the force error into the set-point's height (001 §5.3 dragged its
+probe under force control).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,6 +41,8 @@ SEGMENT_PARAMS: dict[str, dict[str, tuple[float, float, float, str]]] = {
         "normal_force": (5.0, 0.0, 30.0, "N"),
         "direction_deg": (0.0, -180.0, 180.0, "deg"),
         "k_trans": (1500.0, 100.0, 5000.0, "N/m"),
+        "force_gain": (0.01, 0.0, 0.1, "m/(N s)"),
+        "press_time": (0.8, 0.1, 5.0, "s"),
     },
     "rotate": {"duration": (1.0, 0.1, 20.0, "s"), "angle_deg": (45.0, -90.0, 90.0, "deg")},
     "place": {"duration": (2.0, 0.2, 20.0, "s"), "height": (0.15, 0.0, 0.4, "m")},
@@ -100,13 +106,16 @@ def plan_segment(name: str, target: Pose, monitor, params: dict[str, float]) -> 
         axis = R0[:, 0]  # the hand's x axis: wrist pronation/supination
         R = rotation_from_axis_angle(axis * math.radians(P["angle_deg"])) @ R0
         return [_move(name, target, p0, R, P["duration"])]
-    # slide: press down by F / k, then drag horizontally at constant speed
+    # slide: press down by F / k, then drag horizontally at constant speed; with a force gain
+    # the normal force on the F/T fingertip is regulated by shifting the set-point's height
     press = p0 - np.array([0.0, 0.0, P["normal_force"] / P["k_trans"]])
     a = math.radians(P["direction_deg"])
     direction = np.array([math.cos(a), math.sin(a), 0.0])
     end = press + P["distance"] * direction
     drag_time = max(P["distance"] / P["speed"], 0.01)
-    return [_move("slide", target, press, R0, 0.3), _linear("slide", press, end, R0, drag_time)]
+    f, g = P["normal_force"], P["force_gain"]
+    first = SlideSegment("slide", target, Pose(press, R0), P["press_time"], f, g)
+    return [first, SlideDrag("slide", first.goal, Pose(end, R0), drag_time, f, g)]
 
 
 def _approach(target: Pose, monitor, P: dict[str, float]) -> list[Segment]:
@@ -134,13 +143,24 @@ def _approach(target: Pose, monitor, P: dict[str, float]) -> list[Segment]:
     return [first, second, _move("approach", second.goal, grasp, R_SIDE, 0.35 * d)]
 
 
-class _LinearSegment(Segment):
+@dataclass(frozen=True)
+class SlideSegment(Segment):
+    """A slide move that carries the normal-force loop's target.
+
+    Attributes:
+        normal_force: Target normal force on the F/T fingertip [N].
+        force_gain: Integral gain of the force loop on the set-point height [m/(N s)];
+            0 leaves the press open loop.
+    """
+
+    normal_force: float = 0.0
+    force_gain: float = 0.0
+
+
+@dataclass(frozen=True)
+class SlideDrag(SlideSegment):
     """Constant-velocity move (the slide's drag phase)."""
 
     def sample(self, t: float) -> Pose:
         u = min(max(t / self.duration, 0.0), 1.0)
         return Pose(self.start.p + u * (self.goal.p - self.start.p), self.start.R)
-
-
-def _linear(name: str, p0: np.ndarray, p1: np.ndarray, R: np.ndarray, duration: float) -> Segment:
-    return _LinearSegment(name, Pose(p0, R), Pose(np.asarray(p1, float), R), duration)

@@ -4,15 +4,15 @@
 smooth surface, 5 cm/s, 5 N normal force, and measured the vibration-motor drive RMS voltage:
 0.884 V (sandpaper) vs 0.386 V (smooth), ratio 2.3.
 
-Here the SoftHand's index fingertip is dragged by the arm's ``slide`` segment over the
-``bar_sandpaper`` and ``bar_smooth`` objects (sim/objects.py). Set-up (measured, see
-docs/experiments/texture/README.md): the hand is slightly closed (0.1 A) so that only the
-index tip reaches the bar while the other digits hang beside it; the arm lowers the hand to
-touch, then ``slide`` presses a calibrated depth and drags at 5 cm/s. SoftHand fingers are
-compliant in flexion, so the 5 N is carried by the index pushed against its extension stops;
-the other fingertips rest on the table with ~0.5-1.5 N each (reported). The index x-axis
-accelerometer (001: the motion axis) runs through the vibrotactile chain
-(controllers/haptics) at the physics rate.
+Here the SoftHand's middle fingertip (it carries a ThimbleSense F/T, and it is the longest
+digit) is dragged by the arm's ``slide`` segment along the ``bar_sandpaper`` and ``bar_smooth``
+objects (sim/objects.py), fixed to the table. The hand is pitched 30° fingers-down with the
+motor unpowered, so only the middle tip touches the bar; a vertical push on a pitched finger
+extends it against its stops, and the slide's normal-force loop (integral action on the
+set-point height from the F/T reading) holds 5 N while the finger takes up its slack. The
+drag runs towards the fingertips (+x): friction then loads the finger along its length.
+The middle accelerometer's x axis (001: the motion axis) runs through the vibrotactile
+chain (controllers/haptics) at the physics rate.
 """
 
 from __future__ import annotations
@@ -25,14 +25,17 @@ import numpy as np
 from scipy import signal
 
 from controllers.haptics import HapticsChain, HapticsParams
+from controllers.rotations import rotation_from_axis_angle
 from sim.plant import Plant
 from sim.scene import TABLE_TOP, SceneConfig
+from sim.segments import R_PALM_DOWN
 
 SURFACE_OBJECTS = {"sandpaper": "bar_sandpaper", "smooth": "bar_smooth"}
 BAR_HEIGHT = 0.03  # [m], sim/objects.py bar_* (30 x 30 x 180 mm)
-BAR_X = 0.78  # [m] bar centre: its -x end (0.69 m) is just ahead of the palm
+BAR_X = 0.80  # [m] bar centre (it spans 0.71-0.89 m)
 PAPER_RMS = {"sandpaper": 0.8840, "smooth": 0.3859}  # [V], 001 §5.3
-INDEX = 1  # row of the index finger in the plant's accelerometers and the vibro channels
+FINGER = "middle"  # the dragged digit
+CHANNEL = 2  # its row in the plant's accelerometers and in the vibro channels (digit 3)
 
 
 @dataclass(frozen=True)
@@ -41,26 +44,26 @@ class TextureConfig:
 
     Attributes:
         speed: Drag speed [m/s] (001 §5.3: 5 cm/s).
-        distance: Drag length [m] (001: 13 cm; here 6 cm: further, the thumb's proximal
-            phalanx reaches the bar's end).
-        normal_force: Target index-tip normal force [N] (001 §5.3: 5 N).
-        press_depth: Set-point depth below first contact [m] that gives ``normal_force``
-            (calibrated: finger take-up to its stops in series with the 1500 N/m arm).
-        hand_current: Motor current holding the hand slightly closed [A].
+        distance: Drag length [m] (001: 13 cm; the bar allows ~12 cm).
+        normal_force: Target fingertip normal force [N] (001 §5.3: 5 N).
+        pitch_deg: Fingers-down pitch of the hand [deg].
+        force_gain: Integral gain of the slide's normal-force loop [m/(N s)].
+        hand_current: Motor current [A] (0: the hand hangs open).
         settle: Hold time before lowering [s].
-        skip: Start of the drag excluded from the statistics [s] (contact transient).
+        skip: Start of the drag excluded from the statistics [s] (stick-to-slip transient).
         seed: Plant noise seed.
-        params: Haptics parameters (mode ``full``; the index channel is read).
+        params: Haptics parameters (mode ``full``; the middle channel is read).
     """
 
     speed: float = 0.05
     distance: float = 0.06
     normal_force: float = 5.0
-    press_depth: float = 0.034
+    pitch_deg: float = 20.0
+    force_gain: float = 0.01
     direction_deg: float = 0.0
-    hand_current: float = 0.1
-    settle: float = 0.8
-    skip: float = 0.25
+    hand_current: float = 0.0
+    settle: float = 0.5
+    skip: float = 0.3
     seed: int = 0
     params: HapticsParams = field(default_factory=HapticsParams)
 
@@ -96,75 +99,91 @@ class TrialResult:
     bar_travel: float
 
 
-def _contact_forces(plant: Plant, index_geom: int, buf: np.ndarray) -> tuple[float, dict]:
-    """(index tip normal force on the object [N], other hand-geom normal forces by name)."""
+def _contact_forces(plant: Plant, tip_geom: int, buf: np.ndarray) -> tuple[float, dict]:
+    """(dragged tip normal force on the object [N], other hand-geom normal forces by name)."""
     m, d = plant.model, plant.data
-    f_index, others = 0.0, {}
+    f_tip, others = 0.0, {}
     for c in range(d.ncon):
         g1, g2 = (int(g) for g in d.contact.geom[c])
         mujoco.mj_contactForce(m, d, c, buf)
         for a, b in ((g1, g2), (g2, g1)):
             name_b = m.geom(b).name
-            if a == index_geom and name_b.startswith("object"):
-                f_index += abs(buf[0])
+            if a == tip_geom and name_b.startswith("object"):
+                f_tip += abs(buf[0])
             elif m.geom(a).name.startswith(("thumb", "index", "middle", "ring", "little", "hand")):
-                if a != index_geom:
+                if a != tip_geom:
                     key = f"{m.geom(a).name}>{name_b or 'world'}"
                     others[key] = others.get(key, 0.0) + abs(buf[0])
-    return f_index, others
+    return f_tip, others
 
 
 def run_trial(surface: str, cfg: TextureConfig | None = None) -> TrialResult:
-    """Drag the index tip over ``surface`` (``sandpaper`` or ``smooth``) and record."""
+    """Drag the middle tip along ``surface`` (``sandpaper`` or ``smooth``) and record."""
     cfg = cfg or TextureConfig()
     plant = Plant(
-        SceneConfig(object_name=SURFACE_OBJECTS[surface], object_xy=(BAR_X, -0.039), seed=cfg.seed)
+        SceneConfig(
+            object_name=SURFACE_OBJECTS[surface],
+            object_xy=(BAR_X, 0.0),
+            object_fixed=True,
+            seed=cfg.seed,
+        )
     )
     m, d = plant.model, plant.data
     chain = HapticsChain(cfg.params, plant.dt, plant.config.control_period)
     chain.set_mode("full")
     n = plant.substeps
-    index_geom = m.geom("index_tip_g").id
-    radius = float(m.geom_size[index_geom][0])
+    period = plant.config.control_period
+    tip = m.geom(f"{FINGER}_tip_g").id
+    radius = float(m.geom_size[tip][0])
     buf = np.zeros(6)
 
     def tick() -> np.ndarray:
         plant.step(n)
         acc = plant.read_sensors().accel  # (5, n, 3)
         chain.update(0.0, 0.0, acc[:4, :, 0])
-        return acc[INDEX, :, 0]
+        return acc[CHANNEL, :, 0]
+
+    def run(seconds: float) -> None:
+        for _ in range(round(seconds / period)):
+            tick()
 
     plant.set_motor_current(cfg.hand_current)
-    for _ in range(round(cfg.settle / plant.config.control_period)):
-        tick()
-    gap = float(d.geom_xpos[index_geom][2]) - radius - (TABLE_TOP + BAR_HEIGHT)
-    lower = 1.0
-    plant.start_segment("place", height=gap, duration=lower)
-    for _ in range(round((lower + 0.2) / plant.config.control_period)):
-        tick()
-    k_trans = cfg.normal_force / cfg.press_depth
+    R = rotation_from_axis_angle(np.array([0.0, math.radians(cfg.pitch_deg), 0.0])) @ R_PALM_DOWN
+    plant.move_to(np.array([0.62, 0.0, TABLE_TOP + 0.2]), R, 1.5)
+    run(1.5 + cfg.settle)
+    # tip 1 cm above the bar, 2 cm in from the end it starts at, then down to touch
+    back = math.cos(math.radians(cfg.direction_deg)) < 0.0
+    x0 = BAR_X + 0.07 if back else BAR_X - 0.07
+    a = np.array([x0, 0.0, TABLE_TOP + BAR_HEIGHT + radius + 0.01])
+    plant.move_to(plant.target.p + (a - d.geom_xpos[tip]), R, 1.0)
+    run(1.3)
+    gap = float(d.geom_xpos[tip][2]) - radius - (TABLE_TOP + BAR_HEIGHT)
+    plant.start_segment("place", height=max(gap, 0.0), duration=0.5)
+    run(0.7)
+    press = 0.8  # the slide's press phase [s]: the force loop takes up the finger's slack
     plant.start_segment(
         "slide",
         speed=cfg.speed,
         distance=cfg.distance,
         normal_force=cfg.normal_force,
-        k_trans=k_trans,
+        force_gain=cfg.force_gain,
+        press_time=press,
         direction_deg=cfg.direction_deg,
     )
     bar0 = d.xpos[m.body("object").id].copy()
     t, acc, volt, force = [], [], [], []
     others_sum: dict[str, float] = {}
-    t_drag0 = plant.time + 0.3  # the slide's press phase lasts 0.3 s
-    n_ticks = round((0.3 + cfg.distance / cfg.speed) / plant.config.control_period)
+    t_drag0 = plant.time + press
+    n_ticks = round((press + cfg.distance / cfg.speed) / period)
     samples = 0
     for _ in range(n_ticks):
         a = tick()
         if plant.time - t_drag0 < cfg.skip:
             continue
-        f_i, oth = _contact_forces(plant, index_geom, buf)
+        f_i, oth = _contact_forces(plant, tip, buf)
         t.extend(plant.time - plant.dt * np.arange(n - 1, -1, -1))
         acc.extend(a)
-        volt.extend(chain.vibro.voltage[INDEX])
+        volt.extend(chain.vibro.voltage[CHANNEL])
         force.extend([f_i] * n)
         samples += 1
         for k, v in oth.items():
@@ -208,7 +227,7 @@ def run_experiment(cfg: TextureConfig | None = None) -> dict[str, object]:
 
 def band_limited_accel_ratio(cfg: TextureConfig | None = None) -> dict[str, float]:
     """Raw plant-level check: 46-307 Hz accelerometer RMS, sandpaper / smooth (should be >= 2
-    at 5 cm/s, 5 N), with the mean index normal force of each run [N]."""
+    at 5 cm/s, 5 N), with the mean tip normal force of each run [N]."""
     cfg = cfg or TextureConfig()
     s, m = run_trial("sandpaper", cfg), run_trial("smooth", cfg)
     return {
@@ -257,9 +276,9 @@ def write_report(out_dir: str = "docs/experiments/texture", cfg: TextureConfig |
         ax[2].plot(t, r.normal_force, lw=0.8, label=s)
         f, pxx = signal.welch(r.accel_x - r.accel_x.mean(), fs=2000.0, nperseg=512)
         ax[3].semilogy(f, np.sqrt(pxx), label=s)
-    ax[0].set_ylabel("index accel x [m/s²]")
+    ax[0].set_ylabel("middle accel x [m/s²]")
     ax[1].set_ylabel("motor drive [V]")
-    ax[2].set_ylabel("index normal force [N]")
+    ax[2].set_ylabel("middle tip normal force [N]")
     ax[2].axhline(cfg.normal_force, color="k", ls="--", lw=0.8)
     ax[3].set_ylabel("ASD [m/s²/√Hz]")
     ax[3].set_xlabel("frequency [Hz]")
@@ -268,7 +287,7 @@ def write_report(out_dir: str = "docs/experiments/texture", cfg: TextureConfig |
     for a in ax:
         a.legend(fontsize=8)
         a.grid(alpha=0.3)
-    fig.suptitle(f"001 §5.3 texture drag, index tip, {cfg.speed * 100:.0f} cm/s, target 5 N")
+    fig.suptitle(f"001 §5.3 texture drag, middle tip, {cfg.speed * 100:.0f} cm/s, target 5 N")
     fig.tight_layout()
     fig.savefig(path / "texture.png", dpi=110)
     plt.close(fig)
@@ -280,7 +299,7 @@ def write_report(out_dir: str = "docs/experiments/texture", cfg: TextureConfig |
         f"{s['ratio']:.2f} | 0.884 / 0.386 (2.29) |",
         f"| 46-307 Hz accel RMS [m/s²] | {s['sandpaper_band_rms_accel']:.2f} | "
         f"{s['smooth_band_rms_accel']:.2f} | {s['band_accel_ratio']:.2f} | - |",
-        f"| index normal force mean (min-max) [N] | {s['sandpaper_force_mean_n']:.2f} "
+        f"| middle tip normal force mean (min-max) [N] | {s['sandpaper_force_mean_n']:.2f} "
         f"({s['sandpaper_force_min_n']:.2f}-{s['sandpaper_force_max_n']:.2f}) | "
         f"{s['smooth_force_mean_n']:.2f} ({s['smooth_force_min_n']:.2f}-"
         f"{s['smooth_force_max_n']:.2f}) | - | 5 (max) |",
@@ -292,8 +311,9 @@ def write_report(out_dir: str = "docs/experiments/texture", cfg: TextureConfig |
     (path / "README.md").write_text(
         "# Texture rendering (001 §5.3) on the simulated plant\n\n"
         "Generated by `sim.experiments.texture.write_report()`; figure `texture.png`.\n\n"
-        f"Config: {cfg.speed} m/s, {cfg.distance} m drag (+x), press depth "
-        f"{cfg.press_depth * 1000:.0f} mm below first contact, hand at {cfg.hand_current} A, "
+        f"Config: {cfg.speed} m/s, {cfg.distance} m drag (+x), hand pitched "
+        f"{cfg.pitch_deg:.0f} deg, force loop {cfg.force_gain} m/(N s), "
+        f"hand at {cfg.hand_current} A, "
         f"gain A = {cfg.params.vibro.gain}, amplification = {cfg.params.vibro.amplification}.\n\n"
         + "\n".join(rows)
         + "\n\nOther hand contacts during the drag (mean normal force):\n\n"
