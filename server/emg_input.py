@@ -191,7 +191,9 @@ class EmgInput:
     def update(self, t: float) -> EmgReading:
         """Activations for the tick at sim time `t` [s]."""
         dropout = t < self._dropout_until
-        if self.processing:
+        if self._ext is not None:
+            pass  # the synthetic source pauses while an external stream has control
+        elif self.processing:
             raw = self._synth.generate(self.samples_per_tick)
             if dropout:
                 raw = np.zeros_like(raw)

@@ -42,7 +42,7 @@ from server.commands import (
     parse_command,
 )
 from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
-from server.pacing import Pacer
+from server.pacing import SPIN_S, Histogram, Pacer
 from server.protocol import (
     COMMANDS,
     CUFF_HZ,
@@ -71,9 +71,16 @@ class Engine:
         session: The session to run (owned by the engine's loop thread from now on).
         bus: Configuration of the engine's Zenoh session.
         record: Optional MCAP file to record into.
+        spin: Busy-wait before each deadline [s] (server/pacing.py).
     """
 
-    def __init__(self, session: Session, bus: BusConfig, record: str | None = None) -> None:
+    def __init__(
+        self,
+        session: Session,
+        bus: BusConfig,
+        record: str | None = None,
+        spin: float = SPIN_S,
+    ) -> None:
         self.session = session
         self.instance = bus.instance
         self.recorder = Recorder(record, {"instance": bus.instance}) if record else None
@@ -81,7 +88,7 @@ class Engine:
         self.bus = EngineBus(bus, lambda: self._info_cache)
         self.keys = self.bus.keys
         ctrl = session.control_dt
-        self.pacer = Pacer(ctrl)
+        self.pacer = Pacer(ctrl, spin=spin)
         self._every = {
             "state": max(1, round(1.0 / (STATE_HZ * ctrl))),
             "cuff": max(1, round(1.0 / (CUFF_HZ * ctrl))),
@@ -92,6 +99,7 @@ class Engine:
         self._timing: dict[str, Any] = {}
         self._latency = np.zeros(2000)
         self._n_latency = 0
+        self.run_latency = Histogram()
         self._rejected_window = (0.0, 0)
         self.suppressed = 0
         self.rejected = 0
@@ -227,6 +235,21 @@ class Engine:
         """Timing statistics and counters (the ``timing`` field of ``state``)."""
         return dict(self._timing)
 
+    def run_stats(self) -> dict[str, float]:
+        """Percentiles [ms] over the whole run (histograms with 10 us bins)."""
+        p = self.pacer
+        out = {
+            "lateness_p50_ms": p.run_lateness.percentile(50) * 1e3,
+            "lateness_p99_ms": p.run_lateness.percentile(99) * 1e3,
+            "lateness_p999_ms": p.run_lateness.percentile(99.9) * 1e3,
+            "tick_cost_p50_ms": p.run_cost.percentile(50) * 1e3,
+            "tick_cost_p99_ms": p.run_cost.percentile(99) * 1e3,
+        }
+        if self.run_latency.n:
+            out["emg_latency_p50_ms"] = self.run_latency.percentile(50) * 1e3
+            out["emg_latency_p99_ms"] = self.run_latency.percentile(99) * 1e3
+        return {k: round(v, 3) for k, v in out.items()}
+
     def _update_timing(self) -> None:
         st = self.pacer.stats().as_dict()
         n = min(self._n_latency, len(self._latency))
@@ -236,6 +259,7 @@ class Engine:
             st["emg_latency_p99_ms"] = round(float(p99) * 1e3, 4)
             st["emg_latency_n"] = int(self._n_latency)
         st["uptime_s"] = round(time.monotonic() - self._t_start, 3)
+        st["run"] = self.run_stats()
         st["rejected"] = self.rejected
         st["accepted"] = self.accepted
         if self.recorder is not None:
@@ -267,8 +291,10 @@ class Engine:
                     pass
             stamp = s.emg_stamp
             if stamp is not None:
-                self._latency[self._n_latency % len(self._latency)] = time.perf_counter() - stamp
+                lat = time.perf_counter() - stamp
+                self._latency[self._n_latency % len(self._latency)] = lat
                 self._n_latency += 1
+                self.run_latency.add(lat)
             self.ticks += 1
             k = self.ticks
             block = s.vibro_block()
@@ -349,6 +375,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--rt-priority", type=int, default=0, help="SCHED_FIFO priority (0: normal scheduling)"
     )
+    parser.add_argument(
+        "--spin-us", type=float, default=SPIN_S * 1e6, help="busy-wait before each tick [us]"
+    )
     args = parser.parse_args(argv)
     obj = None if args.object == "none" else args.object
     try:
@@ -358,7 +387,11 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2
-    engine = Engine(session, bus_config(args), record=args.record)
+    try:
+        engine = Engine(session, bus_config(args), record=args.record, spin=args.spin_us * 1e-6)
+    except ValueError as exc:
+        print(f"teleimpedance engine: {exc}", file=sys.stderr)
+        return 2
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: engine.stop())
     if args.rt_priority > 0:

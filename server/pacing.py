@@ -1,7 +1,12 @@
 """Wall-clock pacing of the control loop and its timing statistics (feasibility §4.1).
 
-Hybrid pacing: sleep until ``SPIN_S`` before the deadline, then spin on
-``time.perf_counter()``. Deadlines are absolute (no drift). When the loop falls more than
+Hybrid pacing: sleep until ``spin`` before the deadline, then spin on
+``time.perf_counter()``. The default spin (600 us) is longer than the 200 us of feasibility
+§4.1 because on this VM a tick that follows a sleep costs ~0.4 ms more than one that follows a
+spin (cold caches / vCPU wake-up: the engine tick measured 0.88 ms p50 after 200 us spins and
+0.48 ms after 600 us spins); with a ~0.5 ms tick the loop is nearly always busy anyway.
+
+Deadlines are absolute (no drift). When the loop falls more than
 ``STALL_PERIODS`` periods behind (a VM stall, a plant rebuild) the schedule is re-anchored
 instead of racing to catch up, and the stall is counted.
 """
@@ -13,10 +18,33 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Spin (instead of sleep) during the last part of each period [s].
-SPIN_S = 200e-6
+#: Spin (instead of sleep) during the last part of each period [s] (see module docstring).
+SPIN_S = 600e-6
 #: Re-anchor the schedule when this many periods behind.
 STALL_PERIODS = 5
+#: Bin width [s] and count of the run-long histograms (10 us bins up to 100 ms).
+HIST_BIN = 10e-6
+HIST_BINS = 10_000
+
+
+class Histogram:
+    """Run-long histogram of durations [s] (10 us bins, last bin = overflow); O(1) per add."""
+
+    def __init__(self) -> None:
+        self.counts = np.zeros(HIST_BINS, dtype=np.int64)
+        self.n = 0
+
+    def add(self, x: float) -> None:
+        k = int(x / HIST_BIN)
+        self.counts[k if 0 <= k < HIST_BINS else (HIST_BINS - 1 if k > 0 else 0)] += 1
+        self.n += 1
+
+    def percentile(self, q: float) -> float:
+        """The `q`-th percentile [s] (upper edge of its bin); 0 when empty."""
+        if self.n == 0:
+            return 0.0
+        k = int(np.searchsorted(np.cumsum(self.counts), q / 100.0 * self.n))
+        return (k + 1) * HIST_BIN
 
 
 @dataclass(frozen=True)
@@ -62,12 +90,16 @@ class Pacer:
     Args:
         period: Loop period [s] (the control period, 1 ms).
         window: Number of recent ticks kept for the statistics.
+        spin: Busy-wait this long [s] before each deadline instead of sleeping.
     """
 
-    def __init__(self, period: float, window: int = 2000) -> None:
+    def __init__(self, period: float, window: int = 2000, spin: float = SPIN_S) -> None:
         if not period > 0:
             raise ValueError(f"period must be > 0 s, got {period}")
+        if not 0.0 <= spin <= period:
+            raise ValueError(f"spin must be in [0, {period}] s, got {spin}")
         self.period = period
+        self.spin = spin
         self._cost = np.zeros(window)
         self._late = np.zeros(window)
         self._wall = np.zeros(window)  # wall time at each tick start
@@ -76,6 +108,8 @@ class Pacer:
         self.stalls = 0
         self._next = time.perf_counter() + period
         self._t_start = 0.0
+        self.run_lateness = Histogram()
+        self.run_cost = Histogram()
 
     def reanchor(self) -> None:
         """Start a fresh schedule one period from now (after a deliberate pause)."""
@@ -84,8 +118,8 @@ class Pacer:
     def wait(self) -> float:
         """Block until the next deadline; returns the lateness [s] of this wake-up."""
         rem = self._next - time.perf_counter()
-        if rem > SPIN_S + 50e-6:
-            time.sleep(rem - SPIN_S)
+        if rem > self.spin + 50e-6:
+            time.sleep(rem - self.spin)
         now = time.perf_counter()
         while now < self._next:
             now = time.perf_counter()
@@ -100,12 +134,15 @@ class Pacer:
         k = self._i % len(self._late)
         self._late[k] = late
         self._wall[k] = now
+        self.run_lateness.add(late)
         self._t_start = now
         return late
 
     def done(self) -> None:
         """Mark the end of this tick's work (records its cost)."""
-        self._cost[self._i % len(self._cost)] = time.perf_counter() - self._t_start
+        cost = time.perf_counter() - self._t_start
+        self._cost[self._i % len(self._cost)] = cost
+        self.run_cost.add(cost)
         self._i += 1
 
     def stats(self, sim_dt_per_tick: float | None = None) -> TimingStats:

@@ -385,13 +385,17 @@ class Session:
         self._flags = flags
 
     def _check_divergence(self) -> None:
+        """NaN/huge velocities every tick, MuJoCo's bad-qacc/qpos warnings every 10 ticks
+        (MuJoCo resets the data itself on those; we reset the scenario)."""
         d = self.plant.data
-        warn = self._bad_warnings()
-        bad = warn != self._warn0
-        if not bad:
-            vmax = float(np.max(np.abs(d.qvel))) if d.qvel.size else 0.0
-            bad = not math.isfinite(vmax) or vmax > MAX_QVEL
+        vmax = float(np.max(np.abs(d.qvel)))
+        bad = not vmax <= MAX_QVEL  # also catches NaN
+        warn = self._warn0
+        if not bad and self.seq % 10 == 0:
+            warn = self._bad_warnings()
+            bad = warn != self._warn0
         if bad:
+            warn = self._bad_warnings()
             self.event("diverged", warnings=warn - self._warn0)
             self.reset("physics diverged")
 

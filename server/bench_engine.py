@@ -1,0 +1,176 @@
+"""Benchmarks of the engine (issue 5), for ``make bench``.
+
+1. **Real time.** An engine subprocess on a loopback port, one console process attached to it
+   (``serve --headless --no-engine``: REST API, a Zenoh client of the state) and, in this
+   process, an EMG injector putting stamped activations on ``cmd/emg`` at 1 kHz (hybrid
+   paced). Reported from the engine's run-long histograms: real-time factor, tick lateness
+   p50/p99/p99.9, tick cost, overruns and stalls per minute, and the latency from an injected
+   EMG sample (its ``stamp``) to the motor current command computed from it.
+2. **Headless speed.** The same :class:`~server.session.Session` ticked as fast as possible
+   (what ``teleimpedance run`` does), as a multiple of real time and as a ratio to bare
+   ``mj_step`` on the same scene (two steps per control period).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from server.bus import BusClient, BusConfig
+from server.commands import EmgActivations
+from server.session import Session
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _wait(pred, timeout: float) -> bool:
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        if pred():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _stop(proc: subprocess.Popen[bytes]) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def bench_realtime(seconds: float = 30.0, warmup: float = 3.0) -> dict[str, Any]:
+    """Engine + console process + 1 kHz EMG injector for `seconds` [s] of wall time."""
+    zport, hport = _free_port(), _free_port()
+    inst = f"bench{os.getpid()}"
+    ep = f"tcp/127.0.0.1:{zport}"
+    py = sys.executable
+    engine = subprocess.Popen(
+        [py, "-m", "server.engine", "--instance", inst, "--listen", ep], cwd=ROOT
+    )
+    console = None
+    client = BusClient(BusConfig(inst, connect=(ep,)))
+    try:
+        if not _wait(lambda: client.state() is not None, 60):
+            raise RuntimeError("engine did not start")
+        console = subprocess.Popen(
+            [py, "-m", "server.supervisor", "--headless", "--no-engine", "--instance", inst,
+             "--connect", ep, "--port", str(hport)],
+            cwd=ROOT, stdout=subprocess.DEVNULL,
+        )  # fmt: skip
+        time.sleep(warmup)
+        s0, w0 = client.state(), time.monotonic()
+        period = 1e-3
+        t_next = time.perf_counter() + period
+        t_end = time.monotonic() + seconds
+        sent = 0
+        while time.monotonic() < t_end:
+            rem = t_next - time.perf_counter()
+            if rem > 250e-6:
+                time.sleep(rem - 200e-6)
+            while time.perf_counter() < t_next:
+                pass
+            phase = (sent % 2000) / 2000.0
+            fds = 0.2 + 0.5 * phase
+            client.put("emg", {"fds": fds, "edc": 0.2, "stamp": time.perf_counter()})
+            sent += 1
+            t_next += period
+            if time.perf_counter() > t_next + 5 * period:
+                t_next = time.perf_counter() + period
+        s1, w1 = client.state(), time.monotonic()
+    finally:
+        if console is not None:
+            _stop(console)
+        client.close()
+        _stop(engine)
+    wall = w1 - w0
+    t0, t1 = s0["timing"], s1["timing"]
+    minutes = (t1["uptime_s"] - t0["uptime_s"]) / 60.0
+    run = t1["run"]
+    return {
+        "seconds": round(wall, 1),
+        "emg_sent_hz": round(sent / wall, 1),
+        "rtf": round((s1["t"] - s0["t"]) / wall, 4),
+        "lateness_p50_ms": run["lateness_p50_ms"],
+        "lateness_p99_ms": run["lateness_p99_ms"],
+        "lateness_p999_ms": run["lateness_p999_ms"],
+        "tick_cost_p50_ms": run["tick_cost_p50_ms"],
+        "tick_cost_p99_ms": run["tick_cost_p99_ms"],
+        "overruns_per_min": round((t1["overruns"] - t0["overruns"]) / minutes, 1),
+        "stalls_per_min": round((t1["stalls"] - t0["stalls"]) / minutes, 1),
+        "emg_latency_p50_ms": run.get("emg_latency_p50_ms"),
+        "emg_latency_p99_ms": run.get("emg_latency_p99_ms"),
+    }
+
+
+def bench_headless(sim_seconds: float = 5.0) -> dict[str, Any]:
+    """Unpaced session speed vs bare ``mj_step`` (two per tick) on the same mug scene."""
+    s = Session("mug")
+    s.apply(EmgActivations(fds=0.5, edc=0.2, source="synthetic"))
+    ticks = int(sim_seconds / s.control_dt)
+    for _ in range(500):
+        s.tick()
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        s.tick()
+    full = (time.perf_counter() - t0) / ticks
+    m, d = s.plant.model, s.plant.data
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state, spec)
+    n = s.plant.substeps
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        mujoco.mj_step(m, d, n)
+    bare = (time.perf_counter() - t0) / ticks
+    mujoco.mj_setState(m, d, state, spec)
+    return {
+        "tick_us": round(full * 1e6, 1),
+        "bare_tick_us": round(bare * 1e6, 1),
+        "speed_x_realtime": round(s.control_dt / full, 2),
+        "ratio_to_bare": round(full / bare, 2),
+    }
+
+
+def markdown(rt: dict[str, Any] | None, hl: dict[str, Any], extra: dict[str, Any]) -> list[str]:
+    """The rows of the engine table of docs/benchmarks.md (`rt` None: real-time run skipped)."""
+    rows = ["| quantity [goal] | value |", "|---|---|"]
+    if rt is not None:
+        rows += [
+            f"| real-time factor [>= 0.999] | {rt['rtf']} |",
+            f"| tick lateness p50 / p99 / p99.9 [p99 < 0.5 ms] | {rt['lateness_p50_ms']} / "
+            f"{rt['lateness_p99_ms']} / {rt['lateness_p999_ms']} ms |",
+            f"| tick cost p50 / p99 (budget 1 ms) | {rt['tick_cost_p50_ms']} / "
+            f"{rt['tick_cost_p99_ms']} ms |",
+            f"| overruns (> 1 period late) / stalls (> 5, re-anchored) per minute | "
+            f"{rt['overruns_per_min']} / {rt['stalls_per_min']} |",
+            f"| EMG sample -> current command latency p50 / p99 [p99 < 3 ms] | "
+            f"{rt['emg_latency_p50_ms']} / {rt['emg_latency_p99_ms']} ms |",
+        ]
+    rows += [
+        f"| headless session tick (plant + EMG + controller + haptics) | {hl['tick_us']} us "
+        f"= {hl['speed_x_realtime']}x real time |",
+        f"| ratio to bare `mj_step` x2 ({hl['bare_tick_us']} us) [<= 1.5] | "
+        f"{hl['ratio_to_bare']} |",
+    ]
+    for k, v in extra.items():
+        rows.append(f"| {k} | {v} |")
+    return rows
