@@ -46,9 +46,11 @@ class CameraPreset:
 CAMERA_PRESETS: Mapping[str, CameraPreset] = types.MappingProxyType(
     {
         # Whole arm (base at z 0.72 m, up to ~2.2 m when straight), table and object.
-        "overview": CameraPreset(position=(2.4, -2.0, 1.9), look_at=(0.4, 0.0, 1.05)),
+        "overview": CameraPreset(position=(1.95, -1.75, 1.65), look_at=(0.5, -0.25, 1.0)),
         # Close-up of the grasp area on the table.
         "hand": CameraPreset(position=(0.95, -0.45, 1.05), look_at=(0.6, 0.0, 0.85), fov=0.7),
+        # The operator's virtual arm with the haptic devices (web_ui/haptic_arm.py).
+        "haptics": CameraPreset(position=(0.55, -1.45, 1.2), look_at=(0.55, -0.75, 0.95), fov=0.7),
     }
 )
 """Named camera presets for :meth:`SceneView.set_camera_preset`."""

@@ -1,0 +1,27 @@
+"""Real processes for the console tests: one engine subprocess (Zenoh on a free loopback
+port) per module that asks for it, and an in-process viser console connected to it."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+from console_helpers import RunningConsole, wait_for
+from server_helpers import EngineProc, start_engine, stop_engine
+
+
+@pytest.fixture(scope="module")
+def engine(tmp_path_factory: pytest.TempPathFactory) -> Iterator[EngineProc]:
+    e = start_engine(tmp_path_factory.mktemp("engine"), record=False)
+    yield e
+    stop_engine(e)
+
+
+@pytest.fixture(scope="module")
+def running(engine: EngineProc) -> Iterator[RunningConsole]:
+    rc = RunningConsole(engine)
+    assert wait_for(lambda: rc.console.controls is not None and rc.console.view, 20.0), (
+        "console did not build its scene and controls from the engine's info"
+    )
+    yield rc
+    rc.close()

@@ -1,0 +1,39 @@
+"""Virtual arm layout and the intensity -> look maps of cuff and vibration motors."""
+
+import numpy as np
+
+from web_ui.haptic_arm import CUFF_FULL_N, VIBRO_FULL_V, arm_layout, cuff_look, motor_look
+
+
+def test_layout_motors_on_forearm_skin_and_cuff_on_upper_arm():
+    lay = arm_layout()
+    axis = lay.wrist - lay.elbow
+    for p in lay.motor_positions:
+        s = np.dot(p - lay.elbow, axis) / np.dot(axis, axis)
+        assert 0.0 < s < 1.0  # along the forearm
+        radial = np.linalg.norm((p - lay.elbow) - s * axis)
+        assert lay.fore_radius < radial < lay.fore_radius + 0.02  # just on the skin
+    assert len({tuple(np.round(p, 6)) for p in lay.motor_positions}) == 4
+    up = lay.elbow - lay.shoulder
+    s = np.dot(lay.cuff_center - lay.shoulder, up) / np.dot(up, up)
+    assert 0.0 < s < 1.0
+
+
+def test_cuff_tightens_and_reddens_monotonically():
+    r = 0.05
+    looks = [cuff_look(f, r) for f in np.linspace(0.0, CUFF_FULL_N, 8)]
+    radii = [lk[0] for lk in looks]
+    reds = [lk[1][0] for lk in looks]
+    assert np.all(np.diff(radii) < 0) and np.all(np.diff(reds) > 0)
+    assert radii[-1] > r  # never inside the arm
+    assert cuff_look(1e3, r) == looks[-1] and cuff_look(None, r) == looks[0]
+    assert cuff_look(float("nan"), r) == looks[0]
+
+
+def test_motor_grows_and_brightens_with_drive():
+    a0, c0 = motor_look(0.0, 0.01)
+    a1, c1 = motor_look(VIBRO_FULL_V / 2, 0.01)
+    a2, c2 = motor_look(VIBRO_FULL_V, 0.01)
+    assert a0 == 0.01 and a0 < a1 < a2
+    assert sum(c0) < sum(c1) < sum(c2) and c2 == (255, 215, 0)
+    assert motor_look(-1.0, 0.01) == (a0, c0)

@@ -1,0 +1,324 @@
+"""The viser console: a Zenoh client of the engine, run inside ``teleimpedance serve``.
+
+``server/console.py`` calls :func:`run` in a daemon thread with the bus client it shares with
+the REST API. The console
+
+* fetches the engine's model once (``info`` queryable: MJCF) and compiles a kinematic
+  :class:`~web_ui.replica.Replica`; it fetches it again when the object changes, the engine
+  restarts or a ``viz`` message does not fit;
+* poses the replica from ``viz`` (50 Hz ``qpos``) and draws it at :data:`RENDER_HZ` with
+  batched meshes (:class:`~web_ui.scene_view.SceneView`), fingertip contact arrows, the
+  damaged colour, and the operator's virtual arm with cuff and vibration motors;
+* at :data:`PANEL_HZ` refreshes the status line, mirrors the state into the controls and
+  pushes the live plots;
+* sends only ``server/commands.py`` commands (:mod:`web_ui.controls`), and shows the engine's
+  rejections.
+
+Threads: Zenoh callbacks only store the newest message or queue an event; viser callbacks
+only send commands; everything that touches the scene runs on the :meth:`Console.run` thread
+(the "copy, then push inside ``atomic()``" of STYLE.md). A browser connecting or leaving
+costs the engine nothing: the engine only publishes.
+"""
+
+from __future__ import annotations
+
+import collections
+import contextlib
+import threading
+import time
+from typing import Any
+
+import numpy as np
+import viser
+import zenoh
+
+from server.bus import BusClient
+from server.protocol import decode
+from web_ui.commands_out import CommandSender
+from web_ui.controls import Controls
+from web_ui.haptic_arm import HapticArmView
+from web_ui.plots import PLOT_HZ, LivePlots
+from web_ui.replica import Replica, ReplicaError
+from web_ui.scene_view import SceneView
+from web_ui.status import engine_status
+
+#: Scene refresh rate [Hz] (viz arrives at 50 Hz).
+RENDER_HZ = 30.0
+#: Status, control mirroring and plots refresh rate [Hz].
+PANEL_HZ = PLOT_HZ
+#: Length [m] of a contact arrow per newton of normal force.
+ARROW_M_PER_N = 0.006
+#: Frame-cost samples kept for statistics.
+COST_SAMPLES = 600
+
+_COLORS = {"info": "blue", "warn": "yellow", "error": "red"}
+
+
+class Console:
+    """Scene, panels and plots of one viser server, fed by one bus client.
+
+    Args:
+        server: The viser server (bound by the caller; loopback by default).
+        client: The bus client (state subscription included).
+    """
+
+    def __init__(self, server: viser.ViserServer, client: BusClient) -> None:
+        self.server, self.client = server, client
+        self._lock = threading.Lock()
+        self._viz: tuple[float, dict[str, Any]] | None = None
+        self._events: collections.deque[dict[str, Any]] = collections.deque(maxlen=256)
+        self._want_info = threading.Event()
+        self._want_info.set()
+        self._new_info: dict[str, Any] | None = None
+        self.sender = CommandSender(client, self.notify)
+        self.replica: Replica | None = None
+        self.view: SceneView | None = None
+        self.controls: Controls | None = None
+        self._xml: str | None = None
+        self._object: str | None = None
+        self._camera = "overview"
+        self._was_alive = False
+        self._last_viz_seq: int | None = None
+        self.frames = 0
+        self.costs = np.zeros(COST_SAMPLES)
+        self.panel_costs = np.zeros(COST_SAMPLES)
+        self._n_panel = 0
+        self.started = time.monotonic()
+        self._subs = [
+            client.session.declare_subscriber(client.keys.viz, self._on_viz),
+            client.session.declare_subscriber(client.keys.events, self._on_event),
+        ]
+        server.gui.configure_theme(
+            control_width="large", show_share_button=False, brand_color=(40, 90, 160)
+        )
+        gui = server.gui
+        self.status = gui.add_markdown("⏳ connecting to the engine…")
+        self.message = gui.add_markdown("")
+        self._controls_folder = gui.add_folder("Controls")
+        with self._controls_folder:
+            self._waiting = gui.add_markdown("Controls appear when the engine answers.")
+        panel = gui.add_panel()
+        with panel.add_tab("Live plots (last 10 s)"):
+            self.plots = LivePlots(server)
+        panel.dock_right()
+        panel.set_width(430)
+        gui.main_panel.dock_left()
+        gui.main_panel.set_width(400)
+        self.arm = HapticArmView(server)
+        self.arrows = server.scene.add_arrows(
+            "/contacts",
+            points=np.zeros((1, 2, 3), np.float32),
+            colors=(255, 120, 0),
+            shaft_radius=0.003,
+            head_radius=0.007,
+            head_length=0.012,
+            visible=False,
+        )
+        self._info_thread = threading.Thread(target=self._info_loop, name="console-info")
+        self._info_thread.daemon = True
+        self._stop = threading.Event()
+        self._info_thread.start()
+
+    # ------------------------------------------------------------------ bus callbacks
+    def _on_viz(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = decode(sample.payload.to_bytes())
+        except ValueError:
+            return
+        with self._lock:
+            self._viz = (time.monotonic(), msg)
+
+    def _on_event(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = decode(sample.payload.to_bytes())
+        except ValueError:
+            return
+        if not isinstance(msg, dict):
+            return
+        self.sender.on_event(msg)
+        self._events.append(msg)
+
+    def _info_loop(self) -> None:
+        """Fetch the engine's info whenever asked (blocking queries stay off the render
+        thread)."""
+        while not self._stop.is_set():
+            if not self._want_info.wait(0.2):
+                continue
+            if not self.client.engine_alive:
+                self._stop.wait(0.2)
+                continue
+            try:
+                info = self.client.info(timeout=1.5)
+            except Exception:  # noqa: BLE001 - a closed session during shutdown
+                info = None
+            if info is not None and isinstance(info.get("model"), dict):
+                with self._lock:
+                    self._new_info = info
+                self._want_info.clear()
+            else:
+                self._stop.wait(0.3)
+
+    # ------------------------------------------------------------------ messages
+    def notify(self, title: str, body: str, level: str = "info") -> None:
+        """Show a message in every browser (notification + the line under the status)."""
+        icon = {"info": "ℹ️", "warn": "⚠️", "error": "⛔"}.get(level, "")
+        self.message.content = f"{icon} **{title}:** {body}"
+        for c in list(self.server.get_clients().values()):
+            with contextlib.suppress(Exception):
+                c.add_notification(
+                    title, body, auto_close_seconds=6.0, color=_COLORS.get(level, "blue")
+                )
+
+    # ------------------------------------------------------------------ model
+    def _apply_info(self, info: dict[str, Any]) -> None:
+        model = info["model"]
+        xml = model.get("xml")
+        self._object = model.get("object")
+        if xml and xml != self._xml:
+            try:
+                replica = Replica(xml)
+            except ReplicaError as exc:
+                self.notify("Cannot draw the engine's model", str(exc), "error")
+                return
+            with self.server.atomic():
+                if self.view is not None:
+                    self.view.remove()
+                self.view = SceneView(self.server, replica.model, camera=self._camera)
+            self.replica, self._xml = replica, xml
+            self._last_viz_seq = None
+        if self.controls is None:
+            self._waiting.remove()
+            with self._controls_folder:
+                self.controls = Controls(self.server, self.sender, info, self.set_camera)
+
+    def set_camera(self, name: str) -> None:
+        self._camera = name
+        if self.view is not None:
+            self.view.set_camera_preset(name)
+
+    # ------------------------------------------------------------------ frames
+    def frame(self, panels: bool) -> None:
+        """One scene frame (and, if `panels`, one status/controls/plots refresh)."""
+        t0 = time.perf_counter()
+        with self._lock:
+            info, self._new_info = self._new_info, None
+            viz = self._viz
+        if info is not None:
+            self._apply_info(info)
+        alive = self.client.engine_alive
+        if alive and not self._was_alive:
+            self._want_info.set()
+        self._was_alive = alive
+        got = self.client.latest("state")
+        state = got[1] if got else None
+        while self._events:
+            ev = self._events.popleft()
+            if ev.get("type") in ("engine_started", "scenario_loaded"):
+                self._want_info.set()
+            if self.controls is not None:
+                self.controls.on_event(ev)
+        if state is not None:
+            obj = (state.get("object") or {}).get("name") or "none"
+            if self._object is not None and obj != self._object and self.replica is not None:
+                self._want_info.set()
+            self.plots.sample(state)
+        self._draw(viz, state)
+        self.frames += 1
+        self.costs[self.frames % COST_SAMPLES] = time.perf_counter() - t0
+        if panels:
+            t1 = time.perf_counter()
+            self._panels(alive, got)
+            self._n_panel += 1
+            self.panel_costs[self._n_panel % COST_SAMPLES] = time.perf_counter() - t1
+
+    def _draw(self, viz: tuple[float, dict[str, Any]] | None, state: dict[str, Any] | None) -> None:
+        rep, view = self.replica, self.view
+        if rep is None or view is None or viz is None:
+            return
+        msg = viz[1]
+        seq = msg.get("seq")
+        obj = (state or {}).get("object") or {}
+        if seq != self._last_viz_seq:
+            self._last_viz_seq = seq
+            try:
+                rep.set_qpos(msg.get("qpos") or [])
+            except ReplicaError:
+                self._want_info.set()
+                return
+            xpos, xquat = rep.geom_poses()
+            view.update(xpos, xquat, rep.colors(bool(obj.get("damaged"))))
+            self._draw_contacts(rep, obj)
+
+    def _draw_contacts(self, rep: Replica, obj: dict[str, Any]) -> None:
+        show = self.controls is None or bool(self.controls.arrows.value)
+        tips = rep.fingertip_contacts(obj.get("grip_force"), obj.get("tip_forces"))
+        on = show and len(tips.fingers) > 0 and float(np.max(tips.forces, initial=0.0)) > 0.05
+        if on:
+            self.arrows.points = tips.arrows(ARROW_M_PER_N)
+        if self.arrows.visible != on:
+            self.arrows.visible = on
+
+    def _panels(self, alive: bool, got: tuple[float, dict[str, Any]] | None) -> None:
+        state = got[1] if got else None
+        age = None if got is None else time.monotonic() - got[0]
+        st = engine_status(alive, state, age)
+        if st.text != self.status.content:
+            self.status.content = st.text
+        if not st.up or state is None:
+            return
+        if self.controls is not None:
+            self.controls.sync(state)
+        h = state.get("haptics") or {}
+        self.arm.update(
+            (h.get("cuff") or {}).get("force"), (h.get("vibro") or {}).get("volts") or []
+        )
+        self.plots.push()
+
+    def run(self, stop: threading.Event) -> None:
+        """Render until `stop` is set (frames never catch up after a stall)."""
+        period = 1.0 / RENDER_HZ
+        every = max(1, round(RENDER_HZ / PANEL_HZ))
+        deadline = time.perf_counter()
+        k = 0
+        while not stop.is_set():
+            try:
+                self.frame(panels=k % every == 0)
+            except Exception as exc:  # noqa: BLE001 - the console must keep drawing
+                self.notify("Console error", repr(exc), "error")
+            k += 1
+            now = time.perf_counter()
+            deadline = max(deadline + period, now)
+            stop.wait(deadline - now)
+
+    def stats(self) -> dict[str, float]:
+        """Server-side cost per scene frame and per panel refresh [ms] (p50, p99)."""
+        n = min(self.frames, COST_SAMPLES)
+        m = min(self._n_panel, COST_SAMPLES)
+        out = {"frames": float(self.frames)}
+        if n:
+            p50, p99 = np.percentile(self.costs[:n], (50, 99)) * 1e3
+            out |= {"frame_p50_ms": float(p50), "frame_p99_ms": float(p99)}
+        if m:
+            p50, p99 = np.percentile(self.panel_costs[:m], (50, 99)) * 1e3
+            out |= {"panel_p50_ms": float(p50), "panel_p99_ms": float(p99)}
+        return out
+
+    def close(self) -> None:
+        self._stop.set()
+        for s in self._subs:
+            with contextlib.suppress(Exception):
+                s.undeclare()
+        self._info_thread.join(timeout=3.0)
+
+
+def run(client: BusClient, host: str, port: int, stop: threading.Event) -> None:
+    """The hook of ``server/console.py``: serve the console until `stop` is set."""
+    server = viser.ViserServer(host=host, port=port, verbose=False)
+    console = None
+    try:
+        console = Console(server, client)
+        console.run(stop)
+    finally:
+        if console is not None:
+            console.close()
+        server.stop()
