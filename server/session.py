@@ -62,6 +62,11 @@ except ImportError:  # pragma: no cover
 
 #: Joint speed above which the physics counts as diverged [rad/s or m/s].
 MAX_QVEL = 1.0e3
+#: Object speed relative to the palm that counts as slip while the hand grips it [m/s]
+#: (event ``slip``; it ends below half of it).
+SLIP_SPEED = 0.03
+#: Grip force above which the hand counts as holding the object [N].
+SLIP_GRIP = 1.0
 #: Default mode of the hosted controller.
 DEFAULT_MODE = "teleimpedance"
 
@@ -127,6 +132,9 @@ class Session:
         if HapticsChain is not None:
             self.haptics = HapticsChain(physics_dt=self.plant.dt, control_dt=self.control_dt)
         self._warn0 = self._bad_warnings()
+        m = self.plant.model
+        self._palm_id = m.body("hand_palm").id
+        self._obj_id = m.body("object").id if self.plant.monitor.spec is not None else -1
 
     def _disturbance_model(self) -> Any:
         """The identified hand disturbance model (001 eq 9) of sim/experiments, if present."""
@@ -141,6 +149,7 @@ class Session:
         self._mode = DEFAULT_MODE
         self._safe_mode_active = False
         self._safe_reached = False
+        self._slipping = False
         self._saved_rates: dict[str, float] = {}
         self._segment: str | None = None
         self._flags = (False, False, False)
@@ -375,6 +384,7 @@ class Session:
     def _watch_flags(self) -> None:
         if self.seq % 10:
             return
+        self._watch_slip()
         st = self.plant.object_status()
         flags = (st.lifted, st.dropped, st.damaged)
         for name, old, new in zip(
@@ -383,6 +393,27 @@ class Session:
             if new and not old:
                 self.event(f"object_{name}", object=st.name)
         self._flags = flags
+
+    def _watch_slip(self) -> None:
+        """Ground-truth slip events: the gripped object moves relative to the palm."""
+        p = self.plant
+        if p.monitor.spec is None:
+            return
+        m, d = p.model, p.data
+        if p.monitor.grip_force < SLIP_GRIP:
+            speed = 0.0
+        else:
+            v = np.zeros(6)
+            w = np.zeros(6)
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._obj_id, v, 0)
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._palm_id, w, 0)
+            speed = float(np.linalg.norm(v[3:] - w[3:]))
+        if not self._slipping and speed > SLIP_SPEED:
+            self._slipping = True
+            self.event("slip", speed=_f(speed, 4), grip_force=_f(p.monitor.grip_force, 3))
+        elif self._slipping and speed < 0.5 * SLIP_SPEED:
+            self._slipping = False
+            self.event("slip_end")
 
     def _check_divergence(self) -> None:
         """NaN/huge velocities every tick, MuJoCo's bad-qacc/qpos warnings every 10 ticks
@@ -466,7 +497,7 @@ class Session:
 
     @staticmethod
     def _tau_int_true(truth: Any) -> float | None:
-        val = getattr(truth, "tau_int", None)
+        val = getattr(truth, "interaction_torque", getattr(truth, "tau_int", None))
         if val is None:
             return None
         return _f(np.ravel(val)[0])

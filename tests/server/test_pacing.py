@@ -1,0 +1,51 @@
+"""Pacing and timing statistics (server/pacing.py) against the wall clock."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from server.pacing import HIST_BIN, Histogram, Pacer
+
+
+def test_histogram_percentiles_match_numpy_within_a_bin() -> None:
+    rng = np.random.default_rng(0)
+    x = rng.exponential(0.3e-3, 20000)
+    h = Histogram()
+    for v in x:
+        h.add(float(v))
+    for q, tol in ((50, 1), (99, 1), (99.9, 5)):  # the sparse tail: a few bins
+        assert h.percentile(q) == pytest.approx(np.percentile(x, q), abs=tol * HIST_BIN)
+    h.add(10.0)  # overflow lands in the last bin, not out of range
+    assert h.n == len(x) + 1
+
+
+def test_pacer_holds_the_period_and_reanchors_after_a_stall() -> None:
+    p = Pacer(0.002, spin=0.0005)
+    t0 = time.perf_counter()
+    for _ in range(100):
+        p.wait()
+        p.done()
+    elapsed = time.perf_counter() - t0
+    assert elapsed == pytest.approx(0.2, abs=0.03)
+    p.wait()
+    time.sleep(0.05)  # a stall of 25 periods
+    p.done()
+    t1 = time.perf_counter()
+    for _ in range(10):
+        p.wait()
+        p.done()
+    assert p.stalls >= 1
+    # re-anchored: the 10 ticks after the stall take ~10 periods, no catch-up burst
+    assert time.perf_counter() - t1 > 0.015
+    st = p.stats()
+    assert st.ticks == 111 and 0.0 < st.rtf <= 1.05
+
+
+def test_pacer_rejects_bad_settings() -> None:
+    with pytest.raises(ValueError, match="period"):
+        Pacer(0.0)
+    with pytest.raises(ValueError, match="spin"):
+        Pacer(0.001, spin=0.01)

@@ -1,0 +1,180 @@
+"""The unpaced session core in-process (simulation-time watchdog): determinism, watchdog
+edges and ramp, disturbances and their undo, scenario rebuild, divergence reset, limits."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from server.commands import CommandError, parse_command
+from server.emg_input import WatchdogConfig
+from server.session import Session
+
+
+def cmd(name: str, **payload):
+    return parse_command(name, payload)
+
+
+def ticks(s: Session, n: int) -> None:
+    for _ in range(n):
+        s.tick()
+
+
+def kinds(s: Session) -> list[str]:
+    return [e["type"] for e in s.pop_events()]
+
+
+def test_same_seed_same_commands_same_run() -> None:
+    runs = []
+    for _ in range(2):
+        s = Session("mug", seed=3)
+        s.apply(cmd("emg", fds=0.6, edc=0.3, source="synthetic"))
+        ticks(s, 200)
+        s.apply(cmd("arm", segment="lift", params={"height": 0.05}))
+        ticks(s, 200)
+        runs.append(s.snapshot())
+    assert runs[0] == runs[1]
+    assert runs[0]["t"] == pytest.approx(0.4)
+
+
+def test_watchdog_trips_after_timeout_and_reaches_k_min_within_ramp() -> None:
+    wd = WatchdogConfig(timeout=0.1, ramp=0.05)
+    s = Session("mug", watchdog=wd)
+    k_rate = s.controller.params.k_rate
+    for _ in range(300):  # a 1 kHz external stream
+        s.apply(cmd("emg", fds=0.9, edc=0.9))
+        s.tick()
+    assert s.snapshot()["controller"]["stiffness"] > 40
+    s.pop_events()
+    ticks(s, 98)  # < 100 ms without samples: not yet stale
+    assert not s.snapshot()["emg"]["stale"]
+    ticks(s, 4)
+    snap = s.snapshot()
+    assert snap["emg"]["stale"] and snap["emg"]["fds"] == 0.0
+    assert "emg_stale" in kinds(s)
+    ticks(s, 50)  # the ramp
+    snap = s.snapshot()
+    assert snap["controller"]["stiffness"] == pytest.approx(s.controller.params.synergy.k_min)
+    assert "emg_safe" in kinds(s)
+    s.apply(cmd("emg", fds=0.5, edc=0.5))
+    s.tick()
+    assert not s.snapshot()["emg"]["stale"]
+    assert "emg_fresh" in kinds(s)
+    assert s.controller.params.k_rate == k_rate  # the watchdog's ramp rate is undone
+
+
+def test_watchdog_hold_action_switches_mode_and_back() -> None:
+    s = Session("mug", watchdog=WatchdogConfig(action="hold"))
+    s.apply(cmd("emg", fds=0.4, edc=0.1))
+    ticks(s, 150)
+    assert s.snapshot()["controller"]["mode"] == "hold"
+    s.apply(cmd("emg", fds=0.4, edc=0.1))
+    s.tick()
+    assert s.snapshot()["controller"]["mode"] == "teleimpedance"
+
+
+def test_synthetic_slider_takes_control_back() -> None:
+    s = Session("mug")
+    s.apply(cmd("emg", fds=0.4, edc=0.1))
+    ticks(s, 200)
+    assert s.snapshot()["emg"]["stale"]
+    s.apply(cmd("emg", fds=0.0, edc=0.0, source="synthetic"))
+    s.tick()
+    snap = s.snapshot()
+    assert snap["emg"]["source"] == "synthetic" and not snap["emg"]["stale"]
+
+
+def test_mass_and_friction_are_undone_by_reset() -> None:
+    s = Session("mug")
+    ticks(s, 50)
+    m = s.plant.model
+    b = m.body("object").id
+    mass0, sub0, mu0 = m.body_mass[b], m.body_subtreemass[b], m.geom_friction[:, 0].copy()
+    q0 = s.plant.data.qpos.copy()
+    s.apply(cmd("disturbance", kind="mass", add=0.5))
+    assert m.body_mass[b] == pytest.approx(mass0 + 0.5)
+    assert m.body_subtreemass[b] == pytest.approx(sub0 + 0.5)  # mj_setConst ran
+    np.testing.assert_array_equal(s.plant.data.qpos, q0)  # state kept across mj_setConst
+    s.apply(cmd("disturbance", kind="friction", mu=1.5))
+    assert np.all(m.geom_friction[s.disturbances.geoms, 0] == 1.5)
+    s.apply(cmd("reset"))
+    assert m.body_mass[b] == pytest.approx(mass0)
+    assert m.body_subtreemass[b] == pytest.approx(sub0)
+    np.testing.assert_array_equal(m.geom_friction[:, 0], mu0)
+
+
+def test_force_pushes_the_object_for_its_duration() -> None:
+    s = Session("mug")
+    ticks(s, 100)
+    z0 = s.snapshot()["object"]["height"]
+    s.apply(cmd("disturbance", kind="force", magnitude=8.0, direction=[0, 0, 1], duration=0.1))
+    ticks(s, 100)
+    assert s.snapshot()["object"]["height"] > z0 + 0.002  # 8 N > mug weight 3.4 N
+    ticks(s, 5)
+    assert s.snapshot()["disturbances"]["force"] is None
+    assert not s.plant.data.xfrc_applied.any()
+
+
+def test_scenario_rebuilds_the_plant() -> None:
+    s = Session("mug")
+    old = s.plant
+    s.apply(cmd("scenario", object="egg", protocol="lift_and_hold"))
+    assert s.plant is not old and s.snapshot()["object"]["name"] == "egg"
+    assert {"scenario_loading", "scenario_loaded", "protocol"} <= set(kinds(s))
+    ticks(s, 10)
+    assert s.snapshot()["arm"] == {"segment": "approach", "protocol": "lift_and_hold"}
+    s.apply(cmd("scenario", object="none"))
+    assert s.snapshot()["object"]["name"] is None
+    with pytest.raises(CommandError, match="no object"):
+        s.apply(cmd("arm", segment="approach"))
+    with pytest.raises(CommandError, match="no object"):
+        s.apply(cmd("disturbance", kind="mass", add=0.1))
+
+
+def test_absurd_force_diverges_and_resets() -> None:
+    s = Session("mug")
+    ticks(s, 20)
+    s.apply(cmd("disturbance", kind="force", magnitude=1.0e4, duration=1.0))
+    for _ in range(400):
+        s.tick()
+        if s.resets:
+            break
+    assert s.resets == 1
+    events = s.pop_events()
+    assert any(e["type"] == "diverged" for e in events)
+    assert any(e["type"] == "reset" and e["reason"] == "physics diverged" for e in events)
+    ticks(s, 20)
+    assert np.all(np.isfinite(s.plant.data.qpos)) and s.plant.time < 0.05
+
+
+def test_commands_never_drive_the_motor_past_its_limit() -> None:
+    """Close hard on the mug in mode stiff: the command saturates at the current limit."""
+    s = Session("mug")
+    limit = float(s.plant.motor.current_limit)
+    s.apply(cmd("arm", segment="approach", params={"duration": 0.8}))
+    ticks(s, 900)
+    s.apply(cmd("controller", mode="stiff", params={"k_stiff": 50.0}))
+    seen = []
+    for _ in range(700):
+        s.apply(cmd("emg", fds=1.0, edc=0.0))
+        s.tick()
+        seen.append(s.snapshot()["motor"]["current_cmd"])
+    assert max(abs(x) for x in seen) <= limit + 1e-12
+    assert max(abs(x) for x in seen) > 0.9 * limit, "the test must push against the limit"
+
+
+def test_tau_int_true_is_null_or_a_number() -> None:
+    s = Session("mug")
+    ticks(s, 10)
+    v = s.snapshot()["observer"]["tau_int_true"]
+    assert v is None or isinstance(v, float)
+
+
+def test_mass_change_keeps_mujoco_consistent() -> None:
+    s = Session("mug")
+    s.apply(cmd("disturbance", kind="mass", add=1.0))
+    ticks(s, 200)
+    d = s.plant.data
+    assert np.all(np.isfinite(d.qacc))
+    assert d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
