@@ -9,6 +9,7 @@ every array. Only the engine loop applies commands (``Session.apply``).
 
 from __future__ import annotations
 
+import json
 from typing import Annotated, Any, Literal
 
 import annotated_types as at
@@ -303,8 +304,8 @@ def parse_command(command: str, payload: bytes | str | dict[str, Any]) -> Comman
                 command, "", f"payload of {len(payload)} bytes exceeds {MAX_COMMAND_BYTES}"
             )
         try:
-            data = pydantic.TypeAdapter(Any).validate_json(payload or b"{}")
-        except pydantic.ValidationError:
+            data = json.loads(payload or b"{}")
+        except ValueError:  # also invalid UTF-8
             raise CommandError(command, "", "payload is not valid JSON") from None
     if not isinstance(data, dict):
         raise CommandError(command, "", f"payload must be a JSON object, got {type(data).__name__}")

@@ -91,15 +91,20 @@ class Pacer:
         period: Loop period [s] (the control period, 1 ms).
         window: Number of recent ticks kept for the statistics.
         spin: Busy-wait this long [s] before each deadline instead of sleeping.
+        warmup: Ticks left out of the run-long histograms (start-up: first Zenoh
+            connections, caches).
     """
 
-    def __init__(self, period: float, window: int = 2000, spin: float = SPIN_S) -> None:
+    def __init__(
+        self, period: float, window: int = 2000, spin: float = SPIN_S, warmup: int = 2000
+    ) -> None:
         if not period > 0:
             raise ValueError(f"period must be > 0 s, got {period}")
         if not 0.0 <= spin <= period:
             raise ValueError(f"spin must be in [0, {period}] s, got {spin}")
         self.period = period
         self.spin = spin
+        self.warmup = warmup
         self._cost = np.zeros(window)
         self._late = np.zeros(window)
         self._wall = np.zeros(window)  # wall time at each tick start
@@ -134,7 +139,8 @@ class Pacer:
         k = self._i % len(self._late)
         self._late[k] = late
         self._wall[k] = now
-        self.run_lateness.add(late)
+        if self._i >= self.warmup:
+            self.run_lateness.add(late)
         self._t_start = now
         return late
 
@@ -142,7 +148,8 @@ class Pacer:
         """Mark the end of this tick's work (records its cost)."""
         cost = time.perf_counter() - self._t_start
         self._cost[self._i % len(self._cost)] = cost
-        self.run_cost.add(cost)
+        if self._i >= self.warmup:
+            self.run_cost.add(cost)
         self._i += 1
 
     def stats(self, sim_dt_per_tick: float | None = None) -> TimingStats:

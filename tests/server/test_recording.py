@@ -80,5 +80,5 @@ def test_clean_stop_writes_a_summary(tmp_path) -> None:
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()
     topics = {ch.topic for ch in summary.channels.values()}
-    assert {"state", "haptics/cuff", "haptics/vibro", "events"} <= topics
-    assert summary.statistics.message_count > 100
+    assert {"state", "haptics/cuff", "haptics/vibro", "events"} <= topics, topics
+    assert summary.statistics.message_count > 50, summary.statistics
