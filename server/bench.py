@@ -104,7 +104,7 @@ def write_markdown(res: dict[str, object], path: Path, sections: list[str] | Non
         f"| one `read_sensors()` (encoder, current, 2 F/T with centroid, 2 FSR, 5 IMU) | "
         f"{res['read_sensors_us']:.1f} us |",
         f"| plant real-time factor at 2 kHz (physics only) | "
-        f"{500.0 / float(res['plant_step_us']):.1f}x |",
+        f"{500.0 / float(res['plant_step_us']):.1f}x |",  # type: ignore[arg-type]
         "",
         *(sections or []),
     ]

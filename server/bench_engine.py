@@ -101,6 +101,7 @@ def bench_realtime(seconds: float = 30.0, warmup: float = 3.0) -> dict[str, Any]
             _stop(console)
         client.close()
         _stop(engine)
+    assert s0 is not None and s1 is not None
     wall = w1 - w0
     t0, t1 = s0["timing"], s1["timing"]
     minutes = (t1["uptime_s"] - t0["uptime_s"]) / 60.0

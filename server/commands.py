@@ -327,13 +327,14 @@ def parse_command(command: str, payload: bytes | str | dict[str, Any]) -> Comman
             sub = err.field.split(".")
             field = ".".join(sub[2:] if len(sub) > 2 else sub[1:])
             kind = data["disturbance"].get("kind")
-            sub_model = {
+            sub_models: dict[str, type[BaseModel]] = {
                 "force": ForceDisturbance,
                 "mass": MassDisturbance,
                 "friction": FrictionDisturbance,
                 "emg_noise": EmgNoiseDisturbance,
                 "emg_dropout": EmgDropoutDisturbance,
-            }.get(kind if isinstance(kind, str) else "")
+            }
+            sub_model = sub_models.get(kind if isinstance(kind, str) else "")
             reason = err.reason
             if sub_model is not None:
                 e0 = exc.errors(include_url=False)[0]

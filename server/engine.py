@@ -251,7 +251,7 @@ class Engine:
         return {k: round(v, 3) for k, v in out.items()}
 
     def _update_timing(self) -> None:
-        st = self.pacer.stats().as_dict()
+        st: dict[str, Any] = dict(self.pacer.stats().as_dict())
         n = min(self._n_latency, len(self._latency))
         if n:
             p50, p99 = np.percentile(self._latency[:n], (50, 99))

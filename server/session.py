@@ -105,7 +105,8 @@ class Session:
     ) -> None:
         self.seed = seed
         if disturbance_model == "default":
-            disturbance_model = DEFAULT_PARAMS_PATH if TeleimpedanceController else None
+            has_model = TeleimpedanceController is not None  # type: ignore[truthy-function]
+            disturbance_model = DEFAULT_PARAMS_PATH if has_model else None
         self.disturbance_model = None if disturbance_model is None else Path(disturbance_model)
         self.watchdog = watchdog or WatchdogConfig()
         self.events: list[dict[str, Any]] = []
@@ -221,23 +222,21 @@ class Session:
             raise CommandError("unknown", "", f"unsupported command {type(cmd).__name__}")
 
     def _apply_controller(self, cmd: ControllerCommand) -> None:
-        if cmd.mode is not None or cmd.params:
-            if self.controller is None:
-                raise CommandError("controller", "mode", "no hand controller is loaded")
-        if cmd.params:
+        c = self.controller
+        if (cmd.mode is not None or cmd.params) and c is None:
+            raise CommandError("controller", "mode", "no hand controller is loaded")
+        if cmd.params and c is not None:
             params = dict(cmd.params)
             if self._safe_mode_active:  # keep the watchdog's rates until fresh data
                 for k in list(params):
                     if k in self._saved_rates:
                         self._saved_rates[k] = params.pop(k)
-                        if not params:
-                            params = {}
             if params:
-                self.controller.set_params(**params)
-        if cmd.mode is not None:
+                c.set_params(None, **params)
+        if cmd.mode is not None and c is not None:
             self._mode = cmd.mode
             if not self._safe_mode_active:
-                self.controller.set_mode(cmd.mode)
+                c.set_mode(cmd.mode)
             self.event("mode", mode=cmd.mode)
         if cmd.haptics is not None:
             if self.haptics is None:
@@ -348,7 +347,7 @@ class Session:
         self._saved_rates = {"k_rate": p.k_rate, "safe_time": p.safe_time}
         span = p.synergy.k_max - p.synergy.k_min
         ramp = self.watchdog.ramp
-        c.set_params(k_rate=max(p.k_rate, span / ramp), safe_time=min(p.safe_time, ramp))
+        c.set_params(None, k_rate=max(p.k_rate, span / ramp), safe_time=min(p.safe_time, ramp))
         if self.watchdog.action in ("hold", "open"):
             c.set_safe(self.watchdog.action)
 
@@ -357,7 +356,7 @@ class Session:
         if c is None:
             return
         if self._saved_rates:
-            c.set_params(**self._saved_rates)
+            c.set_params(None, **self._saved_rates)
             self._saved_rates = {}
         c.set_mode(self._mode)
 
@@ -439,7 +438,7 @@ class Session:
         emg = self.emg.last
         tel = self._telemetry
         h = self._haptics_out
-        cuff = {"force": None, "pressure": None, "current": None}
+        cuff: dict[str, float | None] = {"force": None, "pressure": None, "current": None}
         vibro: list[float | None] = [None] * 4
         electro = None
         if h is not None:
