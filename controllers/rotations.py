@@ -17,7 +17,7 @@ def axis_angle(R: np.ndarray) -> np.ndarray:
         # angle ~ pi: axis from the symmetric part
         axis = np.sqrt(np.clip((np.diag(R) + 1.0) / 2.0, 0.0, None))
         axis *= np.sign(v + (v == 0))
-        return angle * axis / max(np.linalg.norm(axis), 1e-12)
+        return angle * axis / max(float(np.linalg.norm(axis)), 1e-12)
     return angle / (2.0 * s) * v
 
 

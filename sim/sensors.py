@@ -121,7 +121,7 @@ class ObjectStatus:
     peak_grip_force: float
 
 
-def quantise(x: np.ndarray, step: float) -> np.ndarray:
+def quantise(x: np.ndarray | float, step: float) -> np.ndarray:
     """Round to the nearest multiple of `step`."""
     return np.round(np.asarray(x) / step) * step
 
@@ -130,7 +130,7 @@ def fsr_model(force: float, full_scale: float, threshold: float, resolution: flo
     """FSR reading [N]: 0 below `threshold`, saturated at `full_scale`, quantised."""
     if not np.isfinite(force) or force < threshold:
         return 0.0
-    return float(min(quantise(force, resolution), full_scale))
+    return min(float(quantise(force, resolution)), full_scale)
 
 
 def contact_centroid_capsule(

@@ -109,7 +109,10 @@ def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
     return v * c + np.cross(axis, v) * s + axis * (axis @ v) * (1.0 - c)
 
 
-def _thumb_frame() -> tuple[tuple[float, ...], tuple[float, float, float], float]:
+Axes6 = tuple[float, float, float, float, float, float]
+
+
+def _thumb_frame() -> tuple[Axes6, tuple[float, float, float], float]:
     """Thumb base frame (xyaxes), CMC axis in that frame, and CMC range [rad].
 
     The CMC axis is perpendicular to the rest and opposed directions, so a CMC rotation by
@@ -123,8 +126,17 @@ def _thumb_frame() -> tuple[tuple[float, ...], tuple[float, float, float], float
     z = _unit(z - d0 * (z @ d0))
     y = np.cross(z, d0)
     frame = np.stack([d0, y, z])  # rows: thumb axes in the hand frame
-    cmc_axis = frame @ axis
-    return (*map(float, d0), *map(float, y)), tuple(map(float, cmc_axis)), angle  # type: ignore[return-value]
+    c = frame @ axis
+    x_t, y_t = d0, y
+    xyaxes: Axes6 = (
+        float(x_t[0]),
+        float(x_t[1]),
+        float(x_t[2]),
+        float(y_t[0]),
+        float(y_t[1]),
+        float(y_t[2]),
+    )
+    return xyaxes, (float(c[0]), float(c[1]), float(c[2])), angle
 
 
 def softhand_spec() -> HandSpec:

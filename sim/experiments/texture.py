@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -99,10 +100,10 @@ class TrialResult:
     bar_travel: float
 
 
-def _contact_forces(plant: Plant, tip_geom: int, buf: np.ndarray) -> tuple[float, dict]:
+def _contact_forces(plant: Plant, tip_geom: int, buf: np.ndarray) -> tuple[float, dict[str, float]]:
     """(dragged tip normal force on the object [N], other hand-geom normal forces by name)."""
     m, d = plant.model, plant.data
-    f_tip, others = 0.0, {}
+    f_tip, others = 0.0, {}  # type: tuple[float, dict[str, float]]
     for c in range(d.ncon):
         g1, g2 = (int(g) for g in d.contact.geom[c])
         mujoco.mj_contactForce(m, d, c, buf)
@@ -171,7 +172,10 @@ def run_trial(surface: str, cfg: TextureConfig | None = None) -> TrialResult:
         direction_deg=cfg.direction_deg,
     )
     bar0 = d.xpos[m.body("object").id].copy()
-    t, acc, volt, force = [], [], [], []
+    t: list[float] = []
+    acc: list[float] = []
+    volt: list[float] = []
+    force: list[float] = []
     others_sum: dict[str, float] = {}
     t_drag0 = plant.time + press
     n_ticks = round((press + cfg.distance / cfg.speed) / period)
@@ -209,7 +213,7 @@ def run_trial(surface: str, cfg: TextureConfig | None = None) -> TrialResult:
     )
 
 
-def run_experiment(cfg: TextureConfig | None = None) -> dict[str, object]:
+def run_experiment(cfg: TextureConfig | None = None) -> dict[str, Any]:
     """Both surfaces; returns RMS voltages, their ratio, forces and the paper's values."""
     cfg = cfg or TextureConfig()
     res = {s: run_trial(s, cfg) for s in ("sandpaper", "smooth")}
@@ -239,7 +243,7 @@ def band_limited_accel_ratio(cfg: TextureConfig | None = None) -> dict[str, floa
     }
 
 
-def summary(out: dict[str, object]) -> dict[str, float]:
+def summary(out: dict[str, Any]) -> dict[str, float]:
     """JSON-ready numbers of :func:`run_experiment`."""
     trials = out["trials"]
     flat: dict[str, float] = {"ratio": out["ratio"], "band_accel_ratio": out["band_accel_ratio"]}
