@@ -29,7 +29,9 @@ def test_pacer_holds_the_period_and_reanchors_after_a_stall() -> None:
         p.wait()
         p.done()
     elapsed = time.perf_counter() - t0
-    assert elapsed == pytest.approx(0.2, abs=0.03)
+    assert elapsed >= 0.2 - 0.002  # never early: absolute deadlines
+    if elapsed > 0.23:  # only a loaded host is late, and the lateness is counted
+        assert p.overruns > 0
     p.wait()
     time.sleep(0.05)  # a stall of 25 periods
     p.done()
