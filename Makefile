@@ -1,5 +1,5 @@
 # Teleimpedance & Haptics Console -- developer entry points.
-#   make run    set up .venv and start the console (http://127.0.0.1:8080)
+#   make run    set up .venv and start engine + REST + console (http://127.0.0.1:8080)
 #   make test   set up .venv with test extras, ensure chromium, run pytest
 #   make bench  run the benchmarks
 #   make check  ruff lint + format check + mypy
@@ -42,7 +42,7 @@ chromium:
 	fi
 
 run: $(VENV)/.installed-run
-	$(VENV)/bin/teleimpedance view $(ARGS)
+	$(VENV)/bin/teleimpedance serve $(ARGS)
 
 # pytest's exit code is also written to $(VENV)/.pytest-exit (read by .ci/run).
 test: $(VENV)/.installed-test chromium

@@ -1,0 +1,176 @@
+"""The console in real headless Chromium (Debian's, driven by Playwright) against
+``teleimpedance serve`` (supervised engine + REST + viser) on free loopback ports."""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+
+import httpx
+import numpy as np
+import pytest
+from console_helpers import wait_for
+from server_helpers import ROOT, free_port, stop_proc, wait_event, wait_http
+
+pytestmark = pytest.mark.browser
+sync_api = pytest.importorskip("playwright.sync_api")
+Image = pytest.importorskip("PIL.Image")
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+if not os.path.exists(CHROMIUM):
+    pytest.skip("Debian chromium not installed (make test installs it)", allow_module_level=True)
+
+#: Generous: SwiftShader on 2 cores renders slowly (feasibility §2.4).
+PAGE_TIMEOUT_MS = 45_000
+
+
+class Serve:
+    def __init__(self) -> None:
+        self.zport, self.port, self.vport = free_port(), free_port(), free_port()
+        self.instance = f"b{self.zport}"
+        argv = [sys.executable, "-m", "server.supervisor", "--instance", self.instance]
+        argv += ["--listen", f"tcp/127.0.0.1:{self.zport}", "--port", str(self.port)]
+        argv += ["--viser-port", str(self.vport)]
+        self.proc = subprocess.Popen(argv, cwd=ROOT)
+        self.api = f"http://127.0.0.1:{self.port}"
+        self.url = f"http://127.0.0.1:{self.vport}/"
+
+    def state(self) -> dict:
+        return httpx.get(f"{self.api}/api/state", timeout=2.0).json()
+
+
+@pytest.fixture(scope="module")
+def serve() -> Iterator[Serve]:
+    s = Serve()
+    try:
+        wait_http(f"{s.api}/api/health", timeout=40.0)
+        yield s
+    finally:
+        stop_proc(s.proc)
+
+
+def _launch(p):
+    return p.chromium.launch(
+        executable_path=CHROMIUM,
+        headless=True,
+        args=["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"],
+    )
+
+
+@pytest.fixture(scope="module")
+def playwright() -> Iterator:
+    with sync_api.sync_playwright() as p:
+        yield p
+
+
+@pytest.fixture(scope="module")
+def browser(playwright, serve: Serve):
+    b = _launch(playwright)
+    yield b
+    b.close()
+
+
+class Page:
+    """One browser tab on the console, collecting console errors."""
+
+    def __init__(self, browser, url: str, size: tuple[int, int] = (1100, 700)) -> None:
+        self.ctx = browser.new_context(viewport={"width": size[0], "height": size[1]})
+        self.page = self.ctx.new_page()
+        self.errors: list[str] = []
+        self.page.on("pageerror", lambda e: self.errors.append(f"pageerror: {e}"))
+        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.set_default_timeout(PAGE_TIMEOUT_MS)
+        self.page.goto(url)
+        self.page.get_by_text("FDS (flexor)").first.wait_for()
+
+    def number_input(self, label: str):
+        return self.page.locator(
+            f'xpath=//label[normalize-space(text())="{label}"]'
+            '/ancestor::div[contains(@class,"mantine-Flex-root")][1]'
+            '//input[contains(@class,"mantine-NumberInput-input")]'
+        )
+
+    def type_value(self, label: str, value: float) -> None:
+        box = self.number_input(label)
+        box.fill(str(value))
+        box.press("Enter")
+
+    def png(self, locator=None) -> np.ndarray:
+        shot = (locator or self.page).screenshot()
+        return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=np.float32)
+
+    def close(self) -> None:
+        self.ctx.close()
+
+
+@pytest.fixture(scope="module")
+def page(browser, serve: Serve) -> Iterator[Page]:
+    pg = Page(browser, serve.url)
+    yield pg
+    pg.close()
+
+
+def test_page_loads_with_a_rendered_scene_and_no_errors(page: Page):
+    page.page.get_by_text("engine up").first.wait_for()
+    canvas = page.page.locator("canvas").first
+    canvas.wait_for()
+    time.sleep(2.0)  # let SwiftShader draw a few frames
+    img = page.png(canvas)
+    assert img.shape[0] > 200 and img.shape[1] > 200
+    assert img.std() > 10.0, "the 3D canvas is blank"
+    assert len(np.unique(img.reshape(-1, 3)[::97], axis=0)) > 50  # shaded meshes, not a fill
+    assert not page.errors, page.errors
+
+
+def test_fds_edc_change_stiffness_seen_through_rest(page: Page, serve: Serve):
+    k0 = serve.state()["controller"]["stiffness"]
+    page.type_value("FDS (flexor)", 0.8)
+    page.type_value("EDC (extensor)", 0.8)
+    got = wait_for(lambda: serve.state()["emg"]["slider"] == [0.8, 0.8], 10.0, every=0.2)
+    assert got, serve.state()["emg"]
+    got = wait_for(lambda: serve.state()["controller"]["stiffness"] > k0 + 10.0, 10.0, 0.2)
+    assert got, serve.state()["controller"]
+
+
+def test_two_browsers_see_the_same_controls(playwright, page: Page, serve: Serve):
+    # A second Chromium process: two WebGL pages sharing one SwiftShader GPU process starve
+    # each other on 2 cores.
+    second = _launch(playwright)
+    other = Page(second, serve.url)
+    try:
+        page.type_value("FDS (flexor)", 0.4)
+        box = other.number_input("FDS (flexor)")
+        assert wait_for(lambda: box.input_value() == "0.4", 15.0, every=0.2)
+        assert not other.errors, other.errors
+    finally:
+        other.close()
+        second.close()
+
+
+def test_disturbance_button_produces_its_event(page: Page, serve: Serve):
+    from server.bus import BusClient, BusConfig
+
+    client = BusClient(BusConfig(serve.instance, connect=(f"tcp/127.0.0.1:{serve.zport}",)))
+    try:
+        assert wait_for(lambda: client.engine_alive, 5.0)
+        page.page.get_by_role("tab", name="Disturb").click()
+        page.page.get_by_role("button", name="Add mass (rice in the cup)").click()
+        ev = wait_event(client, lambda e: e.get("type") == "disturbance", timeout=10.0)
+        assert ev is not None and ev["kind"] == "mass" and ev["add"] == pytest.approx(0.1)
+        assert wait_for(lambda: serve.state()["disturbances"]["added_mass"] > 0.0, 5.0, 0.2)
+    finally:
+        client.close()
+
+
+def test_plots_receive_data(page: Page):
+    plot = page.page.locator(".uplot").nth(1)  # vibrotactile channels (sensor noise moves)
+    plot.wait_for()
+    a = page.png(plot)
+    time.sleep(1.5)
+    b = page.png(plot)
+    assert a.std() > 5.0, "plot is blank"
+    assert np.abs(a - b).mean() > 0.05, "plot did not change in 1.5 s"
