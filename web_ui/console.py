@@ -46,8 +46,8 @@ from web_ui.status import engine_status
 RENDER_HZ = 30.0
 #: Status, control mirroring and plots refresh rate [Hz].
 PANEL_HZ = PLOT_HZ
-#: Length [m] of a contact arrow per newton of normal force.
-ARROW_M_PER_N = 0.006
+#: Length [m] of a contact arrow per newton of normal force (capped at 8 cm).
+ARROW_M_PER_N = 0.003
 #: Frame-cost samples kept for statistics.
 COST_SAMPLES = 600
 

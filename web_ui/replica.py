@@ -45,11 +45,13 @@ class TipContacts:
     normals: npt.NDArray[np.float64]
     forces: npt.NDArray[np.float64]
 
-    def arrows(self, scale: float) -> npt.NDArray[np.float32]:
+    def arrows(self, scale: float, max_length: float = 0.08) -> npt.NDArray[np.float32]:
         """Arrow start/end points (N, 2, 3) [m]: ending at the contact point, pointing along
-        the force the fingertip applies, length ``scale`` [m/N] times the force."""
+        the force the fingertip applies, length ``scale`` [m/N] times the force, at most
+        `max_length` [m]."""
         end = self.points
-        start = end - self.normals * (scale * self.forces)[:, None]
+        length = np.minimum(scale * self.forces, max_length)
+        start = end - self.normals * length[:, None]
         return np.stack((start, end), axis=1).astype(np.float32)
 
 

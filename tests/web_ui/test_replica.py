@@ -75,6 +75,8 @@ def test_fingertip_contacts_share_grip_by_penetration():
     np.testing.assert_allclose(tips.normals[i], [0, 0, -1], atol=1e-9)  # tip presses down
     arrows = tips.arrows(scale=0.01)
     np.testing.assert_allclose(arrows[i, 1] - arrows[i, 0], [0, 0, -0.03], atol=1e-6)
+    capped = tips.arrows(scale=1.0, max_length=0.05)
+    np.testing.assert_allclose(np.linalg.norm(capped[:, 1] - capped[:, 0], axis=1), 0.05, atol=1e-6)
     given = rep.fingertip_contacts(6.0, tip_forces={"index": 4.0, "thumb": 1.0})
     assert given.forces[given.fingers.index("index")] == pytest.approx(4.0)
     rep.set_qpos([0.0, 0.0, -0.5, 1.0, 0.0, 0.0, 0.0])  # object dropped away

@@ -1,0 +1,156 @@
+"""Console benchmark: server-side cost per 3D frame and per panel refresh, bytes per second
+per client, and the engine's real-time factor with 0, 1 and N clients connected.
+
+A real engine subprocess on a free loopback port, the console in this process, and viser
+clients that are plain websocket connections (the protocol a browser speaks, without the
+rendering, so the numbers are the server's and the wire's, not SwiftShader's).
+
+Run: ``python -m web_ui.bench_console [--seconds 8] [--clients 5]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import viser
+import websockets.sync.client as ws_client
+
+from server.bus import BusClient, BusConfig
+from web_ui.console import Console
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class _Reader(threading.Thread):
+    """One websocket viser client that reads and counts every byte it is sent."""
+
+    def __init__(self, url: str) -> None:
+        super().__init__(daemon=True)
+        self.conn = ws_client.connect(
+            url, subprotocols=[f"viser-v{viser.__version__}"], max_size=64 * 2**20
+        )
+        self.bytes = 0
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        while not self.stop.is_set():
+            try:
+                msg = self.conn.recv(timeout=0.5)
+            except TimeoutError:
+                continue
+            except Exception:  # noqa: BLE001 - closed
+                return
+            self.bytes += len(msg)
+
+    def close(self) -> None:
+        self.stop.set()
+        self.conn.close()
+
+
+def _phase(client: BusClient, console: Console, readers: list[_Reader], seconds: float) -> dict:
+    """Measure one phase after a 1.5 s settle: bytes/s per reader, engine RTF."""
+    time.sleep(1.5)
+    s0, b0, w0 = client.state(), [r.bytes for r in readers], time.monotonic()
+    f0, u0 = console.frames, console.plots.updates
+    time.sleep(seconds)
+    s1, w1 = client.state(), time.monotonic()
+    wall = w1 - w0
+    rates = [(r.bytes - b) / wall for r, b in zip(readers, b0, strict=True)]
+    out: dict[str, Any] = {
+        "clients": len(readers),
+        "engine_rtf": (s1["t"] - s0["t"]) / wall if s0 and s1 else None,
+        "engine_lateness_p99_ms": (s1 or {}).get("timing", {}).get("lateness_p99_ms"),
+        "frames_per_s": (console.frames - f0) / wall,
+        "plot_updates_per_s": (console.plots.updates - u0) / wall,
+        "kB_per_s_per_client": [round(r / 1e3, 1) for r in rates],
+    }
+    return out
+
+
+def _control_latency(client: BusClient, console: Console, n: int = 10) -> list[float]:
+    """Seconds from setting the FDS slider (server side) to the engine's published state
+    showing it (state runs at 100 Hz, so this includes up to 10 ms of publication period)."""
+    out = []
+    ctl = console.controls
+    assert ctl is not None
+    for k in range(n):
+        v = round(0.05 + 0.04 * k, 2)
+        t0 = time.perf_counter()
+        ctl.fds.handle.value = v
+        got = client.wait_state(lambda s, v=v: s["emg"]["slider"][0] == v, timeout=2.0)
+        if got is not None:
+            out.append(time.perf_counter() - t0)
+        time.sleep(0.05)
+    ctl.fds.handle.value = 0.0
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=8.0, help="measurement per phase [s]")
+    parser.add_argument("--clients", type=int, default=5, help="clients in the last phase")
+    args = parser.parse_args(argv)
+    port, vport = _free_port(), _free_port()
+    instance = f"bench{port}"
+    argv_e = [sys.executable, "-m", "server.engine", "--instance", instance]
+    argv_e += ["--listen", f"tcp/127.0.0.1:{port}"]
+    engine = subprocess.Popen(argv_e, cwd=ROOT)
+    client = BusClient(BusConfig(instance, connect=(f"tcp/127.0.0.1:{port}",)))
+    server = viser.ViserServer(host="127.0.0.1", port=vport, verbose=False)
+    stop = threading.Event()
+    console = Console(server, client)
+    thread = threading.Thread(target=console.run, args=(stop,), daemon=True)
+    thread.start()
+    readers: list[_Reader] = []
+    try:
+        if client.wait_state(lambda s: True, timeout=30.0) is None:
+            print("engine did not start", file=sys.stderr)
+            return 1
+        while console.view is None or console.controls is None:
+            time.sleep(0.1)
+        results = [_phase(client, console, readers, args.seconds)]
+        for n in sorted({1, args.clients}):
+            while len(readers) < n:
+                r = _Reader(f"ws://127.0.0.1:{vport}")
+                r.start()
+                readers.append(r)
+            results.append(_phase(client, console, readers, args.seconds))
+        for r in results:
+            print(r)
+        lat = sorted(_control_latency(client, console))
+        if lat:
+            print(
+                f"slider -> engine state: median {lat[len(lat) // 2] * 1e3:.1f} ms, "
+                f"max {lat[-1] * 1e3:.1f} ms ({len(lat)} samples)"
+            )
+        print({k: round(v, 3) for k, v in console.stats().items()})
+        p = console.plots
+        print(f"plot payload per update: {p.bytes_sent / max(p.updates, 1) / 1e3:.1f} kB")
+    finally:
+        for r in readers:
+            r.close()
+        stop.set()
+        thread.join(timeout=5)
+        console.close()
+        server.stop()
+        client.close()
+        engine.terminate()
+        engine.wait(timeout=10)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
