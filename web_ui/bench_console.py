@@ -11,6 +11,7 @@ Run: ``python -m web_ui.bench_console [--seconds 8] [--clients 5]``.
 from __future__ import annotations
 
 import argparse
+import functools
 import socket
 import subprocess
 import sys
@@ -21,6 +22,7 @@ from typing import Any
 
 import viser
 import websockets.sync.client as ws_client
+from websockets.typing import Subprotocol
 
 from server.bus import BusClient, BusConfig
 from web_ui.console import Console
@@ -40,7 +42,7 @@ class _Reader(threading.Thread):
     def __init__(self, url: str) -> None:
         super().__init__(daemon=True)
         self.conn = ws_client.connect(
-            url, subprotocols=[f"viser-v{viser.__version__}"], max_size=64 * 2**20
+            url, subprotocols=[Subprotocol(f"viser-v{viser.__version__}")], max_size=64 * 2**20
         )
         self.bytes = 0
         self.stop = threading.Event()
@@ -80,6 +82,10 @@ def _phase(client: BusClient, console: Console, readers: list[_Reader], seconds:
     return out
 
 
+def _slider_is(v: float, state: dict[str, Any]) -> bool:
+    return bool(state["emg"]["slider"][0] == v)
+
+
 def _control_latency(client: BusClient, console: Console, n: int = 10) -> list[float]:
     """Seconds from setting the FDS slider (server side) to the engine's published state
     showing it (state runs at 100 Hz, so this includes up to 10 ms of publication period)."""
@@ -90,7 +96,7 @@ def _control_latency(client: BusClient, console: Console, n: int = 10) -> list[f
         v = round(0.05 + 0.04 * k, 2)
         t0 = time.perf_counter()
         ctl.fds.handle.value = v
-        got = client.wait_state(lambda s, v=v: s["emg"]["slider"][0] == v, timeout=2.0)
+        got = client.wait_state(functools.partial(_slider_is, v), timeout=2.0)
         if got is not None:
             out.append(time.perf_counter() - t0)
         time.sleep(0.05)
@@ -128,8 +134,8 @@ def main(argv: list[str] | None = None) -> int:
                 r.start()
                 readers.append(r)
             results.append(_phase(client, console, readers, args.seconds))
-        for r in results:
-            print(r)
+        for res in results:
+            print(res)
         lat = sorted(_control_latency(client, console))
         if lat:
             print(

@@ -26,7 +26,7 @@ import collections
 import contextlib
 import threading
 import time
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import viser
@@ -51,7 +51,11 @@ ARROW_M_PER_N = 0.003
 #: Frame-cost samples kept for statistics.
 COST_SAMPLES = 600
 
-_COLORS = {"info": "blue", "warn": "yellow", "error": "red"}
+_COLORS: dict[str, Literal["blue", "yellow", "red"]] = {
+    "info": "blue",
+    "warn": "yellow",
+    "error": "red",
+}
 
 
 class Console:

@@ -22,6 +22,7 @@ to its previous value and a notification says why; nothing is sent.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import time
 from collections.abc import Callable, Iterator
@@ -152,7 +153,7 @@ class Controls:
         current = info.get("model", {}).get("object") or "none"
 
         self.reset = gui.add_button("Reset scenario", color="red", hint="reset {}")
-        self.reset.on_click(lambda _: self.sender.send("reset", {}))
+        self.reset.on_click(_void(lambda: self.sender.send("reset", {})))
         tabs = gui.add_tab_group()
         with tabs.add_tab("EMG"):
             self.emg_source = gui.add_markdown("EMG source: –")
@@ -194,7 +195,7 @@ class Controls:
             for name, (label, lo, hi, step, default, unit) in GAINS.items():
                 h = gui.add_number(f"{label} [{unit}]", default, min=lo, max=hi, step=step)
                 self.gains[name] = Bounded(
-                    h, lo, hi, lambda v, n=name: self._send_gain(n, v), refuse, gate, label
+                    h, lo, hi, functools.partial(self._send_gain, name), refuse, gate, label
                 )
             gui.add_markdown("Gains are sent on change (`controller {params}`).")
             self.haptics = gui.add_dropdown(
@@ -215,19 +216,17 @@ class Controls:
                 hint="arm: approach → hold → lift; the console closes the hand (FDS "
                 f"{PICK_FDS}) during the hold",
             )
-            self.pick.on_click(lambda _: self.start_pick_and_lift())
+            self.pick.on_click(_void(lambda: self.start_pick_and_lift()))
             self.protocol = gui.add_dropdown(
                 "Protocol", protocols, initial_value=_pick(protocols, "pick_and_place")
             )
             self.run_protocol = gui.add_button("Run protocol")
             self.run_protocol.on_click(
-                lambda _: self.sender.send("scenario", {"protocol": self.protocol.value})
+                _void(lambda: self.sender.send("scenario", {"protocol": self.protocol.value}))
             )
             if segments:
                 self.segment = gui.add_button_group("Arm segment", segments)
-                self.segment.on_click(
-                    lambda ev: self.sender.send("arm", {"segment": ev.target.value})
-                )
+                self.segment.on_click(self._on_segment)
             self.phase = gui.add_markdown("arm: –")
         with tabs.add_tab("Disturb"):
             num = gui.add_number
@@ -241,21 +240,21 @@ class Controls:
                 0.0005, 10.0, None, refuse, gate, "impulse duration",
             )  # fmt: skip
             b = gui.add_button("Push (impulse)")
-            b.on_click(lambda _: self.push(self.push_dur.value))
+            b.on_click(_void(lambda: self.push(self.push_dur.value)))
             b = gui.add_button("Pull (force held 1 s)")
-            b.on_click(lambda _: self.push(1.0))
+            b.on_click(_void(lambda: self.push(1.0)))
             self.mass = Bounded(
                 num("added mass [kg]", 0.1, min=0.0, max=5.0, step=0.01),
                 0.0, 5.0, None, refuse, gate, "added mass",
             )  # fmt: skip
             b = gui.add_button("Add mass (rice in the cup)")
-            b.on_click(lambda _: self.add_mass())
+            b.on_click(_void(lambda: self.add_mass()))
             self.mu = Bounded(
                 num("friction μ", 0.3, min=0.01, max=3.0, step=0.01),
                 0.01, 3.0, None, refuse, gate, "friction",
             )  # fmt: skip
             b = gui.add_button("Set friction")
-            b.on_click(lambda _: self.set_friction())
+            b.on_click(_void(lambda: self.set_friction()))
             self.noise = Bounded(
                 num("EMG noise σ", 0.1, min=0.0, max=1.0, step=0.01),
                 0.0, 1.0, None, refuse, gate, "EMG noise",
@@ -265,9 +264,9 @@ class Controls:
                 0.001, 60.0, None, refuse, gate, "duration",
             )  # fmt: skip
             b = gui.add_button("EMG noise")
-            b.on_click(lambda _: self.emg_noise())
+            b.on_click(_void(lambda: self.emg_noise()))
             b = gui.add_button("EMG dropout")
-            b.on_click(lambda _: self.emg_dropout())
+            b.on_click(_void(lambda: self.emg_dropout()))
             self.active = gui.add_markdown("active: –")
         with tabs.add_tab("View"):
             self.camera = gui.add_dropdown("Camera", tuple(CAMERA_PRESETS))
@@ -320,6 +319,9 @@ class Controls:
                 self.cc.set_quietly(round(self.fds.value + self.edc.value, 4))
                 self.diff.set_quietly(round(self.fds.value - self.edc.value, 4))
 
+    def _on_segment(self, event: Any) -> None:
+        self.sender.send("arm", {"segment": event.target.value})
+
     def _send_gain(self, name: str, value: float) -> None:
         self.sender.send("controller", {"params": {name: value}})
 
@@ -370,7 +372,7 @@ class Controls:
         """Open the hand and run ``lift_and_hold``; :meth:`on_event` closes the hand during
         the protocol's hold segment."""
         if self.cc_mode.value:
-            self.cc_mode.value = False
+            self.cc_mode.value = False  # type: ignore[misc]  # viser types it read-only
         self.fds.set_quietly(0.0)
         self.edc.set_quietly(0.0)
         self._send_emg()
@@ -415,7 +417,7 @@ class Controls:
             and now - self._mode_touched > TOUCH_HOLD_S
         ):
             with self._writing():
-                self.mode.value = req
+                self.mode.value = req  # type: ignore[misc]
         obj = (state.get("object") or {}).get("name") or "none"
         if (
             obj in self.object.options
@@ -423,7 +425,7 @@ class Controls:
             and now - self._object_touched > TOUCH_HOLD_S
         ):
             with self._writing():
-                self.object.value = obj
+                self.object.value = obj  # type: ignore[misc]
         src = emg.get("source")
         stale = " — **STALE** (watchdog safe state)" if emg.get("stale") else ""
         if src == "external":
@@ -445,6 +447,15 @@ class Controls:
         dist = state.get("disturbances") or {}
         act = [f"{k}={v}" for k, v in dist.items() if v not in (None, 0, 0.0)]
         self.active.content = "active: " + (", ".join(act) or "none")
+
+
+def _void(fn: Callable[[], Any]) -> Callable[[Any], None]:
+    """A click callback running `fn` and dropping its result."""
+
+    def cb(_event: Any) -> None:
+        fn()
+
+    return cb
 
 
 def _pick(options: tuple[str, ...], want: str) -> str:

@@ -127,8 +127,9 @@ def test_plots_fill_at_bounded_size(running: RunningConsole):
     p = running.console.plots
     updates = p.updates
     assert wait_for(lambda: p.updates >= updates + 10, 5.0)  # >= 10 Hz nominal, 2 s budget
+    assert wait_for(lambda: p.handles[2].data[0][0] < -1.0, 10.0)  # >= 1 s of engine time
     x = p.handles[2].data[0]
-    assert 20 <= len(x) <= 150 and x[-1] == 0.0 and x[0] < -1.0
+    assert 20 <= len(x) <= 150 and x[-1] == 0.0
     per_update = p.bytes_sent / p.updates
     assert per_update * 10 < 500e3  # plot payload per client at 10 Hz
 
