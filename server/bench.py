@@ -149,7 +149,9 @@ def engine_sections(engine_seconds: float) -> list[str]:
         lines += [
             f"Engine process paced at 1 kHz for {rt['seconds']} s with one console process "
             f"(REST API, Zenoh client) and a Zenoh client injecting EMG at {rt['emg_sent_hz']} Hz; "
-            "percentiles over the whole run (10 us bins).",
+            "percentiles over the whole run after 2 s (10 us bins; 100 ms = overflow). Host "
+            f"load average (1 min, all processes) at start / end: {rt['loadavg_start_end'][0]} / "
+            f"{rt['loadavg_start_end'][1]} on {os.cpu_count()} cores; the engine alone is ~1.",
             "",
         ]
     lines += [

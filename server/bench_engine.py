@@ -59,6 +59,7 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
 
 def bench_realtime(seconds: float = 30.0, warmup: float = 3.0) -> dict[str, Any]:
     """Engine + console process + 1 kHz EMG injector for `seconds` [s] of wall time."""
+    load0 = os.getloadavg()[0]
     zport, hport = _free_port(), _free_port()
     inst = f"bench{os.getpid()}"
     ep = f"tcp/127.0.0.1:{zport}"
@@ -119,6 +120,7 @@ def bench_realtime(seconds: float = 30.0, warmup: float = 3.0) -> dict[str, Any]
         "stalls_per_min": round((t1["stalls"] - t0["stalls"]) / minutes, 1),
         "emg_latency_p50_ms": run.get("emg_latency_p50_ms"),
         "emg_latency_p99_ms": run.get("emg_latency_p99_ms"),
+        "loadavg_start_end": (round(load0, 2), round(os.getloadavg()[0], 2)),
     }
 
 

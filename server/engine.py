@@ -31,6 +31,7 @@ import time
 from typing import Any
 
 import numpy as np
+import zenoh
 
 from server.bus import BusConfig, EngineBus, Received
 from server.commands import (
@@ -83,9 +84,9 @@ class Engine:
     ) -> None:
         self.session = session
         self.instance = bus.instance
-        self.recorder = Recorder(record, {"instance": bus.instance}) if record else None
         self._info_cache = self._build_info()
         self.bus = EngineBus(bus, lambda: self._info_cache)
+        self.recorder = Recorder(record, {"instance": bus.instance}) if record else None
         self.keys = self.bus.keys
         ctrl = session.control_dt
         self.pacer = Pacer(ctrl, spin=spin)
@@ -389,7 +390,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         engine = Engine(session, bus_config(args), record=args.record, spin=args.spin_us * 1e-6)
-    except ValueError as exc:
+    except (ValueError, zenoh.ZError) as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2
     for sig in (signal.SIGINT, signal.SIGTERM):
