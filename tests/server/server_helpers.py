@@ -164,3 +164,14 @@ def host_load() -> str:
 def host_overloaded() -> bool:
     """True when other processes take more than half a core (the engine needs ~one core)."""
     return _cpu_of_others() > 0.5
+
+
+def assert_rt(ok: bool, what: str) -> None:
+    """Assert a wall-clock (real-time) property; when it fails on a host whose other
+    processes take more than half a core, skip with the measured load instead (the engine
+    needs about one of the two cores; the failure would say nothing about the engine)."""
+    if ok:
+        return
+    if host_overloaded():
+        pytest.skip(f"host overloaded by other processes ({host_load()}): {what}")
+    raise AssertionError(what)

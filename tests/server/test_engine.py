@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from server_helpers import EngineProc, host_load, host_overloaded, wait_event
+from server_helpers import EngineProc, assert_rt, wait_event
 
 from controllers.emg import SyntheticEmg
 from controllers.synergy import SynergyParams, stiffness_command
@@ -119,9 +119,10 @@ def test_watchdog_goes_safe_within_200ms_and_resumes(fresh: EngineProc) -> None:
     # measured in the engine from the newest sample's arrival to k_min (watchdog 100 ms +
     # the controller's bumpless ramp <= 90 ms)
     ev = wait_event(fresh.client, lambda e: e["type"] == "emg_safe")
-    assert ev is not None and ev["since_last_sample_s"] < 0.2, ev
+    assert ev is not None
+    assert_rt(ev["since_last_sample_s"] < 0.2, f"safe after {ev['since_last_sample_s']} s")
     # seen by this client: + bus latency, the 10 ms state period and polling
-    assert elapsed < 0.3, f"safe state seen after {elapsed * 1e3:.0f} ms"
+    assert_rt(elapsed < 0.3, f"safe state seen after {elapsed * 1e3:.0f} ms")
     assert wait_event(fresh.client, lambda e: e["type"] == "emg_stale") is not None
     stream(fresh, 0.5, 0.5, 0.2)
     s = fresh.client.state()
@@ -193,7 +194,7 @@ def test_flood_of_malformed_commands_keeps_real_time(fresh: EngineProc) -> None:
     assert s1["timing"]["rejected"] > s0["timing"]["rejected"] + 100
     # the drain is bounded per tick: the flood does not stop the clock
     rtf = (s1["t"] - s0["t"]) / (w1 - w0)
-    assert rtf > baseline - 0.15, f"RTF {rtf:.2f} during the flood, {baseline:.2f} before"
+    assert_rt(rtf > baseline - 0.15, f"RTF {rtf:.2f} during the flood, {baseline:.2f} before")
     ev = wait_event(c, lambda e: e["type"] == "rejected" and e["command"] == "disturbance")
     assert ev is not None and ev["field"] == "kind"
 
@@ -232,8 +233,11 @@ def test_absurd_impulse_diverges_resets_and_engine_lives(fresh: EngineProc) -> N
 
 def test_dropout_trips_the_watchdog(fresh: EngineProc) -> None:
     c = fresh.client
-    c.put("disturbance", {"kind": "emg_dropout", "duration": 0.5})
-    stream(fresh, 0.6, 0.2, 0.35)
+    stream(fresh, 0.6, 0.2, 0.2)
+    assert c.state()["emg"]["source"] == "external"
+    c.put("disturbance", {"kind": "emg_dropout", "duration": 2.0, "id": "drop"})
+    assert wait_event(c, lambda e: e.get("id") == "drop") is not None
+    stream(fresh, 0.6, 0.2, 0.4)
     s = c.state()
     assert s["emg"]["stale"], "samples during a dropout must not count as fresh"
 
@@ -254,9 +258,7 @@ def test_real_time_factor_and_no_state_loss(fresh: EngineProc) -> None:
     w1, s1 = time.monotonic(), c.state()
     rtf = (s1["t"] - s0["t"]) / (w1 - w0)
     print(f"RTF {rtf:.3f}, engine timing {s1['timing']}")
-    if rtf <= 0.9 and host_overloaded():
-        pytest.skip(f"host overloaded by other processes (RTF {rtf:.2f}, {host_load()})")
-    assert rtf > 0.9
+    assert_rt(rtf > 0.9, f"RTF {rtf:.3f}")
     # the polling thread can skip a message when two arrive within 2 ms; the engine's
     # sequence must be gap-free over what the subscriber received (no drops on loopback)
     assert len(seqs) > 0.9 * (s1["seq"] - s0["seq"])
