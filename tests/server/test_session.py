@@ -10,6 +10,7 @@ import pytest
 from server.commands import CommandError, parse_command
 from server.emg_input import WatchdogConfig
 from server.session import Session
+from sim.sensors import GroundTruth
 
 
 def cmd(name: str, **payload):
@@ -164,11 +165,14 @@ def test_commands_never_drive_the_motor_past_its_limit() -> None:
     assert max(abs(x) for x in seen) > 0.9 * limit, "the test must push against the limit"
 
 
-def test_tau_int_true_is_null_or_a_number() -> None:
+def test_tau_int_true_comes_from_the_ground_truth() -> None:
     s = Session("mug")
     ticks(s, 10)
     v = s.snapshot()["observer"]["tau_int_true"]
-    assert v is None or isinstance(v, float)
+    if "interaction_torque" in GroundTruth.__dataclass_fields__:
+        assert v == pytest.approx(float(s.plant.truth().interaction_torque[0]), abs=1e-6)
+    else:
+        assert v is None
 
 
 def test_mass_change_keeps_mujoco_consistent() -> None:
