@@ -100,7 +100,11 @@ class Page:
         box.press("Enter")
 
     def png(self, locator=None) -> np.ndarray:
-        shot = (locator or self.page).screenshot()
+        """Screenshot of the page or of `locator`'s box (a clip of the page: an element
+        screenshot waits for the element to be "stable", which a live WebGL canvas under
+        load may never be)."""
+        clip = None if locator is None else locator.bounding_box()
+        shot = self.page.screenshot(clip=clip)
         return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=np.float32)
 
     def close(self) -> None:
