@@ -16,6 +16,7 @@ import argparse
 import collections
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 import viser
@@ -84,7 +85,7 @@ class PlantDemo:
         with gui.add_folder("Arm segments"):
             for name in self.plant.segment_names:
                 button = gui.add_button(name)
-                button.on_click(lambda _, n=name: self.start_segment(n))
+                button.on_click(self._segment_callback(name))
         gui.add_button("Reset").on_click(lambda _: self.reset())
         self.status = gui.add_text("State", initial_value="", multiline=True, disabled=True)
         self.plot = gui.add_uplot(
@@ -126,9 +127,15 @@ class PlantDemo:
             self._history.clear()
         self.current.max = float(plant.motor.current_limit)
 
+    def _segment_callback(self, name: str) -> Callable[[object], None]:
+        def start(_: object) -> None:
+            self.start_segment(name)
+
+        return start
+
     def reset(self) -> None:
         """Reset the plant and command zero motor current."""
-        self.current.value = 0.0  # fires on_update -> set_motor_current(0) if it changed
+        self.current.value = 0.0  # type: ignore[misc]  # viser types it read-only; fires on_update -> set_motor_current(0) if it changed
         with self._plant_lock:
             self.plant.reset()
             self.plant.set_motor_current(0.0)
@@ -186,7 +193,7 @@ class PlantDemo:
         flags = [k for k in ("lifted", "dropped", "damaged") if getattr(obj, k)]
         with self._server.atomic():
             self.plot.data = (h[0] - h[0, -1], h[1], h[2])  # x: seconds before now
-            self.status.value = "\n".join(
+            self.status.value = "\n".join(  # type: ignore[misc]
                 (
                     f"sim time {t:.3f} s (RTF {self.rtf:.2f}, resyncs {self.resyncs})",
                     f"motor angle {s.motor_angle[0]:.3f} rad",

@@ -49,12 +49,13 @@ def quat_rotate(q: FloatArray, v: FloatArray) -> npt.NDArray[np.float64]:
     Returns:
         Rotated vectors, shape (..., 3), float64, same units as ``v``.
     """
-    q = np.asarray(q, dtype=np.float64)
-    v = np.asarray(v, dtype=np.float64)
-    w = q[..., :1]
-    u = q[..., 1:]
-    t = 2.0 * _cross(u, v)
-    return v + w * t + _cross(u, t)
+    qa = np.asarray(q, dtype=np.float64)
+    va = np.asarray(v, dtype=np.float64)
+    w = qa[..., :1]
+    u = qa[..., 1:]
+    t = 2.0 * _cross(u, va)
+    out: npt.NDArray[np.float64] = va + w * t + _cross(u, t)
+    return out
 
 
 def _cross(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
