@@ -57,16 +57,21 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
             proc.wait()
 
 
-def bench_realtime(seconds: float = 30.0, warmup: float = 3.0) -> dict[str, Any]:
-    """Engine + console process + 1 kHz EMG injector for `seconds` [s] of wall time."""
+def bench_realtime(
+    seconds: float = 30.0, warmup: float = 3.0, rt_priority: int = 0
+) -> dict[str, Any]:
+    """Engine + console process + 1 kHz EMG injector for `seconds` [s] of wall time
+    (`rt_priority` > 0: the engine loop under SCHED_FIFO, if permitted)."""
     load0 = os.getloadavg()[0]
     zport, hport = _free_port(), _free_port()
     inst = f"bench{os.getpid()}"
     ep = f"tcp/127.0.0.1:{zport}"
     py = sys.executable
     engine = subprocess.Popen(
-        [py, "-m", "server.engine", "--instance", inst, "--listen", ep], cwd=ROOT
-    )
+        [py, "-m", "server.engine", "--instance", inst, "--listen", ep,
+         "--rt-priority", str(rt_priority)],
+        cwd=ROOT,
+    )  # fmt: skip
     console = None
     client = BusClient(BusConfig(inst, connect=(ep,)))
     try:
@@ -121,6 +126,7 @@ def bench_realtime(seconds: float = 30.0, warmup: float = 3.0) -> dict[str, Any]
         "emg_latency_p50_ms": run.get("emg_latency_p50_ms"),
         "emg_latency_p99_ms": run.get("emg_latency_p99_ms"),
         "loadavg_start_end": (round(load0, 2), round(os.getloadavg()[0], 2)),
+        "rt_priority": rt_priority,
     }
 
 
