@@ -12,7 +12,7 @@ from server_helpers import EngineProc, assert_rt, wait_event
 
 from controllers.emg import SyntheticEmg
 from controllers.synergy import SynergyParams, stiffness_command
-from server.protocol import SCHEMA
+from server.protocol import SCHEMA, decode
 
 K_MIN = SynergyParams().k_min
 
@@ -243,22 +243,29 @@ def test_dropout_trips_the_watchdog(fresh: EngineProc) -> None:
 
 
 def test_real_time_factor_and_no_state_loss(fresh: EngineProc) -> None:
-    """Loose check only (feasibility §6.5): RTF > 0.9 over 5 s, no state message lost."""
+    """Loose check only (feasibility §6.5): RTF > 0.9 over 5 s; no state or cuff message lost
+    on loopback (every sequence number arrives, in order)."""
     c = fresh.client
-    seqs: list[int] = []
-    w0, s0 = time.monotonic(), c.state()
-    last = s0["seq"]
-    t_end = w0 + 5.0
-    while time.monotonic() < t_end:
-        s = c.state()
-        if s["seq"] != last:
-            seqs.append(s["seq"])
-            last = s["seq"]
-        time.sleep(0.002)
-    w1, s1 = time.monotonic(), c.state()
+    got: dict[str, list[int]] = {"state": [], "cuff": []}
+
+    def collect(name: str):
+        return lambda sample: got[name].append(decode(sample.payload.to_bytes())["seq"])
+
+    subs = [
+        c.session.declare_subscriber(c.keys.state, collect("state")),
+        c.session.declare_subscriber(c.keys.cuff, collect("cuff")),
+    ]
+    try:
+        time.sleep(0.3)
+        w0, s0 = time.monotonic(), c.state()
+        time.sleep(5.0)
+        w1, s1 = time.monotonic(), c.state()
+    finally:
+        for sub in subs:
+            sub.undeclare()
     rtf = (s1["t"] - s0["t"]) / (w1 - w0)
     print(f"RTF {rtf:.3f}, engine timing {s1['timing']}")
+    for name, seqs in got.items():
+        assert len(seqs) > 100, name
+        assert seqs == list(range(seqs[0], seqs[0] + len(seqs))), f"{name}: gap or reorder"
     assert_rt(rtf > 0.9, f"RTF {rtf:.3f}")
-    # the polling thread can skip a message when two arrive within 2 ms; the engine's
-    # sequence must be gap-free over what the subscriber received (no drops on loopback)
-    assert len(seqs) > 0.9 * (s1["seq"] - s0["seq"])
