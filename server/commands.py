@@ -103,6 +103,8 @@ class ControllerCommand(_Command):
     )
     """Controller parameters by name (TeleimpedanceController.set_params)."""
     haptics: Literal[HAPTICS_MODES] | None = None  # type: ignore[valid-type]
+    calibrate_emg: bool | None = None
+    """True: start the 5 s maximal co-contraction calibration of the EMG processing."""
 
 
 class ForceDisturbance(_Command):

@@ -238,6 +238,9 @@ class Session:
             if not self._safe_mode_active:
                 c.set_mode(cmd.mode)
             self.event("mode", mode=cmd.mode)
+        if cmd.calibrate_emg:
+            self.emg.start_calibration()
+            self.event("emg_calibration", seconds=5.0)
         if cmd.haptics is not None:
             if self.haptics is None:
                 raise CommandError("controller", "haptics", "no haptics chain is loaded")

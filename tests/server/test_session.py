@@ -165,6 +165,18 @@ def test_commands_never_drive_the_motor_past_its_limit() -> None:
     assert max(abs(x) for x in seen) > 0.9 * limit, "the test must push against the limit"
 
 
+def test_emg_calibration_rescales_the_synthetic_activation() -> None:
+    s = Session("mug")
+    s.apply(cmd("emg", fds=0.5, edc=0.5, source="synthetic"))
+    ticks(s, 800)
+    before = s.snapshot()["emg"]["fds"]
+    s.apply(cmd("controller", calibrate_emg=True))
+    assert "emg_calibration" in kinds(s)
+    ticks(s, 5200)  # 5 s of co-contraction at 0.5: that becomes the new maximum
+    after = s.snapshot()["emg"]["fds"]
+    assert after > before + 0.2 and after == pytest.approx(1.0, abs=0.25)
+
+
 def test_tau_int_true_comes_from_the_ground_truth() -> None:
     s = Session("mug")
     ticks(s, 10)
