@@ -48,6 +48,10 @@ class ObjectMonitor:
             self.is_object_geom = np.isin(model.geom_bodyid, self.object_bodies)
         self.tip_geoms = dict(tip_geoms)
         self._tip_of_geom = {g: f for f, g in tip_geoms.items()}
+        self._fingers = list(tip_geoms)
+        self._finger_of_geom = np.full(model.ngeom, -1)
+        for i, f in enumerate(self._fingers):
+            self._finger_of_geom[tip_geoms[f]] = i
         self._frc = np.zeros(6)
         self.rest_z = 0.0
         self.reset()
@@ -86,32 +90,43 @@ class ObjectMonitor:
 
     def update(self, t: float) -> None:
         """Scan contacts once (call once per control period)."""
-        d, m = self.d, self.m
+        d = self.d
         dt = t - self._t if t > self._t else 0.0
         self._t = t
         grip = 0.0
         load = 0.0
         tips = dict.fromkeys(self.tip_geoms, 0.0)
         touching = False
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
-            h1, h2 = self.is_hand_geom[g1], self.is_hand_geom[g2]
-            if not (h1 or h2):
-                continue
-            mujoco.mj_contactForce(m, d, i, self._frc)
-            fn = abs(float(self._frc[0]))
-            hand_g = g1 if h1 else g2
-            if hand_g in self._tip_of_geom:
-                f = self._tip_of_geom[hand_g]
-                tips[f] += fn
-            other = g2 if h1 else g1
-            if self.is_object_geom[other]:
-                touching = True
-                grip += fn
-                # force on the object from the hand, world frame (normal points g1 -> g2)
-                f_world = c.frame.reshape(3, 3).T @ self._frc[:3]
-                load += f_world[2] if h1 else -f_world[2]
+        n = d.ncon
+        if n:
+            geoms = d.contact.geom[:n]
+            h = self.is_hand_geom[geoms]  # (n, 2)
+            sel = np.nonzero(h[:, 0] | h[:, 1])[0]
+            if sel.size:
+                adr = d.contact.efc_address[sel]
+                # elliptic cones: rows normal, tangent1, tangent2 in the contact frame
+                f_loc = np.zeros((sel.size, 3))
+                dim = d.contact.dim[sel]
+                for k in range(3):
+                    ok = (dim > k) & (adr >= 0)  # adr < 0: contact not in the solver
+                    f_loc[ok, k] = d.efc_force[adr[ok] + k]
+                fn = np.abs(f_loc[:, 0])
+                h1 = h[sel, 0]
+                hand_g = np.where(h1, geoms[sel, 0], geoms[sel, 1])
+                other = np.where(h1, geoms[sel, 1], geoms[sel, 0])
+                fi = self._finger_of_geom[hand_g]
+                on_tip = fi >= 0
+                if on_tip.any():
+                    per = np.bincount(fi[on_tip], fn[on_tip], minlength=len(self._fingers))
+                    tips = {f: float(v) for f, v in zip(self._fingers, per, strict=True)}
+                on_obj = self.is_object_geom[other]
+                if on_obj.any():
+                    touching = True
+                    grip = float(fn[on_obj].sum())
+                    # force on the object from the hand, world frame (normal points g1 -> g2)
+                    frames = d.contact.frame[sel[on_obj]].reshape(-1, 3, 3)
+                    fz = np.einsum("nij,ni->nj", frames, f_loc[on_obj])[:, 2]
+                    load = float(np.where(h1[on_obj], fz, -fz).sum())
         self.grip_force = grip
         self._load = load
         self._tip_forces = tips

@@ -46,6 +46,13 @@ MAX_ADDED_MASS = 2.0
 _ARM_GUESS = np.array([0.0, 0.9, 0.0, -1.3, 0.0, -0.85, 0.0])
 
 
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~15 us of argument handling)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 class _Motor:
     """Resolved ids and parameters of one actuation group."""
 
@@ -96,19 +103,31 @@ class Plant:
         self._acc_site = np.array([m.site(f"{f}_imu").id for f in self.accel_fingers])
         self._tip_geom = {f.name: m.geom(f"{f.name}_tip_g").id for f in self.hand.fingers}
         self._tip_site = {f.name: m.site(f"{f.name}_ft").id for f in self.hand.fingers}
+        self._ft_geom = {f: self._ft_geometry(f) for f in self._ft}
         # geom -> index of accelerometer finger whose tip shell it is (-1 otherwise)
         self._geom_acc_finger = np.full(m.ngeom, -1)
         for i, f in enumerate(self.accel_fingers):
             self._geom_acc_finger[self._tip_geom[f]] = i
         self.monitor = ObjectMonitor(m, self.data, self.config.object_name, self._tip_geom)
         self._texture_of_geom = self.monitor.surface_table()
+        self._geom_textured = np.array([t is not None for t in self._texture_of_geom])
+        self._geom_texture = np.array(
+            [
+                (t.wavelength, t.roughness, t.irregularity) if t else (1.0, 0.0, 0.0)
+                for t in self._texture_of_geom
+            ]
+        )
         self.rng = np.random.default_rng(self.config.seed)
         self.texture = TextureVibration(len(self.accel_fingers), self.dt, self.rng)
         self._acc_idx = self._acc_adr[:, None] + np.arange(3)  # (n_acc, 3) into sensordata
         self._acc_raw = np.zeros((self.substeps, len(self.accel_fingers), 3))
+        # texture contact state per accelerometer finger: speed, force, wavelength,
+        # roughness, irregularity (see _texture_scan)
+        self._tex = np.zeros((5, len(self.accel_fingers)))
+        self._tex[2][:] = 1.0
+        self._tex_active = False
         self._acc_i = 0
         self._frc = np.zeros(6)
-        self._vel = np.zeros(6)
         self._body_mass0 = self.model.body_mass.copy()
         self._body_inertia0 = self.model.body_inertia.copy()
         self.added_mass = 0.0
@@ -151,6 +170,9 @@ class Plant:
         self._acc_raw[:] = 0.0
         self._current_cmd = np.zeros(len(self.motors))
         self.texture.reset()
+        self._tex[1][:] = 0.0
+        self._tex_active = False
+        self._tex_block = np.zeros((len(self.accel_fingers), self.substeps))
         self.monitor.reset()
 
     def home_position(self) -> np.ndarray:
@@ -244,6 +266,8 @@ class Plant:
             for mo in self.motors:
                 self._set_transmission_friction(mo)
             mujoco.mj_step(m, d)
+            if self._steps % self.substeps == 0:
+                self._texture_scan()  # contact speeds and forces, once per control period
             self._sample_accelerometers()
             self._steps += 1
 
@@ -311,56 +335,54 @@ class Plant:
         saturation are applied when the frame is read)."""
         row = self._acc_raw[self._acc_i % self.substeps]
         row[:] = self.data.sensordata[self._acc_idx]
-        vib = self._texture_step()
+        vib = self._texture_vibration()
         if vib is not None:
             row[:, 0] += vib
             row[:, 2] += 0.3 * vib
         self._acc_i += 1
 
-    def _texture_step(self) -> np.ndarray | None:
-        """Texture vibration (n_acc,) [m/s^2] of each accelerometer finger from its tip
-        contact's slip speed, normal force and surface; None when no tip touches a texture."""
-        d, m = self.data, self.model
-        if not d.ncon:
-            return None
-        geoms = d.contact.geom[: d.ncon]
+    def _texture_scan(self) -> None:
+        """Slip speed, normal force and surface of each accelerometer finger's tip contact
+        (the most loaded textured one), refreshed once per control period: the texture
+        frequency (~100 Hz) changes slowly against it, while the vibration itself is
+        synthesised for every physics step (:meth:`_texture_vibration`). Forces and slip
+        velocities come from the solver's contact rows (elliptic cones: normal, then the two
+        tangential directions), without per-contact calls."""
+        d = self.data
+        tex = self._tex
+        tex[1][:] = 0.0  # normal force: 0 = not touching a texture
+        self._tex_active = False
+        n = d.ncon
+        if not n:
+            return
+        geoms = d.contact.geom[:n]
         fing = self._geom_acc_finger[geoms]  # (ncon, 2)
-        hits = np.nonzero((fing >= 0).any(axis=1))[0]
-        if hits.size == 0:
-            return None
-        n_acc = len(self.accel_fingers)
-        speed = np.zeros(n_acc)
-        force = np.zeros(n_acc)
-        lam = np.ones(n_acc)
-        rough = np.zeros(n_acc)
-        irr = np.zeros(n_acc)
-        for c in hits:
-            side = 0 if fing[c, 0] >= 0 else 1
-            i = fing[c, side]
-            other = geoms[c, 1 - side]
-            tex = self._texture_of_geom[other]
-            if tex is None:
-                continue
-            mujoco.mj_contactForce(m, d, int(c), self._frc)
-            fn = abs(self._frc[0])
-            if fn <= force[i]:
-                continue
-            normal = d.contact.frame[c][:3]
-            v_rel = self._point_velocity(int(geoms[c, side])) - self._point_velocity(int(other))
-            v_t = v_rel - (v_rel @ normal) * normal
-            speed[i] = float(np.linalg.norm(v_t))
-            force[i] = fn
-            lam[i], rough[i], irr[i] = tex.wavelength, tex.roughness, tex.irregularity
-        return self.texture.step(speed, force, lam, rough, irr)
+        side = (fing[:, 0] < 0).astype(int)  # column of the tip geom
+        rows = np.arange(n)
+        finger = fing[rows, side]
+        other = geoms[rows, 1 - side]
+        adr = d.contact.efc_address[:n]
+        sel = np.nonzero((finger >= 0) & self._geom_textured[other] & (adr >= 0))[0]
+        if sel.size == 0:
+            return
+        a = adr[sel]
+        fn = np.abs(d.efc_force[a])
+        vt = np.hypot(d.efc_vel[a + 1], d.efc_vel[a + 2])
+        for k in np.argsort(fn):  # ascending: the most loaded contact of a finger wins
+            i, g = finger[sel[k]], other[sel[k]]
+            tex[0][i], tex[1][i] = vt[k], fn[k]
+            tex[2][i], tex[3][i], tex[4][i] = self._geom_texture[g]
+        self._tex_active = bool(np.any(tex[1] > 0.0))
+        if self._tex_active:
+            self._tex_block = self.texture.block(self.substeps, *tex)
 
-    def _point_velocity(self, geom: int) -> np.ndarray:
-        body = int(self.model.geom_bodyid[geom])
-        if body == 0:
-            return np.zeros(3)
-        mujoco.mj_objectVelocity(
-            self.model, self.data, mujoco.mjtObj.mjOBJ_GEOM, geom, self._vel, 0
-        )
-        return self._vel[3:].copy()
+    def _texture_vibration(self) -> np.ndarray | None:
+        """Texture vibration (n_acc,) [m/s^2] of each accelerometer finger for this physics
+        step, from the block synthesised at the control period's scan; None when no tip
+        touches a texture."""
+        if not self._tex_active:
+            return None
+        return self._tex_block[:, self._steps % self.substeps]
 
     # ------------------------------------------------------------------ reading
     def read_sensors(self) -> SensorFrame:
@@ -404,37 +426,42 @@ class Plant:
         lim = self.hand.sensors.accel_range
         return np.clip(raw, -lim, lim)
 
-    def _ft_reading(self, finger: str) -> FTReading:
-        """F/T of the tip shell, expressed as the wrench the object applies (sensor frame)."""
-        d, m = self.data, self.model
-        fa, ta = self._ft[finger]
-        # MuJoCo's force/torque sensors give the wrench the child exerts... on the parent side;
-        # subtract the shell's own weight so an untouched fingertip reads ~0.
-        f = d.sensordata[fa : fa + 3].copy()
-        tq = d.sensordata[ta : ta + 3].copy()
+    def _ft_geometry(self, finger: str) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, float]:
+        """(shell mass [kg], its COM, capsule ends a, b [m], radius [m]) in the sensor frame."""
+        m = self.model
         site = self._tip_site[finger]
-        R = d.site_xmat[site].reshape(3, 3)
         body = m.site_bodyid[site]
-        w = m.body_mass[body] * (R.T @ m.opt.gravity)
-        com = m.body_ipos[body] - m.site_pos[site]
-        f_ext = -(f + w)
-        t_ext = -(tq + np.cross(com, w))
         geom = self._tip_geom[finger]
-        half = m.geom_size[geom][1]
-        radius = m.geom_size[geom][0]
+        half = float(m.geom_size[geom][1])
         gpos = m.geom_pos[geom] - m.site_pos[site]
         a, b = gpos - np.array([half, 0, 0]), gpos + np.array([half, 0, 0])
+        com = m.body_ipos[body] - m.site_pos[site]
+        return float(m.body_mass[body]), com, a, b, float(m.geom_size[geom][0])
+
+    def _ft_reading(self, finger: str) -> FTReading:
+        """F/T of the tip shell, expressed as the wrench the object applies (sensor frame)."""
+        d = self.data
+        fa, ta = self._ft[finger]
+        mass, com, a, b, radius = self._ft_geom[finger]
+        # MuJoCo's force/torque sensors give the wrench the child exerts... on the parent side;
+        # subtract the shell's own weight so an untouched fingertip reads ~0.
+        R = d.site_xmat[self._tip_site[finger]].reshape(3, 3)
+        w = mass * (R.T @ self.model.opt.gravity)
+        f_ext = -(d.sensordata[fa : fa + 3] + w)
+        t_ext = -(d.sensordata[ta : ta + 3] + _cross3(com, w))
         cen = contact_centroid_capsule(f_ext, t_ext, a, b, radius)
-        if np.all(np.isfinite(cen)):
-            s0 = np.clip((cen - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
-            nrm = cen - (a + s0 * (b - a))
-            nrm /= max(np.linalg.norm(nrm), 1e-12)
+        if np.isfinite(cen[0]):
+            ab = b - a
+            s0 = min(max(float((cen - a) @ ab) / float(ab @ ab), 0.0), 1.0)
+            nrm = cen - (a + s0 * ab)
+            nrm /= max(math.sqrt(float(nrm @ nrm)), 1e-12)
             fn = float(-(f_ext @ nrm))
             ft_vec = f_ext + fn * nrm
-            tau = float(t_ext @ nrm - np.cross(cen, f_ext) @ nrm)
+            tau = float(t_ext @ nrm - _cross3(cen, f_ext) @ nrm)
+            ft = math.sqrt(float(ft_vec @ ft_vec))
         else:
-            fn, ft_vec, tau = 0.0, np.zeros(3), 0.0
-        return FTReading(f_ext, t_ext, max(fn, 0.0), float(np.linalg.norm(ft_vec)), tau, cen)
+            fn, ft, tau = 0.0, 0.0, 0.0
+        return FTReading(f_ext, t_ext, max(fn, 0.0), ft, tau, cen)
 
     def truth(self) -> GroundTruth:
         """Simulator ground truth (never for controllers)."""

@@ -6,6 +6,7 @@ devices of the papers). What only plots and tests may read is :class:`GroundTrut
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,35 +140,64 @@ def contact_centroid_capsule(
     """Intrinsic contact sensing (Bicchi's hard-finger solution) on a capsule surface.
 
     The contact point p lies on the line of action {p : (p x f) = m} and on the capsule of
-    segment [a, b] and `radius`, where the force enters the surface. All vectors are in the
-    sensor frame (origin at the torque reference point). Returns NaN (3,) if |f| is tiny.
+    segment [a, b] and `radius`, where the force enters the surface (the first intersection
+    along the force direction). All vectors are in the sensor frame (origin at the torque
+    reference point). Closed form: the line against the cylinder and both end spheres.
+    Returns NaN (3,) if |f| is tiny; the nearest surface point if the line misses.
     """
-    fn2 = float(force @ force)
+    fx, fy, fz = float(force[0]), float(force[1]), float(force[2])
+    fn2 = fx * fx + fy * fy + fz * fz
     if fn2 < 1e-8:
         return np.full(3, np.nan)
-    p0 = np.cross(force, torque) / fn2  # closest point of the line of action to the origin
-    u = force / np.sqrt(fn2)
-    ab = b - a
-    ab2 = float(ab @ ab)
+    mx, my, mz = float(torque[0]), float(torque[1]), float(torque[2])
+    # closest point of the line of action to the origin, and its unit direction
+    p = ((fy * mz - fz * my) / fn2, (fz * mx - fx * mz) / fn2, (fx * my - fy * mx) / fn2)
+    inv = 1.0 / math.sqrt(fn2)
+    u = (fx * inv, fy * inv, fz * inv)
+    ax, ay, az = float(a[0]), float(a[1]), float(a[2])
+    ab = (float(b[0]) - ax, float(b[1]) - ay, float(b[2]) - az)
+    ab2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2]
+    w = (p[0] - ax, p[1] - ay, p[2] - az)
+    r2 = radius * radius
+    best = math.inf
 
-    def dist(lam: float) -> float:
-        x = p0 + lam * u
-        s = np.clip((x - a) @ ab / ab2, 0.0, 1.0)
-        return float(np.linalg.norm(x - (a + s * ab))) - radius
+    def axial(lam: float) -> float:
+        return (
+            (w[0] + lam * u[0]) * ab[0] + (w[1] + lam * u[1]) * ab[1] + (w[2] + lam * u[2]) * ab[2]
+        ) / ab2
 
-    # The force pushes into the surface: walk backwards along u from inside to outside.
-    s0 = np.clip((p0 - a) @ ab / ab2, 0.0, 1.0)
-    c = a + s0 * ab
-    lam_in = float((c - p0) @ u)  # point of the line nearest the segment
-    if dist(lam_in) > 0.0:  # line misses the capsule: report nearest surface point
-        x = p0 + lam_in * u
-        n = x - c
-        return c + radius * n / max(np.linalg.norm(n), 1e-12)
-    lo, hi = lam_in - 4.0 * radius - np.sqrt(ab2), lam_in  # dist(lo) > 0 >= dist(hi)
-    for _ in range(24):  # bracket width / 2^24: sub-micrometre
-        mid = 0.5 * (lo + hi)
-        if dist(mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return p0 + 0.5 * (lo + hi) * u
+    # cylinder: |e + lam d|^2 = r^2 with e, d the parts of w, u normal to the axis
+    ku = (u[0] * ab[0] + u[1] * ab[1] + u[2] * ab[2]) / ab2
+    kw = (w[0] * ab[0] + w[1] * ab[1] + w[2] * ab[2]) / ab2
+    d = (u[0] - ku * ab[0], u[1] - ku * ab[1], u[2] - ku * ab[2])
+    e = (w[0] - kw * ab[0], w[1] - kw * ab[1], w[2] - kw * ab[2])
+    A = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    if A > 1e-12:
+        B = e[0] * d[0] + e[1] * d[1] + e[2] * d[2]
+        C = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] - r2
+        disc = B * B - A * C
+        if disc >= 0.0:
+            for lam in ((-B - math.sqrt(disc)) / A, (-B + math.sqrt(disc)) / A):
+                if 0.0 <= axial(lam) <= 1.0 and lam < best:
+                    best = lam
+    # end spheres: |w - c + lam u|^2 = r^2, valid beyond their end of the axis
+    for c, beyond in (((0.0, 0.0, 0.0), -1.0), (ab, 1.0)):
+        q = (w[0] - c[0], w[1] - c[1], w[2] - c[2])
+        B = q[0] * u[0] + q[1] * u[1] + q[2] * u[2]
+        C = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] - r2
+        disc = B * B - C
+        if disc >= 0.0:
+            for lam in (-B - math.sqrt(disc), -B + math.sqrt(disc)):
+                s_ax = axial(lam)
+                ok = s_ax <= 0.0 if beyond < 0 else s_ax >= 1.0
+                if ok and lam < best:
+                    best = lam
+    if best < math.inf:
+        return np.array([p[0] + best * u[0], p[1] + best * u[1], p[2] + best * u[2]])
+    # the line misses the capsule: report the surface point nearest to it
+    p0, uv, av, abv = np.array(p), np.array(u), np.asarray(a, float), np.array(ab)
+    s0 = float(np.clip((p0 - av) @ abv / ab2, 0.0, 1.0))
+    c0 = av + s0 * abv
+    x = p0 + float((c0 - p0) @ uv) * uv
+    n = x - c0
+    return c0 + radius * n / max(float(np.linalg.norm(n)), 1e-12)

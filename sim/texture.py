@@ -24,7 +24,8 @@ JITTER_CUTOFF = 50.0  # [Hz]
 
 
 class TextureVibration:
-    """Phase oscillators, one per sensed finger; state advanced once per physics step."""
+    """Phase oscillators, one per sensed finger; state advanced once per physics step
+    (:meth:`step`) or a block of steps at a time with the contact held (:meth:`block`)."""
 
     def __init__(self, n_fingers: int, dt: float, rng: np.random.Generator):
         self.dt = dt
@@ -70,3 +71,35 @@ class TextureVibration:
             * gate
         )
         return amp * np.sin(self.phase)
+
+    def block(
+        self,
+        n: int,
+        slip_speed: np.ndarray,
+        normal_force: np.ndarray,
+        wavelength: np.ndarray,
+        roughness: np.ndarray,
+        irregularity: np.ndarray,
+    ) -> np.ndarray:
+        """Vibration (n_fingers, n) [m/s^2] of the next `n` physics steps with the contact
+        state held; the jitter is drawn once per block (its 50 Hz band is far below a 1 kHz
+        block rate). Same signal model as :meth:`step`."""
+        w = self.rng.standard_normal(self.phase.shape) * self._jit_gain
+        a = 1.0 - (1.0 - self._alpha) ** n
+        self.jitter += a * (w - self.jitter)
+        lam = wavelength * np.clip(1.0 + irregularity * self.jitter, 0.3, 3.0)
+        freq = np.minimum(slip_speed / lam, 1000.0)
+        k = np.arange(1, n + 1)
+        phases = self.phase[:, None] + 2.0 * np.pi * (freq * self.dt)[:, None] * k
+        self.phase = np.mod(phases[:, -1], 2.0 * np.pi)
+        lo, hi = V_GATE
+        u = np.clip((slip_speed - lo) / (hi - lo), 0.0, 1.0)
+        gate = u * u * (3.0 - 2.0 * u)
+        amp = (
+            np.sqrt(2.0)
+            * roughness
+            * np.sqrt(np.clip(normal_force, 0.0, None) / F_REF)
+            * np.sqrt(np.clip(slip_speed, 0.0, None) / V_REF)
+            * gate
+        )
+        return amp[:, None] * np.sin(phases)

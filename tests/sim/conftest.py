@@ -12,7 +12,3 @@ from sim.scene import SceneConfig
 def free_plant() -> Plant:
     """Hand on the arm at home, no object."""
     return Plant(SceneConfig(object_name=None))
-
-
-def settle(plant: Plant, seconds: float) -> None:
-    plant.step(int(round(seconds / plant.dt)))

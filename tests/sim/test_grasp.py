@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from conftest import settle
+from sim_helpers import settle
 
 from sim.errors import ConfigError
 from sim.plant import Plant

@@ -7,7 +7,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from conftest import settle
+from sim_helpers import settle
 
 from sim.plant import Plant
 from sim.scene import SceneConfig

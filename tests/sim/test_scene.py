@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import settle
+from sim_helpers import settle
 
 from controllers.arm_impedance import ArmImpedanceParams
 from sim.errors import ConfigError
