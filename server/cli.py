@@ -6,6 +6,9 @@ Commands:
     serve   Start the engine (supervised) and the console: REST API, viser console.
     export  Export a recorded session (MCAP) to CSV files.
     bench   Run the benchmarks and write docs/benchmarks.md.
+    run         Headless grasp-and-lift, JSON summary (server/experiments/cli.py).
+    identify    Identify the hand disturbance model (001 eq 9).
+    experiment  Run a reproduction experiment, write figure + table (docs/experiments/).
 """
 
 from __future__ import annotations
@@ -19,6 +22,9 @@ _COMMANDS = {
     "serve": "engine + REST API + console",
     "export": "export FILE.mcap --csv DIR",
     "bench": "run benchmarks, write docs/benchmarks.md",
+    "run": "headless grasp-and-lift, JSON summary",
+    "identify": "identify the hand disturbance model",
+    "experiment": "run a reproduction experiment (docs/experiments/)",
 }
 
 
@@ -46,6 +52,11 @@ def main(argv: list[str] | None = None) -> int:
         from server.recording import main as export_main
 
         return export_main(rest)
+    if args.command in ("run", "identify", "experiment"):
+        from server.experiments import cli as exp_cli
+
+        entry = {"run": exp_cli.run_main, "identify": exp_cli.identify_main}
+        return entry.get(args.command, exp_cli.experiment_main)(rest)
     from server.bench import main as bench_main
 
     return bench_main(rest)

@@ -1,0 +1,146 @@
+"""The ``teleimpedance run | identify | experiment`` sub-commands (thin: argument parsing and
+printing; the work is in the experiment modules).
+
+Bad input exits with code 2 and a message naming the field and its allowed range.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from server.experiments import EXPERIMENTS, run_experiment
+from server.experiments.grasp_and_lift import (
+    EMG_SOURCES,
+    GRASP_MODES,
+    MAX_DURATION,
+    RunConfig,
+    RunConfigError,
+    run_grasp,
+)
+from server.experiments.progress import Progress
+
+
+def _print(summary: dict[str, Any], compact: bool) -> None:
+    text = json.dumps(summary, indent=None if compact else 2, allow_nan=False, default=str)
+    sys.stdout.write(text + "\n")
+    sys.stdout.flush()
+
+
+def parse_emg(text: str) -> tuple[float, float]:
+    """``fds=X,edc=Y`` -> (X, Y); ValueError naming the field and the range [0, 1]."""
+    vals: dict[str, float] = {}
+    for part in text.split(","):
+        key, sep, val = part.partition("=")
+        key = key.strip()
+        if not sep or key not in ("fds", "edc"):
+            raise ValueError(f"--emg: expected fds=X,edc=Y with X, Y in [0, 1], got {text!r}")
+        try:
+            v = float(val)
+        except ValueError:
+            raise ValueError(f"--emg {key}: not a number: {val!r}; allowed [0, 1]") from None
+        if not (math.isfinite(v) and 0.0 <= v <= 1.0):
+            raise ValueError(f"--emg {key}: got {v}; allowed [0, 1]")
+        vals[key] = v
+    if set(vals) != {"fds", "edc"}:
+        raise ValueError(f"--emg: both fds and edc are needed (fds=X,edc=Y), got {text!r}")
+    return vals["fds"], vals["edc"]
+
+
+def run_main(argv: list[str]) -> int:
+    """``teleimpedance run``: one headless grasp-and-lift, JSON summary on stdout."""
+    p = argparse.ArgumentParser(
+        prog="teleimpedance run",
+        description="Headless grasp-and-lift (approach -> grasp -> lift -> hold) on an "
+        "unpaced session; prints a JSON summary.",
+    )
+    p.add_argument("--object", default="mug", help="library object (default mug)")
+    p.add_argument("--mode", default="teleimpedance", help=f"one of {list(GRASP_MODES)}")
+    p.add_argument("--emg", default="fds=0.6,edc=0.2", help="grasp activations fds=X,edc=Y")
+    p.add_argument("--duration", type=float, default=8.0, help="simulated seconds (total)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--emg-source", default="envelope", help=f"one of {list(EMG_SOURCES)}")
+    p.add_argument("--json", action="store_true", help="compact JSON, no progress bar")
+    a = p.parse_args(argv)
+    try:
+        fds, edc = parse_emg(a.emg)
+        cfg = RunConfig(
+            object=a.object,
+            mode=a.mode,
+            fds=fds,
+            edc=edc,
+            duration=a.duration,
+            seed=a.seed,
+            emg_source=a.emg_source,
+        )
+        cfg.validate()
+    except RunConfigError as exc:
+        field = exc.field.replace("emg.", "emg ").replace("_", "-")
+        p.error(f"--{field}: got {exc.value!r}; allowed {exc.allowed}")
+    except ValueError as exc:
+        p.error(str(exc))
+    bar = Progress(1, f"run {cfg.object}/{cfg.mode}", enabled=not a.json and sys.stderr.isatty())
+    res = run_grasp(cfg, bar.sub, trace=False)
+    bar.step("done")
+    bar.close()
+    _print(res.summary, a.json)
+    return 0
+
+
+def identify_main(argv: list[str]) -> int:
+    """``teleimpedance identify``: sweeps + least squares of 001 eq 9 on the free hand."""
+    from sim.experiments.identification import identify
+
+    p = argparse.ArgumentParser(
+        prog="teleimpedance identify",
+        description="Identify the hand disturbance model (001 eq 9) on the simulated hand; "
+        "prints fitted parameters and fit quality (JSON).",
+    )
+    p.add_argument("--save", metavar="PATH", help="write the fitted parameters (JSON) here")
+    p.add_argument("--no-check", action="store_true", help="skip the K = 5 sine MAE check")
+    p.add_argument("--json", action="store_true", help="compact JSON")
+    a = p.parse_args(argv)
+    if not a.json:
+        sys.stderr.write("identify: sweeps open -> closed -> open at 0.8 and 1.6 rad/s ...\n")
+    summary = identify(save_to=a.save, check=not a.no_check)
+    if a.save:
+        summary["saved_to"] = a.save
+    _print(summary, a.json)
+    return 0
+
+
+def experiment_main(argv: list[str]) -> int:
+    """``teleimpedance experiment NAME``: run, write figure + table, print the summary."""
+    p = argparse.ArgumentParser(
+        prog="teleimpedance experiment",
+        description="Run a reproduction experiment; figure and table go to --out "
+        "(default docs/experiments/NAME/).",
+    )
+    p.add_argument("name", help=f"one of {list(EXPERIMENTS)}")
+    p.add_argument("--out", metavar="DIR", help="output folder")
+    p.add_argument("--json", action="store_true", help="JSON summary on stdout")
+    p.add_argument("--quick", action="store_true", help="shortened configuration (tests)")
+    p.add_argument("--workers", type=int, default=2, help="parallel runs, 1-16 (default 2)")
+    a = p.parse_args(argv)
+    if a.name not in EXPERIMENTS:
+        p.error(f"NAME: unknown experiment {a.name!r}; allowed {list(EXPERIMENTS)}")
+    if not 1 <= a.workers <= 16:
+        p.error(f"--workers: got {a.workers}; allowed [1, 16]")
+    bar = Progress(1, a.name)
+    summary = run_experiment(a.name, a.out, quick=a.quick, progress=bar, workers=a.workers)
+    bar.close()
+    if a.json:
+        _print(summary, compact=False)
+    else:
+        outs = summary.get("outputs", [])
+        sys.stdout.write(f"{a.name}: wrote {', '.join(outs)}\n")
+        claims = summary.get("claims")
+        if claims is not None:
+            sys.stdout.write(f"claims: {json.dumps(claims)}\n")
+    return 0
+
+
+__all__ = ["MAX_DURATION", "experiment_main", "identify_main", "parse_emg", "run_main"]
