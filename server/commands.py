@@ -94,6 +94,17 @@ class EmgBlock(_Command):
         return v
 
 
+class HapticGains(_Command):
+    """Gains of the haptic devices (docs/haptics.md); omitted fields keep their value."""
+
+    vibro_gain: Annotated[float, Field(ge=0.0, le=4.0)] | None = None
+    """Vibrotactile adjustable gain A [-] (001 §5.2: 0-4)."""
+    vibro_amplification: Annotated[float, Field(ge=0.0, le=7.0)] | None = None
+    """Vibrotactile power-stage amplification k_amp [-] (001 §5.2: up to x7)."""
+    cuff_gain: Annotated[float, Field(ge=0.0, le=1000.0)] | None = None
+    """Cuff force per interaction torque a_cuff [N/Nm] (001 eq 12)."""
+
+
 class ControllerCommand(_Command):
     """Controller mode, gains and haptic feedback mode."""
 
@@ -103,6 +114,7 @@ class ControllerCommand(_Command):
     )
     """Controller parameters by name (TeleimpedanceController.set_params)."""
     haptics: Literal[HAPTICS_MODES] | None = None  # type: ignore[valid-type]
+    haptic_gains: HapticGains | None = None
     calibrate_emg: bool | None = None
     """True: start the 5 s maximal co-contraction calibration of the EMG processing."""
 

@@ -15,6 +15,7 @@ for a given seed and command sequence it is deterministic. :meth:`snapshot` buil
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -23,6 +24,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from controllers.disturbance import load_disturbance
+from controllers.errors import ParameterError
+from controllers.haptics import HapticsChain
+from controllers.teleimpedance import TeleimpedanceController
 from server.commands import (
     PROTOCOLS,
     ArmCommand,
@@ -43,22 +48,11 @@ from server.commands import (
 from server.disturbances import ObjectDisturbances
 from server.emg_input import EmgInput, WatchdogConfig
 from server.protocol import SCHEMA
+from sim.adapters import actuator_limits, control_frame
 from sim.errors import ConfigError
+from sim.experiments.identification import DEFAULT_PARAMS_PATH
 from sim.plant import Plant
 from sim.scene import SceneConfig
-
-# Pieces written concurrently by other issues; the session runs without them until they land.
-try:
-    from controllers.disturbance import load_disturbance
-    from controllers.teleimpedance import TeleimpedanceController
-    from sim.adapters import actuator_limits, control_frame
-    from sim.experiments.identification import DEFAULT_PARAMS_PATH
-except ImportError:  # pragma: no cover
-    TeleimpedanceController = None  # type: ignore[assignment,misc]
-try:
-    from controllers.haptics import HapticsChain
-except ImportError:  # pragma: no cover
-    HapticsChain = None  # type: ignore[assignment,misc]
 
 #: Joint speed above which the physics counts as diverged [rad/s or m/s].
 MAX_QVEL = 1.0e3
@@ -105,8 +99,7 @@ class Session:
     ) -> None:
         self.seed = seed
         if disturbance_model == "default":
-            has_model = TeleimpedanceController is not None  # type: ignore[truthy-function]
-            disturbance_model = DEFAULT_PARAMS_PATH if has_model else None
+            disturbance_model = DEFAULT_PARAMS_PATH
         self.disturbance_model = None if disturbance_model is None else Path(disturbance_model)
         self.watchdog = watchdog or WatchdogConfig()
         self.events: list[dict[str, Any]] = []
@@ -122,16 +115,11 @@ class Session:
         self.control_dt = self.plant.dt * self.plant.substeps
         self.object_name = object_name
         self.disturbances = ObjectDisturbances(self.plant)
-        self.controller = None
-        self.limits = None
-        if TeleimpedanceController is not None:
-            self.limits = actuator_limits(self.plant)
-            self.controller = TeleimpedanceController(
-                self.limits, disturbance=self._disturbance_model(), dt=self.control_dt
-            )
-        self.haptics = None
-        if HapticsChain is not None:
-            self.haptics = HapticsChain(physics_dt=self.plant.dt, control_dt=self.control_dt)
+        self.limits = actuator_limits(self.plant)
+        self.controller: Any = TeleimpedanceController(
+            self.limits, disturbance=self._disturbance_model(), dt=self.control_dt
+        )
+        self.haptics: Any = HapticsChain(physics_dt=self.plant.dt, control_dt=self.control_dt)
         self._warn0 = self._bad_warnings()
         m = self.plant.model
         self._palm_id = m.body("hand_palm").id
@@ -245,6 +233,35 @@ class Session:
             if self.haptics is None:
                 raise CommandError("controller", "haptics", "no haptics chain is loaded")
             self.haptics.set_mode(cmd.haptics)
+        if cmd.haptic_gains is not None:
+            self._apply_haptic_gains(cmd.haptic_gains)
+
+    def _apply_haptic_gains(self, g: Any) -> None:
+        if self.haptics is None:
+            raise CommandError("controller", "haptic_gains", "no haptics chain is loaded")
+        p = self.haptics.params
+        vibro = p.vibro
+        if g.vibro_gain is not None:
+            vibro = dataclasses.replace(vibro, gain=g.vibro_gain)
+        if g.vibro_amplification is not None:
+            vibro = dataclasses.replace(vibro, amplification=g.vibro_amplification)
+        cuff = p.cuff if g.cuff_gain is None else dataclasses.replace(p.cuff, a_cuff=g.cuff_gain)
+        try:
+            self.haptics.set_params(dataclasses.replace(p, vibro=vibro, cuff=cuff))
+        except ParameterError as exc:
+            raise CommandError("controller", "haptic_gains", str(exc)) from None
+        self.event("haptic_gains", **self.haptic_gains())
+
+    def haptic_gains(self) -> dict[str, float]:
+        """Current haptic gains (names of server.commands.HapticGains)."""
+        if self.haptics is None:
+            return {}
+        p = self.haptics.params
+        return {
+            "vibro_gain": p.vibro.gain,
+            "vibro_amplification": p.vibro.amplification,
+            "cuff_gain": p.cuff.a_cuff,
+        }
 
     def _apply_disturbance(self, cmd: DisturbanceCommand) -> None:
         d = cmd.disturbance
@@ -482,7 +499,13 @@ class Session:
                 "tau_int": _f(tel["tau_int"]) if "tau_int" in tel else None,
                 "tau_int_true": self._tau_int_true(truth),
             },
-            "haptics": {"cuff": cuff, "vibro": {"volts": vibro}, "electro": electro},
+            "haptics": {
+                "mode": self.haptics.params.mode if self.haptics is not None else None,
+                "gains": self.haptic_gains(),
+                "cuff": cuff,
+                "vibro": {"volts": vibro},
+                "electro": electro,
+            },
             "object": {
                 "name": st.name if p.monitor.spec is not None else None,
                 "height": _f(st.height),
@@ -490,6 +513,7 @@ class Session:
                 "dropped": st.dropped,
                 "damaged": st.damaged,
                 "grip_force": _f(truth.object_grip_force),
+                "tip_forces": {k: _f(v) for k, v in truth.tip_normal_force.items()},
                 "peak_grip_force": _f(st.peak_grip_force),
             },
             "arm": {"segment": p.segment_active, "protocol": self.protocol_name},

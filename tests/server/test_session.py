@@ -10,7 +10,6 @@ import pytest
 from server.commands import CommandError, parse_command
 from server.emg_input import WatchdogConfig
 from server.session import Session
-from sim.sensors import GroundTruth
 
 
 def cmd(name: str, **payload):
@@ -181,10 +180,33 @@ def test_tau_int_true_comes_from_the_ground_truth() -> None:
     s = Session("mug")
     ticks(s, 10)
     v = s.snapshot()["observer"]["tau_int_true"]
-    if "interaction_torque" in GroundTruth.__dataclass_fields__:
-        assert v == pytest.approx(float(s.plant.truth().interaction_torque[0]), abs=1e-6)
-    else:
-        assert v is None
+    assert v == pytest.approx(float(s.plant.truth().interaction_torque[0]), abs=1e-6)
+
+
+def test_haptic_gains_change_the_chain_and_show_in_the_state() -> None:
+    s = Session("mug")
+    h = s.snapshot()["haptics"]
+    assert h["mode"] == "full" and h["gains"]["vibro_gain"] == pytest.approx(2.0)
+    s.apply(cmd("controller", haptics="half", haptic_gains={"vibro_gain": 3.5, "cuff_gain": 2.0}))
+    assert "haptic_gains" in kinds(s)
+    ticks(s, 5)
+    h = s.snapshot()["haptics"]
+    assert h["mode"] == "half"
+    assert h["gains"] == {"vibro_gain": 3.5, "vibro_amplification": 3.0, "cuff_gain": 2.0}
+    assert s.haptics.params.vibro.gain == 3.5 and s.haptics.params.cuff.a_cuff == 2.0
+    with pytest.raises(CommandError, match=r"vibro_gain"):
+        cmd("controller", haptic_gains={"vibro_gain": 4.5})
+    with pytest.raises(CommandError, match=r"haptic_gains"):
+        cmd("controller", haptic_gains={"volume": 1.0})
+
+
+def test_state_carries_per_fingertip_forces() -> None:
+    s = Session("mug")
+    ticks(s, 3)
+    tips = s.snapshot()["object"]["tip_forces"]
+    assert set(tips) == {"thumb", "index", "middle", "ring", "little"}
+    truth = s.plant.truth().tip_normal_force
+    assert all(tips[k] == pytest.approx(truth[k], abs=1e-6) for k in tips)
 
 
 def test_mass_change_keeps_mujoco_consistent() -> None:
