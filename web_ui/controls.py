@@ -6,7 +6,8 @@ panel              command sent
 EMG                ``emg {fds, edc, source: "synthetic"}`` (sliders, or co-contraction +
                    difference mapped to fds/edc)
 Controller         ``controller {mode}``, ``controller {params: {name: value}}``
-Haptics            ``controller {haptics}``
+Haptics            ``controller {haptics}``, ``controller {haptic_gains: {name: value}}``
+Calibrate MVC      ``controller {calibrate_emg: true}``
 Scenario           ``scenario {object}``, ``scenario {protocol}``, ``arm {segment}``
 Disturbances       ``disturbance {kind: force | mass | friction | emg_noise | emg_dropout}``
 Reset              ``reset {}``
@@ -47,6 +48,14 @@ GAINS: dict[str, tuple[str, float, float, float, float, str]] = {
     "k_rate": ("K rate limit", 1.0, 5000.0, 10.0, 500.0, "Nm/rad/s"),
     "damping_ratio": ("damping ratio ζ", 0.0, 3.0, 0.05, 0.7, "-"),
     "observer_cutoff": ("observer cut-off λ", 1.0, 200.0, 1.0, 20.0, "rad/s"),
+}
+
+#: Haptic gains: command field -> (label, min, max, step, default, unit); server/commands.py
+#: HapticGains, defaults of controllers/haptics.
+HAPTIC_GAINS: dict[str, tuple[str, float, float, float, float, str]] = {
+    "vibro_gain": ("vibro gain A", 0.0, 4.0, 0.1, 2.0, "-"),
+    "vibro_amplification": ("vibro amplification", 0.0, 7.0, 0.1, 3.0, "x"),
+    "cuff_gain": ("cuff gain a_cuff", 0.0, 1000.0, 0.5, 7.0, "N/Nm"),
 }
 
 #: Push directions offered: label -> world unit vector.
@@ -182,10 +191,10 @@ class Controls:
             self.processed = gui.add_markdown("processed: –")
             self.calibrate = gui.add_button(
                 "Calibrate MVC",
-                disabled=True,
-                hint="The engine has an MVC calibration (EmgInput.start_calibration) but the "
-                "command schema has no command for it yet, so this button cannot act.",
+                hint="Start the engine's 5 s maximal co-contraction calibration (001 §7): "
+                "co-contract as hard as you can (or hold both sliders high) for 5 s.",
             )
+            self.calibrate.on_click(self._on_calibrate)
             self.cc_mode.on_update(self._on_cc_mode)
         with tabs.add_tab("Controller"):
             self.mode = gui.add_dropdown("Mode", modes, initial_value=_pick(modes, "teleimpedance"))
@@ -202,10 +211,17 @@ class Controls:
                 "Haptic feedback", hmodes, initial_value=_pick(hmodes, "full")
             )
             self.haptics.on_update(self._on_haptics)
+            self._haptics_touched = -math.inf
             gui.add_markdown(
-                "*off*: none · *mech*: cuff only · *half*/*full*: cuff + vibration. Haptic "
-                "gains are not on the bus yet (no command field for them)."
+                "*off*: none · *mech*: cuff only · *half*: cuff + thumb/index vibration · "
+                "*full*: cuff + vibration on digits 1–4 (001 §7.2)."
             )
+            self.haptic_gains: dict[str, Bounded] = {}
+            for name, (label, lo, hi, step, default, unit) in HAPTIC_GAINS.items():
+                h = gui.add_number(f"{label} [{unit}]", default, min=lo, max=hi, step=step)
+                self.haptic_gains[name] = Bounded(
+                    h, lo, hi, functools.partial(self._send_haptic_gain, name), refuse, gate, label
+                )
         with tabs.add_tab("Scenario"):
             self.object = gui.add_dropdown("Object", objects, initial_value=_pick(objects, current))
             self.object.on_update(self._on_object)
@@ -273,8 +289,8 @@ class Controls:
             self.camera.on_update(lambda _: on_camera(self.camera.value))
             self.arrows = gui.add_checkbox("Contact-force arrows", True)
             gui.add_markdown(
-                "Arrows: fingertip–object contacts of the replica; length ∝ the engine's grip "
-                "force shared by penetration (estimate)."
+                "Arrows: fingertip–object contacts of the replica; length ∝ the engine's "
+                "fingertip normal force (3 mm/N)."
             )
         self.message = gui.add_markdown("")
 
@@ -325,6 +341,16 @@ class Controls:
     def _send_gain(self, name: str, value: float) -> None:
         self.sender.send("controller", {"params": {name: value}})
 
+    def _send_haptic_gain(self, name: str, value: float) -> None:
+        self.sender.send("controller", {"haptic_gains": {name: value}})
+
+    def _on_calibrate(self, _event: Any) -> None:
+        self.calibrate_mvc()
+
+    def calibrate_mvc(self) -> bool:
+        """Start the engine's 5 s MVC calibration of the EMG processing."""
+        return self.sender.send("controller", {"calibrate_emg": True})
+
     def _on_mode(self, _event: Any) -> None:
         if self._quiet:
             return
@@ -334,6 +360,7 @@ class Controls:
     def _on_haptics(self, _event: Any) -> None:
         if self._quiet:
             return
+        self._haptics_touched = time.monotonic()
         self.sender.send("controller", {"haptics": self.haptics.value})
 
     def _on_object(self, _event: Any) -> None:
@@ -418,6 +445,21 @@ class Controls:
         ):
             with self._writing():
                 self.mode.value = req  # type: ignore[misc]
+        hap = state.get("haptics") or {}
+        hmode = hap.get("mode")
+        if (
+            hmode in self.haptics.options
+            and hmode != self.haptics.value
+            and now - self._haptics_touched > TOUCH_HOLD_S
+        ):
+            with self._writing():
+                self.haptics.value = hmode  # type: ignore[misc]
+        for name, value in (hap.get("gains") or {}).items():
+            b = self.haptic_gains.get(name)
+            if b is not None and value is not None and now - b.touched > TOUCH_HOLD_S:
+                if abs(float(value) - b.value) > 1e-9:
+                    with self._writing():
+                        b.set_quietly(float(value))
         obj = (state.get("object") or {}).get("name") or "none"
         if (
             obj in self.object.options

@@ -74,6 +74,22 @@ def test_mode_and_haptics_and_gain(running: RunningConsole):
     assert state_of(running, lambda s: s["controller"]["requested_mode"] == "teleimpedance")
 
 
+def test_haptic_gains_and_calibration_reach_the_engine(running: RunningConsole):
+    ctl, client = running.console.controls, running.client
+    ctl.haptic_gains["vibro_gain"].handle.value = 3.0
+    s = state_of(running, lambda s: s["haptics"]["gains"]["vibro_gain"] == pytest.approx(3.0))
+    assert s is not None, "the vibro gain did not reach the haptics chain"
+    ctl.haptic_gains["vibro_gain"].handle.value = 2.0
+    assert state_of(running, lambda s: s["haptics"]["gains"]["vibro_gain"] == pytest.approx(2.0))
+    client.events.clear()
+    assert ctl.calibrate_mvc()
+    assert wait_event(client, lambda e: e.get("type") == "emg_calibration") is not None
+    client.put("controller", {"haptics": "half"})  # set elsewhere: mirrored into the control
+    assert wait_for(lambda: ctl.haptics.value == "half", 3.0)
+    client.put("controller", {"haptics": "full"})
+    assert wait_for(lambda: ctl.haptics.value == "full", 3.0)
+
+
 def test_out_of_range_value_refused_at_the_control(running: RunningConsole):
     ctl, sender = running.console.controls, running.console.sender
     sent, refused = sender.sent, sender.refused
