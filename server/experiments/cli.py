@@ -24,8 +24,17 @@ from server.experiments.grasp_and_lift import (
 from server.experiments.progress import Progress
 
 
+def _json_default(x: Any) -> Any:
+    """numpy scalars -> Python numbers/bools; anything else is an error (no silent str())."""
+    if hasattr(x, "item") and callable(x.item):
+        return x.item()
+    raise TypeError(f"not JSON serialisable: {type(x).__name__}")
+
+
 def _print(summary: dict[str, Any], compact: bool) -> None:
-    text = json.dumps(summary, indent=None if compact else 2, allow_nan=False, default=str)
+    text = json.dumps(
+        summary, indent=None if compact else 2, allow_nan=False, default=_json_default
+    )
     sys.stdout.write(text + "\n")
     sys.stdout.flush()
 

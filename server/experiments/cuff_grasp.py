@@ -5,9 +5,10 @@ on a session with haptics mode ``mech``: the cuff presses with
 ``F_des = clip(a_cuff tau_int_hat, 0, 14 N)`` (001 eq 12) through its motor, belt and tissue
 model. Documented dynamics (docs/haptics.md): critically damped, wn = 45 rad/s, so a
 10-90 % rise of 74 ms, a low-frequency delay of 2 zeta / wn = 44 ms and a steady force of
-0.952 F_des. Checked: the force stays within 0-14 N; its delay behind F_des (cross-
-correlation of the derivatives over the grasp) lies within 0.02-0.12 s; in the hold its
-ratio to F_des is 0.952 within 5 %.
+0.952 F_des. Checked: the force stays within 0-14 N; its delay behind F_des lies within
+0.02-0.12 s; in the hold its
+ratio to F_des is 0.952 within 5 %. The delay is the time shift that best aligns the force
+with 0.952 F_des over the grasp (least squares).
 """
 
 from __future__ import annotations
@@ -36,16 +37,15 @@ class CuffResult:
     run: RunResult
 
 
-def lag(x: np.ndarray, y: np.ndarray, dt: float, max_lag: float = 0.3) -> float:
-    """Delay of `y` behind `x` [s]: the shift maximising the correlation of their derivatives
-    (a step-like grasp is dominated by its onset), refined by a parabola through the peak."""
-    a, b = np.diff(x), np.diff(y)
+def lag(x: np.ndarray, y: np.ndarray, dt: float, gain: float = 1.0, max_lag: float = 0.3) -> float:
+    """Delay of `y` behind `gain * x` [s]: the shift minimising their RMS difference, refined
+    by a parabola through the minimum (resolution below `dt`)."""
     n = int(max_lag / dt)
-    c = np.array([float(a[: len(a) - k] @ b[k:]) for k in range(n + 1)])
-    k = int(np.argmax(c))
+    e = np.array([float(np.mean((y[k:] - gain * x[: len(x) - k]) ** 2)) for k in range(n + 1)])
+    k = int(np.argmin(e))
     if 0 < k < n:
-        den = c[k - 1] - 2 * c[k] + c[k + 1]
-        off = 0.5 * (c[k - 1] - c[k + 1]) / den if den != 0 else 0.0
+        den = e[k - 1] - 2 * e[k] + e[k + 1]
+        off = 0.5 * (e[k - 1] - e[k + 1]) / den if den != 0 else 0.0
         return (k + off) * dt
     return k * dt
 
@@ -67,7 +67,7 @@ def run(quick: bool = False, progress: Progress | None = None, workers: int = 1)
     grasp = t >= cfg.t_grasp
     hold = t >= cfg.t_hold + 0.3
     dt = float(np.median(np.diff(t)))
-    d = lag(f_des[grasp], force[grasp], dt)
+    d = lag(f_des[grasp], force[grasp], dt, p.steady_state_ratio)
     ratio = float(np.mean(force[hold]) / max(np.mean(f_des[hold]), 1e-9)) if hold.any() else None
     wn = p.natural_frequency
     expect = p.steady_state_ratio
@@ -88,8 +88,10 @@ def run(quick: bool = False, progress: Progress | None = None, workers: int = 1)
         "hold_ratio": None if ratio is None else round(ratio, 4),
         "claims": {
             "within_0_14_n": bool(np.min(force) >= 0.0 and np.max(force) <= p.f_max),
-            "lag_in_range": LAG_RANGE[0] <= d <= LAG_RANGE[1],
-            "hold_ratio_matches": ratio is not None and math.isclose(ratio, expect, rel_tol=0.05),
+            "lag_in_range": bool(LAG_RANGE[0] <= d <= LAG_RANGE[1]),
+            "hold_ratio_matches": bool(
+                ratio is not None and math.isclose(ratio, expect, rel_tol=0.05)
+            ),
             "mug_held": bool(r.summary["object_status"]["held_at_end"]),
         },
     }

@@ -21,6 +21,8 @@ from sim.experiments.texture import PAPER_RMS, TextureConfig, write_report
 NAME = "texture"
 DESCRIPTION = "001 §5.3: vibrotactile RMS on sandpaper vs smooth, and their ratio"
 RATIO_RANGE = (1.6, 3.2)
+#: The committed report's 10 cm drag (docs/haptics.md; the bar allows ~12 cm).
+FULL = TextureConfig(distance=0.1)
 #: Shortened drag (tests): 3 cm, as tests/sim/test_texture.py.
 QUICK = TextureConfig(distance=0.03)
 
@@ -33,7 +35,7 @@ class TextureResult:
 
 def run(quick: bool = False, progress: Progress | None = None, workers: int = 1) -> TextureResult:
     """Both drags (sequential: ``write_report`` runs them; `workers` unused)."""
-    cfg = QUICK if quick else TextureConfig()
+    cfg = QUICK if quick else FULL
     if progress is not None:
         progress.total = 1
     folder = Path(tempfile.mkdtemp(prefix="texture-"))

@@ -17,7 +17,7 @@ def test_observer_four_closures(jobs) -> None:
     assert min(c[2]["true_peak_nm"], c[3]["true_peak_nm"]) > 0.1
     assert c[2]["peak_grip_n"] > 1.0 and c[1]["peak_grip_n"] == 0.0 == c[4]["peak_grip_n"]
     assert 0.0 <= s["lag_est_vs_true_s"] <= 2.0 * s["observer_time_constant_s"]
-    assert all(s["claims"].values()), s["claims"]
+    assert all(v is True for v in s["claims"].values()), s["claims"]
     assert Path(s["outputs"][0]).is_file()
 
 
@@ -26,7 +26,7 @@ def test_identification_feedforward_cuts_mae(jobs) -> None:
     (m,) = s["sine_checks"]
     assert m["mae_with_rad"] < m["mae_without_rad"]
     assert m["reduction"] >= 0.35  # 001 §4: 35 % on the real hand
-    assert all(s["claims"].values())
+    assert all(v is True for v in s["claims"].values()), s["claims"]
 
 
 def test_texture_ratio(jobs) -> None:
@@ -46,4 +46,4 @@ def test_cuff_follows_tau_int_within_range(jobs) -> None:
     assert s["force_max_n"] > 3.0  # it did press: the grasp is ~1 Nm -> ~7 N
     assert 0.02 <= s["lag_s"] <= 0.12
     assert s["hold_ratio"] == pytest.approx(s["documented"]["steady_ratio"], rel=0.05)
-    assert all(s["claims"].values()), s["claims"]
+    assert all(v is True for v in s["claims"].values()), s["claims"]
