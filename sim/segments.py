@@ -49,8 +49,9 @@ SEGMENT_PARAMS: dict[str, dict[str, tuple[float, float, float, str]]] = {
     "retreat": {"duration": (2.0, 0.2, 20.0, "s"), "height": (0.10, 0.0, 0.4, "m")},
 }
 
-#: Home TCP position [m]: 25 cm above the table, in front of the robot.
-HOME_POSITION = np.array([0.62, 0.0, TABLE_TOP + 0.25])
+#: Home TCP position [m]: 32 cm above the table (clear of the 25 cm bottle), in front of the
+#: robot.
+HOME_POSITION = np.array([0.62, 0.0, TABLE_TOP + 0.32])
 #: Home TCP orientation: palm facing down, fingers pointing away from the robot (+x).
 R_PALM_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 #: Side-grasp orientation: fingers +x, thumb up (+z), palm facing -y.
@@ -136,7 +137,9 @@ def _approach(target: Pose, monitor, P: dict[str, float]) -> list[Segment]:
     y_face = obj[1] + g.half_width_y(spec.geoms[0]) + 0.003
     grasp = np.array([obj[0], y_face, obj[2] + g.dz]) + offset
     behind = grasp - np.array([SIDE_RUN_IN, 0.0, 0.0])
-    high = behind + np.array([0.0, 0.0, P["clearance"]])
+    # come down behind the object from above its top (the fingers reach past it in +x)
+    top = obj[2] + spec.rest_height + P["clearance"]
+    high = np.array([behind[0], behind[1], max(behind[2] + P["clearance"], top)])
     d = P["duration"]
     first = _move("approach", target, high, R_SIDE, 0.45 * d)
     second = _move("approach", first.goal, behind, R_SIDE, 0.2 * d)

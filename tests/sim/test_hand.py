@@ -148,10 +148,13 @@ def test_fingertip_ft_agrees_with_contact_forces() -> None:
             object_name=None, blocker=_point_at_home("geom", "middle_tip_g", (0.0, 0.0, 0.024))
         )
     )
-    plant.set_motor_current(0.45)
-    settle(plant, 1.0)
     m, d = plant.model, plant.data
     tip = m.geom("middle_tip_g").id
+    for amps in (0.35, 0.45, 0.6, 0.8, 1.0):  # the current at which the tip reaches the box
+        plant.set_motor_current(amps)  # depends on friction and gravity: close until it does
+        settle(plant, 0.6)
+        if plant.truth().tip_normal_force["middle"] > 1.0:
+            break
     f6 = np.zeros(6)
     f_world = np.zeros(3)
     points = []
