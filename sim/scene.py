@@ -154,7 +154,8 @@ def build_xml(config: SceneConfig) -> str:
     return f"""<mujoco model="teleimpedance_{hand.name}">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{config.timestep:.6g}" integrator="implicitfast" cone="elliptic"
-          impratio="{config.impratio:.6g}" solver="Newton" iterations="50" tolerance="1e-8"/>
+          impratio="{config.impratio:.6g}" solver="Newton" iterations="50" tolerance="1e-8"
+          jacobian="sparse"/>
   <size memory="20M"/>
   <visual><global offwidth="1280" offheight="800"/></visual>
   <default>
