@@ -37,6 +37,9 @@ class CommandSender:
     def __init__(self, client: BusClient, notify: Notify) -> None:
         self.client = client
         self.notify = notify
+        #: The console's view of the engine (its status line): False also while the liveliness
+        #: token is still there but no state has arrived for a while.
+        self.engine_up = True
         self.prefix = f"ui{os.getpid()}-"
         self._ids = itertools.count(1)
         self._lock = threading.Lock()
@@ -55,7 +58,7 @@ class CommandSender:
         except CommandError as err:
             self._refuse(f"{command}: {err.field or 'payload'}: {err.reason}")
             return False
-        if not self.client.engine_alive:
+        if not (self.client.engine_alive and self.engine_up):
             self._refuse(f"{command} not sent: the engine is down")
             return False
         ident = f"{self.prefix}{next(self._ids)}"

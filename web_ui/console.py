@@ -266,6 +266,7 @@ class Console:
         state = got[1] if got else None
         age = None if got is None else time.monotonic() - got[0]
         st = engine_status(alive, state, age)
+        self.sender.engine_up = st.up
         if st.text != self.status.content:
             self.status.content = st.text
         if not st.up or state is None:

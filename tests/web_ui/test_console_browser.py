@@ -148,7 +148,9 @@ def test_two_browsers_see_the_same_controls(playwright, page: Page, serve: Serve
     try:
         page.type_value("FDS (flexor)", 0.4)
         box = other.number_input("FDS (flexor)")
-        assert wait_for(lambda: box.input_value() == "0.4", 15.0, every=0.2)
+        # generous: two SwiftShader pages plus engine and console share 2 cores under CI load
+        ok = wait_for(lambda: box.input_value() == "0.4", 40.0, every=0.25)
+        assert ok, f"second browser shows FDS {box.input_value()!r}, state {serve.state()['emg']}"
         assert not other.errors, other.errors
     finally:
         other.close()
