@@ -30,11 +30,7 @@ import math
 from dataclasses import dataclass
 
 from controllers.errors import ParameterError
-
-
-def _check(name: str, value: float, lo: float, hi: float) -> None:
-    if not (math.isfinite(value) and lo <= value <= hi):
-        raise ParameterError(f"{name} must be finite and in [{lo}, {hi}], got {value}")
+from controllers.errors import check_range as _check
 
 
 @dataclass(frozen=True)

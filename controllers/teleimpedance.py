@@ -28,6 +28,7 @@ import numpy as np
 
 from controllers.disturbance import DisturbanceModel, DisturbanceParams
 from controllers.errors import ParameterError
+from controllers.errors import check_range as _check
 from controllers.hand_impedance import ImpedanceLoop, ImpedanceParams
 from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
 from controllers.observer import InteractionObserver, ObserverParams
@@ -36,11 +37,6 @@ from controllers.synergy import SynergyParams, SynergyReference
 #: Operating modes: fixed stiffness, EMG-driven, and the two safety states.
 MODES: tuple[str, ...] = ("stiff", "compliant", "teleimpedance", "open", "hold")
 SAFE_STATES: tuple[str, ...] = ("open", "hold")
-
-
-def _check(name: str, v: float, lo: float, hi: float) -> None:
-    if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
-        raise ParameterError(f"{name} must be finite and in [{lo}, {hi}], got {v!r}")
 
 
 @dataclass(frozen=True)

@@ -31,11 +31,7 @@ import math
 from dataclasses import dataclass
 
 from controllers.errors import ParameterError
-
-
-def _check(name: str, value: float, lo: float, hi: float, unit: str) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
-        raise ParameterError(f"{name} must be in [{lo}, {hi}] {unit}, got {value!r}")
+from controllers.errors import check_range as _check
 
 
 @dataclass(frozen=True)

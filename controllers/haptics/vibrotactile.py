@@ -25,16 +25,12 @@ import numpy as np
 from scipy import signal
 
 from controllers.errors import ParameterError
+from controllers.errors import check_range as _check
 
 G = 9.81  # [m/s^2]
 #: Inputs are clipped to +-ACCEL_LIMIT [m/s^2] (~100 g, far beyond the ADXL327's +-2 g), so
 #: no finite input can overflow the filter states.
 ACCEL_LIMIT = 1000.0
-
-
-def _check(name: str, value: float, lo: float, hi: float, unit: str) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
-        raise ParameterError(f"{name} must be in [{lo}, {hi}] {unit}, got {value!r}")
 
 
 @dataclass(frozen=True)
