@@ -78,6 +78,10 @@ class Supervisor:
             proc = self.proc
             if proc is not None and proc.poll() is not None:
                 started = time.monotonic()
+                # a clean exit usually means the whole process group got Ctrl-C / SIGTERM:
+                # give our own stop a moment to arrive before announcing a restart
+                if proc.returncode == 0 and self._stop.wait(RESTART_DELAY):
+                    return
                 print(
                     f"teleimpedance serve: engine exited with code {proc.returncode}; "
                     f"restarting in {delay:.1f} s",
