@@ -32,7 +32,6 @@ from sim.sensors import (
     GroundTruth,
     ObjectStatus,
     SensorFrame,
-    contact_centroid_capsule,
     fsr_model,
     quantise,
 )
@@ -121,6 +120,8 @@ class Plant:
         self.texture = TextureVibration(len(self.accel_fingers), self.dt, self.rng)
         self._acc_idx = self._acc_adr[:, None] + np.arange(3)  # (n_acc, 3) into sensordata
         self._acc_raw = np.zeros((self.substeps, len(self.accel_fingers), 3))
+        # row order oldest-first after k samples of the current period
+        self._acc_order = [np.roll(np.arange(self.substeps), -k) for k in range(self.substeps)]
         # texture contact state per accelerometer finger: speed, force, wavelength,
         # roughness, irregularity (see _texture_scan)
         self._tex = np.zeros((5, len(self.accel_fingers)))
@@ -421,10 +422,10 @@ class Plant:
         """Samples of the last control period (n_acc, substeps, 3) [m/s^2], oldest first,
         with ADXL327-like noise and +-2 g saturation."""
         k = self._acc_i % self.substeps
-        raw = np.roll(self._acc_raw, -k, axis=0).transpose(1, 0, 2)
-        raw = raw + ACCEL_NOISE * self.rng.standard_normal(raw.shape)
+        raw = self._acc_raw[self._acc_order[k]].transpose(1, 0, 2)
+        out = raw + ACCEL_NOISE * self.rng.standard_normal(raw.shape)
         lim = self.hand.sensors.accel_range
-        return np.clip(raw, -lim, lim)
+        return np.clip(out, -lim, lim, out=out)
 
     def _ft_geometry(self, finger: str) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, float]:
         """(shell mass [kg], its COM, capsule ends a, b [m], radius [m]) in the sensor frame."""
@@ -449,19 +450,7 @@ class Plant:
         w = mass * (R.T @ self.model.opt.gravity)
         f_ext = -(d.sensordata[fa : fa + 3] + w)
         t_ext = -(d.sensordata[ta : ta + 3] + _cross3(com, w))
-        cen = contact_centroid_capsule(f_ext, t_ext, a, b, radius)
-        if np.isfinite(cen[0]):
-            ab = b - a
-            s0 = min(max(float((cen - a) @ ab) / float(ab @ ab), 0.0), 1.0)
-            nrm = cen - (a + s0 * ab)
-            nrm /= max(math.sqrt(float(nrm @ nrm)), 1e-12)
-            fn = float(-(f_ext @ nrm))
-            ft_vec = f_ext + fn * nrm
-            tau = float(t_ext @ nrm - _cross3(cen, f_ext) @ nrm)
-            ft = math.sqrt(float(ft_vec @ ft_vec))
-        else:
-            fn, ft, tau = 0.0, 0.0, 0.0
-        return FTReading(f_ext, t_ext, max(fn, 0.0), ft, tau, cen)
+        return FTReading(f_ext, t_ext, (a, b, radius))
 
     def truth(self) -> GroundTruth:
         """Simulator ground truth (never for controllers)."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -17,21 +18,62 @@ class FTReading:
     """A ThimbleSense-like fingertip reading, in the fingertip frame (x along the phalanx,
     z out of the finger pad).
 
+    The contact quantities (``fn``, ``ft``, ``tau``, ``centroid``) come from intrinsic contact
+    sensing on the fingertip capsule and are computed on first access: a controller that
+    reads only the wrench does not pay for them.
+
     Attributes:
         force: Force the object exerts on the fingertip (3,) [N].
         torque: Torque about the sensor origin (3,) [Nm].
-        fn: Normal force magnitude [N] (component along the contact normal).
-        ft: Tangential force magnitude [N].
-        tau: Torsional torque about the contact normal [Nm].
-        centroid: Contact centroid (3,) [m] (intrinsic contact sensing); NaN without contact.
+        capsule: The fingertip surface in the sensor frame: segment ends a, b (3,) [m] and
+            radius [m].
     """
 
     force: np.ndarray
     torque: np.ndarray
-    fn: float
-    ft: float
-    tau: float
-    centroid: np.ndarray
+    capsule: tuple[np.ndarray, np.ndarray, float]
+
+    @cached_property
+    def _contact(self) -> tuple[float, float, float, np.ndarray]:
+        a, b, radius = self.capsule
+        f, t = self.force, self.torque
+        cen = contact_centroid_capsule(f, t, a, b, radius)
+        if not np.isfinite(cen[0]):
+            return 0.0, 0.0, 0.0, cen
+        ab = b - a
+        s0 = min(max(float((cen - a) @ ab) / float(ab @ ab), 0.0), 1.0)
+        nrm = cen - (a + s0 * ab)
+        nrm /= max(math.sqrt(float(nrm @ nrm)), 1e-12)
+        fn = float(-(f @ nrm))
+        ft_vec = f + fn * nrm
+        m_c = np.array(  # torque about the centroid = t - cen x f
+            [
+                t[0] - (cen[1] * f[2] - cen[2] * f[1]),
+                t[1] - (cen[2] * f[0] - cen[0] * f[2]),
+                t[2] - (cen[0] * f[1] - cen[1] * f[0]),
+            ]
+        )
+        return max(fn, 0.0), math.sqrt(float(ft_vec @ ft_vec)), float(m_c @ nrm), cen
+
+    @property
+    def fn(self) -> float:
+        """Normal force magnitude [N] (component along the contact normal)."""
+        return self._contact[0]
+
+    @property
+    def ft(self) -> float:
+        """Tangential force magnitude [N]."""
+        return self._contact[1]
+
+    @property
+    def tau(self) -> float:
+        """Torsional torque about the contact normal [Nm]."""
+        return self._contact[2]
+
+    @property
+    def centroid(self) -> np.ndarray:
+        """Contact centroid (3,) [m] (intrinsic contact sensing); NaN without contact."""
+        return self._contact[3]
 
 
 @dataclass(frozen=True)

@@ -119,7 +119,9 @@ def page(browser, serve: Serve) -> Iterator[Page]:
 
 
 def test_page_loads_with_a_rendered_scene_and_no_errors(page: Page):
-    page.page.get_by_text("engine up").first.wait_for()
+    # the first page of the session also waits for Chromium, the viser client and the
+    # engine's first states: give it twice the per-action timeout on a loaded 2-core host
+    page.page.get_by_text("engine up").first.wait_for(timeout=2 * PAGE_TIMEOUT_MS)
     canvas = page.page.locator("canvas").first
     canvas.wait_for()
     time.sleep(2.0)  # let SwiftShader draw a few frames
