@@ -1,4 +1,7 @@
-"""Shared real processes for the server tests: one engine subprocess for the whole suite."""
+"""Shared real processes for the server tests: one engine subprocess per test module.
+
+Not one per session: a paced engine spins a whole core, and kept alive through the rest of
+the suite it starved the browser tests on 2 cores."""
 
 from __future__ import annotations
 
@@ -8,9 +11,9 @@ import pytest
 from server_helpers import EngineProc, start_engine, stop_engine, wait_event
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def engine(tmp_path_factory: pytest.TempPathFactory) -> Iterator[EngineProc]:
-    """One engine for the whole server suite (recording to session.mcap)."""
+    """One engine for the test module (recording to its own file)."""
     e = start_engine(tmp_path_factory.mktemp("engine"))
     yield e
     stop_engine(e)
