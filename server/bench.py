@@ -163,6 +163,24 @@ def engine_sections(engine_seconds: float) -> list[str]:
     return lines
 
 
+def console_section(seconds: float) -> list[str]:
+    """Console section: the viser console on a real engine with 0, 1 and 5 clients."""
+    from web_ui.bench_console import markdown, run_bench
+
+    res = run_bench(seconds, 5)
+    print("console:", res["phases"])
+    return [
+        f"## Console ({dt.date.today().isoformat()})",
+        "",
+        "The viser console (web_ui/console.py) in this process on a real engine subprocess, "
+        f"{seconds:g} s per phase; clients are websocket connections speaking viser's protocol "
+        "(the server's and the wire's cost, not a browser's rendering).",
+        "",
+        *markdown(res),
+        "",
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="teleimpedance bench", description=__doc__.splitlines()[0]
@@ -172,11 +190,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--engine-seconds", type=float, default=30.0, help="real-time engine run [s] (0: skip)"
     )
+    parser.add_argument(
+        "--console-seconds", type=float, default=8.0, help="console phase length [s] (0: skip)"
+    )
     args = parser.parse_args(argv)
     res = run(args.steps)
     for k, v in res.items():
         print(f"{k}: {v:.1f}" if isinstance(v, float) else f"{k}: {v}")
     sections = engine_sections(args.engine_seconds)
+    if args.console_seconds > 0:
+        sections += console_section(args.console_seconds)
     write_markdown(res, Path(args.out), sections)
     print(f"wrote {args.out}")
     return 0

@@ -104,11 +104,8 @@ def _control_latency(client: BusClient, console: Console, n: int = 10) -> list[f
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=8.0, help="measurement per phase [s]")
-    parser.add_argument("--clients", type=int, default=5, help="clients in the last phase")
-    args = parser.parse_args(argv)
+def run_bench(seconds: float = 8.0, clients: int = 5) -> dict[str, Any]:
+    """Measure with 0, 1 and `clients` websocket clients; returns phases, latency, costs."""
     port, vport = _free_port(), _free_port()
     instance = f"bench{port}"
     argv_e = [sys.executable, "-m", "server.engine", "--instance", instance]
@@ -123,28 +120,24 @@ def main(argv: list[str] | None = None) -> int:
     readers: list[_Reader] = []
     try:
         if client.wait_state(lambda s: True, timeout=30.0) is None:
-            print("engine did not start", file=sys.stderr)
-            return 1
+            raise RuntimeError("engine did not start")
         while console.view is None or console.controls is None:
             time.sleep(0.1)
-        results = [_phase(client, console, readers, args.seconds)]
-        for n in sorted({1, args.clients}):
+        phases = [_phase(client, console, readers, seconds)]
+        for n in sorted({1, clients}):
             while len(readers) < n:
                 r = _Reader(f"ws://127.0.0.1:{vport}")
                 r.start()
                 readers.append(r)
-            results.append(_phase(client, console, readers, args.seconds))
-        for res in results:
-            print(res)
+            phases.append(_phase(client, console, readers, seconds))
         lat = sorted(_control_latency(client, console))
-        if lat:
-            print(
-                f"slider -> engine state: median {lat[len(lat) // 2] * 1e3:.1f} ms, "
-                f"max {lat[-1] * 1e3:.1f} ms ({len(lat)} samples)"
-            )
-        print({k: round(v, 3) for k, v in console.stats().items()})
         p = console.plots
-        print(f"plot payload per update: {p.bytes_sent / max(p.updates, 1) / 1e3:.1f} kB")
+        return {
+            "phases": phases,
+            "slider_latency_ms": [round(v * 1e3, 1) for v in lat],
+            "costs": {k: round(v, 3) for k, v in console.stats().items()},
+            "plot_kB_per_update": p.bytes_sent / max(p.updates, 1) / 1e3,
+        }
     finally:
         for r in readers:
             r.close()
@@ -155,6 +148,51 @@ def main(argv: list[str] | None = None) -> int:
         client.close()
         engine.terminate()
         engine.wait(timeout=10)
+
+
+def markdown(res: dict[str, Any]) -> list[str]:
+    """Rows of the console section of docs/benchmarks.md."""
+    c = {k: float(v) for k, v in res["costs"].items()}
+    nan = float("nan")
+    lat = res["slider_latency_ms"]
+    rows = [
+        "| quantity [goal] | value |",
+        "|---|---|",
+        f"| server cost per 3D frame p50 / p99 [<= 2 ms] | {c.get('frame_p50_ms', nan):.2f}"
+        f" / {c.get('frame_p99_ms', nan):.2f} ms |",
+        f"| panel refresh (status, controls, plots) p50 / p99 | "
+        f"{c.get('panel_p50_ms', nan):.2f} / {c.get('panel_p99_ms', nan):.2f} ms |",
+        f"| plot payload per update | {res['plot_kB_per_update']:.1f} kB |",
+    ]
+    for ph in res["phases"]:
+        rate = max(ph["kB_per_s_per_client"], default=0.0)
+        rtf = ph["engine_rtf"]
+        rows.append(
+            f"| {ph['clients']} client(s): frames/s, max kB/s per client [<= 500], engine RTF "
+            f"[>= 0.999] | {ph['frames_per_s']:.1f}, {rate:.0f}, "
+            f"{'n/a' if rtf is None else f'{rtf:.4f}'} |"
+        )
+    if lat:
+        rows.append(
+            f"| slider -> engine's published state, median / max | "
+            f"{lat[len(lat) // 2]:.1f} / {lat[-1]:.1f} ms |"
+        )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=8.0, help="measurement per phase [s]")
+    parser.add_argument("--clients", type=int, default=5, help="clients in the last phase")
+    args = parser.parse_args(argv)
+    try:
+        res = run_bench(args.seconds, args.clients)
+    except RuntimeError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    for ph in res["phases"]:
+        print(ph)
+    print("\n".join(markdown(res)))
     return 0
 
 
