@@ -79,13 +79,19 @@ class EmgReading:
     stamp: float | None = None
 
 
+#: The synthetic (slider) EMG is generated and processed in blocks of this many control ticks
+#: (10 ms): the pipeline's fixed cost per call is ~45 us, and its 3 Hz envelope does not
+#: change within 10 ms. External raw blocks are processed as they arrive.
+SYNTH_BLOCK_TICKS = 10
+
+
 class EmgInput:
     """EMG sources, disturbances (noise, dropout) and watchdog for one session.
 
     Args:
         fs: Raw EMG sampling rate [Hz].
         control_dt: Control period [s]; the synthetic source makes ``fs * control_dt`` samples
-            per tick.
+            per tick, synthesised and processed ``SYNTH_BLOCK_TICKS`` ticks at a time.
         seed: Seed of the synthetic source and of the noise disturbance.
         watchdog: Watchdog configuration.
         clock: Clock [s] of the watchdog (the engine passes ``time.monotonic``: a stream
@@ -119,6 +125,7 @@ class EmgInput:
         self.rng = np.random.default_rng(self.seed + 1)
         self.slider = (0.0, 0.0)
         self._synthetic_act = np.zeros(2)
+        self._synth_tick = 0
         if self.processing:
             self._synth = SyntheticEmg(fs=self.fs, seed=self.seed)
             self._synth.set_activation(0.0, 0.0)
@@ -194,10 +201,12 @@ class EmgInput:
         if self._ext is not None:
             pass  # the synthetic source pauses while an external stream has control
         elif self.processing:
-            raw = self._synth.generate(self.samples_per_tick)
-            if dropout:
-                raw = np.zeros_like(raw)
-            self._synthetic_act = np.asarray(self._synth_proc.process(raw), dtype=float)
+            if self._synth_tick % SYNTH_BLOCK_TICKS == 0:
+                raw = self._synth.generate(self.samples_per_tick * SYNTH_BLOCK_TICKS)
+                if dropout:
+                    raw = np.zeros_like(raw)
+                self._synthetic_act = np.asarray(self._synth_proc.process(raw), dtype=float)
+            self._synth_tick += 1
         else:
             self._synthetic_act = np.zeros(2) if dropout else np.array(self.slider)
         stamp, self._stamp = self._stamp, None
