@@ -69,11 +69,13 @@ class InertiaTerms:
         D: Cartesian damping matrix (6, 6) [N s/m, Nm s/rad].
         N: Null-space projector for torques (n, n).
         d_null: Null-space joint damping (n,) [Nm s/rad].
+        k: Cartesian stiffness diagonal (6,) [N/m, Nm/rad].
     """
 
     D: np.ndarray
     N: np.ndarray
     d_null: np.ndarray
+    k: np.ndarray
 
 
 def inertia_terms(params: ArmImpedanceParams, J: np.ndarray, M: np.ndarray) -> InertiaTerms:
@@ -91,7 +93,8 @@ def inertia_terms(params: ArmImpedanceParams, J: np.ndarray, M: np.ndarray) -> I
     Jbar = Minv_JT @ Lam  # dynamically consistent pseudo-inverse (n, 6)
     N = np.eye(J.shape[1]) - J.T @ Jbar.T
     d_null = 2.0 * params.zeta_null * np.sqrt(params.k_null * np.diag(M))
-    return InertiaTerms(D, N, d_null)
+    k = np.array([params.k_trans] * 3 + [params.k_rot] * 3)
+    return InertiaTerms(D, N, d_null, k)
 
 
 def cartesian_impedance_torque(
@@ -119,8 +122,7 @@ def cartesian_impedance_torque(
         wrench_ff: Optional feed-forward wrench (6,) [N, Nm] added at the TCP.
     """
     e = np.concatenate([p_d - p, rotation_error(R_d, R)])
-    k = np.array([params.k_trans] * 3 + [params.k_rot] * 3)
-    F = k * e - terms.D @ (J @ qd)
+    F = terms.k * e - terms.D @ (J @ qd)
     if wrench_ff is not None:
         F = F + wrench_ff
     tau_null = params.k_null * (q_null - q) - terms.d_null * qd

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
 def axis_angle(R: np.ndarray) -> np.ndarray:
     """Log map: axis-angle vector (3,) [rad] of the rotation matrix R (3, 3)."""
-    cos = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos))
+    cos = min(max((float(R[0, 0] + R[1, 1] + R[2, 2]) - 1.0) / 2.0, -1.0), 1.0)
+    angle = math.acos(cos)
     v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    s = np.sin(angle)
+    s = math.sin(angle)
     if s < 1e-6:
         if cos > 0:  # small angle: log(R) ~ vee(R - R^T) / 2
             return 0.5 * v

@@ -43,6 +43,7 @@ class ArmDriver:
         self.q_null = np.zeros(len(jids))
         self.last_torque = np.zeros(len(jids))
         self._terms: InertiaTerms | None = None
+        self._load = np.zeros(len(jids))
         self._ticks = 0
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -67,13 +68,14 @@ class ArmDriver:
         if self._terms is None or self._ticks % self.INERTIA_PERIOD == 0:
             mujoco.mj_fullM(self.m, self.d, self._M)
             self._terms = inertia_terms(self.params, J, self._M[np.ix_(self.dofs, self.dofs)])
+            self._load = self.load_torque()  # the hand's COM Jacobian changes as slowly
         self._ticks += 1
         q = self.d.qpos[self.qadr]
         qd = self.d.qvel[self.dofs]
         tau = cartesian_impedance_torque(
             self.params, self._terms, p, R, p_d, R_d, J, qd, q, self.q_null
         )
-        tau = np.clip(tau + self.load_torque(), -self.tau_max, self.tau_max)
+        tau = np.clip(tau + self._load, -self.tau_max, self.tau_max)
         self.d.ctrl[self.act] = tau
         self.last_torque = tau
         return tau
