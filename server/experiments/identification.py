@@ -13,7 +13,6 @@ tests/sim/test_identification.py), one 0.5 Hz check of 1.5 periods.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,18 +20,14 @@ from typing import Any
 import numpy as np
 
 from controllers.disturbance import DisturbanceModel, DisturbanceParams, load_disturbance
-from controllers.hand_impedance import ImpedanceParams
-from controllers.teleimpedance import TeleimpedanceController, TeleimpedanceParams
 from server.experiments.progress import Progress
-from sim.adapters import actuator_limits, control_frame, motor_inertia
 from sim.experiments.identification import (
     DEFAULT_PARAMS_PATH,
     SweepData,
     fit_sweeps,
-    free_hand_plant,
     run_sweeps,
+    sine_run,
     steady_mask,
-    track,
 )
 from sim.softhand import softhand_spec
 
@@ -50,40 +45,9 @@ class IdentificationResult:
     sines: dict[str, dict[str, Any]]
 
 
-def sine_run(
-    params: DisturbanceParams | None,
-    feedforward: bool,
-    frequency: float,
-    periods: float,
-    k: float = K_CHECK,
-    seed: int = 0,
-) -> dict[str, Any]:
-    """Track the raised cosine with stiffness K; returns traces and the MAE [rad] of the true
-    motor angle after the first half period."""
-    lo, hi = Q_RANGE
-
-    def ref(t: float) -> float:
-        return lo + (hi - lo) * 0.5 * (1.0 - math.cos(2.0 * math.pi * frequency * t))
-
-    plant = free_hand_plant(seed)
-    tp = TeleimpedanceParams(
-        k_compliant=k,
-        ref_rate=1e3,
-        impedance=ImpedanceParams(inertia=motor_inertia(plant), feedforward=feedforward),
-    )
-    ctl = TeleimpedanceController(actuator_limits(plant), tp, params)
-    ctl.reset(control_frame(plant, plant.read_sensors()))
-    ctl.set_mode("compliant")
-    track(plant, ctl, lambda t: lo, 1.0)
-    r = track(plant, ctl, ref, periods / frequency)
-    ideal = np.array([ref(t) for t in r["t"]])
-    keep = r["t"] >= 0.5 / frequency
-    mae = float(np.mean(np.abs(r["q_true"][keep] - ideal[keep])))
-    return {"t": r["t"], "q": r["q_true"], "ideal": ideal, "current": r["current"], "mae": mae}
-
-
 def _sine_job(args: tuple[DisturbanceParams, bool, float, float]) -> dict[str, Any]:
-    return sine_run(*args)
+    params, ff, frequency, periods = args
+    return sine_run(params, ff, K_CHECK, Q_RANGE, frequency, periods)
 
 
 def _run_sines(

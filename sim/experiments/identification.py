@@ -20,6 +20,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -206,6 +207,33 @@ def fit_sweeps(data: SweepData, n_segments: int = 4, q_o_grid: int = 41) -> Dist
     return best[1]
 
 
+def sine_run(
+    params: DisturbanceParams | None,
+    feedforward: bool,
+    k: float = 5.0,
+    q_range: tuple[float, float] = (0.6, 3.6),
+    frequency: float = 0.25,
+    periods: float = 2.0,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Track q_lo + (q_hi - q_lo)(1 - cos(2 pi f t)) / 2 with stiffness K on a fresh free
+    hand; returns the traces t, q (true motor angle), ideal, current and the MAE [rad] of the
+    true motor angle after the first half period (a start-up transient)."""
+    lo, hi = q_range
+
+    def ref(t: float) -> float:
+        return lo + (hi - lo) * 0.5 * (1.0 - math.cos(2.0 * math.pi * frequency * t))
+
+    plant = free_hand_plant(seed)
+    ctl = _controller(plant, k, params, ff=feedforward)
+    track(plant, ctl, lambda t: lo, 1.0)
+    r = track(plant, ctl, ref, periods / frequency)
+    ideal = np.array([ref(t) for t in r["t"]])
+    keep = r["t"] >= 0.5 / frequency
+    mae = float(np.mean(np.abs(r["q_true"][keep] - ideal[keep])))
+    return {"t": r["t"], "q": r["q_true"], "ideal": ideal, "current": r["current"], "mae": mae}
+
+
 def sine_check(
     params: DisturbanceParams,
     k: float = 5.0,
@@ -214,24 +242,11 @@ def sine_check(
     periods: float = 2.0,
     seed: int = 0,
 ) -> dict[str, float]:
-    """Track q_lo + (q_hi - q_lo)(1 - cos(2 pi f t)) / 2 with stiffness K, with and without the
-    feed-forward model; MAE [rad] of the true motor angle over the last `periods` - 0.5 periods
-    (the first half period is a start-up transient)."""
-    lo, hi = q_range
-    dur = periods / frequency
-
-    def ref(t: float) -> float:
-        return lo + (hi - lo) * 0.5 * (1.0 - math.cos(2.0 * math.pi * frequency * t))
-
-    mae = {}
-    for name, ff in (("without", False), ("with", True)):
-        plant = free_hand_plant(seed)
-        ctl = _controller(plant, k, params, ff=ff)
-        track(plant, ctl, lambda t: lo, 1.0)
-        r = track(plant, ctl, ref, dur)
-        keep = r["t"] >= 0.5 / frequency
-        ideal = np.array([ref(t) for t in r["t"]])
-        mae[name] = float(np.mean(np.abs(r["q_true"][keep] - ideal[keep])))
+    """:func:`sine_run` with and without the feed-forward model; their MAE [rad]."""
+    mae = {
+        name: sine_run(params, ff, k, q_range, frequency, periods, seed)["mae"]
+        for name, ff in (("without", False), ("with", True))
+    }
     return {
         "k": k,
         "mae_without_rad": mae["without"],
