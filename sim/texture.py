@@ -24,8 +24,8 @@ JITTER_CUTOFF = 50.0  # [Hz]
 
 
 class TextureVibration:
-    """Phase oscillators, one per sensed finger; state advanced once per physics step
-    (:meth:`step`) or a block of steps at a time with the contact held (:meth:`block`)."""
+    """Phase oscillators, one per sensed finger; advanced a block of physics steps at a time
+    with the contact state held (:meth:`block`)."""
 
     def __init__(self, n_fingers: int, dt: float, rng: np.random.Generator):
         self.dt = dt
@@ -39,39 +39,6 @@ class TextureVibration:
         self.phase[:] = 0.0
         self.jitter[:] = 0.0
 
-    def step(
-        self,
-        slip_speed: np.ndarray,
-        normal_force: np.ndarray,
-        wavelength: np.ndarray,
-        roughness: np.ndarray,
-        irregularity: np.ndarray,
-    ) -> np.ndarray:
-        """Vibration acceleration (n_fingers,) [m/s^2] for one physics step.
-
-        Args:
-            slip_speed: Tangential sliding speed of each tip on its surface (n,) [m/s].
-            normal_force: Normal contact force of each tip (n,) [N]; 0 when not touching.
-            wavelength, roughness, irregularity: The touched surface's texture (n,) (see
-                `sim.objects.Surface`); wavelength must be > 0.
-        """
-        w = self.rng.standard_normal(self.phase.shape) * self._jit_gain
-        self.jitter += self._alpha * (w - self.jitter)
-        lam = wavelength * np.clip(1.0 + irregularity * self.jitter, 0.3, 3.0)
-        freq = np.minimum(slip_speed / lam, 1000.0)
-        self.phase = np.mod(self.phase + 2.0 * np.pi * freq * self.dt, 2.0 * np.pi)
-        lo, hi = V_GATE
-        u = np.clip((slip_speed - lo) / (hi - lo), 0.0, 1.0)
-        gate = u * u * (3.0 - 2.0 * u)
-        amp = (
-            np.sqrt(2.0)
-            * roughness
-            * np.sqrt(np.clip(normal_force, 0.0, None) / F_REF)
-            * np.sqrt(np.clip(slip_speed, 0.0, None) / V_REF)
-            * gate
-        )
-        return amp * np.sin(self.phase)
-
     def block(
         self,
         n: int,
@@ -83,7 +50,15 @@ class TextureVibration:
     ) -> np.ndarray:
         """Vibration (n_fingers, n) [m/s^2] of the next `n` physics steps with the contact
         state held; the jitter is drawn once per block (its 50 Hz band is far below a 1 kHz
-        block rate). Same signal model as :meth:`step`."""
+        block rate).
+
+        Args:
+            n: Number of physics steps.
+            slip_speed: Tangential sliding speed of each tip on its surface (n_fingers,) [m/s].
+            normal_force: Normal contact force of each tip (n_fingers,) [N]; 0 when not touching.
+            wavelength, roughness, irregularity: The touched surface's texture (n_fingers,)
+                (see `sim.objects.Surface`); wavelength must be > 0.
+        """
         w = self.rng.standard_normal(self.phase.shape) * self._jit_gain
         a = 1.0 - (1.0 - self._alpha) ** n
         self.jitter += a * (w - self.jitter)
