@@ -116,10 +116,10 @@ class Session:
         self.object_name = object_name
         self.disturbances = ObjectDisturbances(self.plant)
         self.limits = actuator_limits(self.plant)
-        self.controller: Any = TeleimpedanceController(
+        self.controller = TeleimpedanceController(
             self.limits, disturbance=self._disturbance_model(), dt=self.control_dt
         )
-        self.haptics: Any = HapticsChain(physics_dt=self.plant.dt, control_dt=self.control_dt)
+        self.haptics = HapticsChain(physics_dt=self.plant.dt, control_dt=self.control_dt)
         self._warn0 = self._bad_warnings()
         m = self.plant.model
         self._palm_id = m.body("hand_palm").id
@@ -146,9 +146,8 @@ class Session:
         self._telemetry: dict[str, Any] = {}
         self._haptics_out: Any = None
         self._last_emg_stamp: float | None = None
-        if self.controller is not None:
-            self.controller.set_mode(self._mode)
-            self.controller.reset(self._frame())
+        self.controller.set_mode(self._mode)
+        self.controller.reset(self._frame())
 
     def _bad_warnings(self) -> int:
         w = self.plant.data.warning
@@ -211,9 +210,7 @@ class Session:
 
     def _apply_controller(self, cmd: ControllerCommand) -> None:
         c = self.controller
-        if (cmd.mode is not None or cmd.params) and c is None:
-            raise CommandError("controller", "mode", "no hand controller is loaded")
-        if cmd.params and c is not None:
+        if cmd.params:
             params = dict(cmd.params)
             if self._safe_mode_active:  # keep the watchdog's rates until fresh data
                 for k in list(params):
@@ -221,7 +218,7 @@ class Session:
                         self._saved_rates[k] = params.pop(k)
             if params:
                 c.set_params(None, **params)
-        if cmd.mode is not None and c is not None:
+        if cmd.mode is not None:
             self._mode = cmd.mode
             if not self._safe_mode_active:
                 c.set_mode(cmd.mode)
@@ -230,15 +227,11 @@ class Session:
             self.emg.start_calibration()
             self.event("emg_calibration", seconds=5.0)
         if cmd.haptics is not None:
-            if self.haptics is None:
-                raise CommandError("controller", "haptics", "no haptics chain is loaded")
             self.haptics.set_mode(cmd.haptics)
         if cmd.haptic_gains is not None:
             self._apply_haptic_gains(cmd.haptic_gains)
 
     def _apply_haptic_gains(self, g: Any) -> None:
-        if self.haptics is None:
-            raise CommandError("controller", "haptic_gains", "no haptics chain is loaded")
         p = self.haptics.params
         vibro = p.vibro
         if g.vibro_gain is not None:
@@ -254,8 +247,6 @@ class Session:
 
     def haptic_gains(self) -> dict[str, float]:
         """Current haptic gains (names of server.commands.HapticGains)."""
-        if self.haptics is None:
-            return {}
         p = self.haptics.params
         return {
             "vibro_gain": p.vibro.gain,
@@ -299,8 +290,7 @@ class Session:
         self.disturbances.restore()
         self.plant.reset()
         self.emg.clear_disturbances()
-        if self.haptics is not None and hasattr(self.haptics, "reset"):
-            self.haptics.reset()
+        self.haptics.reset()
         self._warn0 = self._bad_warnings()
         self._reset_runtime()
         self.resets += 1
@@ -320,17 +310,14 @@ class Session:
         if emg.stamp is not None:
             self._last_emg_stamp = emg.stamp
         self._watchdog_mode(emg.stale)
-        frame = None
-        if self.controller is not None:
-            sensors = plant.read_sensors()
-            frame = control_frame(plant, sensors, {"fds": emg.fds, "edc": emg.edc})
-            cmd = self.controller.tick(frame)
-            amps = float(cmd.motor_current[0])
-            if not math.isfinite(amps):
-                amps = 0.0
-                self.event("controller_fault", reason="non-finite current command")
-            self._current_cmd = plant.set_motor_current(amps)
-            self._telemetry = dict(self.controller.telemetry())
+        frame = control_frame(plant, plant.read_sensors(), {"fds": emg.fds, "edc": emg.edc})
+        cmd = self.controller.tick(frame)
+        amps = float(cmd.motor_current[0])
+        if not math.isfinite(amps):
+            amps = 0.0
+            self.event("controller_fault", reason="non-finite current command")
+        self._current_cmd = plant.set_motor_current(amps)
+        self._telemetry = dict(self.controller.telemetry())
         self.disturbances.step()
         plant.step(plant.substeps)
         self._protocol_step()
@@ -350,7 +337,7 @@ class Session:
             self._safe_reached = False
             self._leave_safe()
             self.event("emg_fresh")
-        elif stale and not self._safe_reached and self.controller is not None:
+        elif stale and not self._safe_reached:
             k_min = self.controller.params.synergy.k_min
             if self._telemetry.get("stiffness", math.inf) <= k_min + 1e-6:
                 self._safe_reached = True
@@ -361,8 +348,6 @@ class Session:
         """Make the controller reach its safe state within ``watchdog.ramp``: its stiffness
         rate limit and safe time are raised for the ramp (restored on fresh data)."""
         c = self.controller
-        if c is None:
-            return
         p = c.params
         self._saved_rates = {"k_rate": p.k_rate, "safe_time": p.safe_time}
         span = p.synergy.k_max - p.synergy.k_min
@@ -373,21 +358,15 @@ class Session:
 
     def _leave_safe(self) -> None:
         c = self.controller
-        if c is None:
-            return
         if self._saved_rates:
             c.set_params(None, **self._saved_rates)
             self._saved_rates = {}
         c.set_mode(self._mode)
 
     def _haptics_step(self, frame: Any) -> None:
-        if self.haptics is None:
-            return
-        tel = self._telemetry
-        tau_int = float(tel.get("tau_int", 0.0) or 0.0)
+        tau_int = float(self._telemetry.get("tau_int", 0.0) or 0.0)
         grasp = float(self.plant.monitor.grip_force)
-        accel = frame.accel if frame is not None else self.plant.read_sensors().accel
-        self.haptics.update(tau_int, grasp, accel[:4, :, 0])
+        self.haptics.update(tau_int, grasp, frame.accel[:4, :, 0])
         self._haptics_out = self.haptics.outputs()
 
     def _protocol_step(self) -> None:
@@ -500,7 +479,7 @@ class Session:
                 "tau_int_true": self._tau_int_true(truth),
             },
             "haptics": {
-                "mode": self.haptics.params.mode if self.haptics is not None else None,
+                "mode": self.haptics.params.mode,
                 "gains": self.haptic_gains(),
                 "cuff": cuff,
                 "vibro": {"volts": vibro},
