@@ -23,10 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-try:  # controllers/emg.py is being written concurrently (issue 3)
-    from controllers.emg import EmgProcessor, SyntheticEmg
-except ImportError:  # pragma: no cover - until it lands
-    EmgProcessor = SyntheticEmg = None  # type: ignore[assignment,misc]
+from controllers.emg import EmgProcessor, SyntheticEmg
 
 #: Safe actions of the watchdog.
 WATCHDOG_ACTIONS = ("min_stiffness", "hold", "open")
@@ -115,22 +112,16 @@ class EmgInput:
         self.seed = seed
         self.reset()
 
-    @property
-    def processing(self) -> bool:
-        """True when raw EMG is synthesised and processed (controllers/emg.py available)."""
-        return SyntheticEmg is not None
-
     def reset(self) -> None:
         """Back to the sliders at rest; forget any external stream and disturbance."""
         self.rng = np.random.default_rng(self.seed + 1)
         self.slider = (0.0, 0.0)
         self._synthetic_act = np.zeros(2)
         self._synth_tick = 0
-        if self.processing:
-            self._synth = SyntheticEmg(fs=self.fs, seed=self.seed)
-            self._synth.set_activation(0.0, 0.0)
-            self._synth_proc = EmgProcessor(fs=self.fs)
-            self._ext_proc = EmgProcessor(fs=self.fs)
+        self._synth = SyntheticEmg(fs=self.fs, seed=self.seed)
+        self._synth.set_activation(0.0, 0.0)
+        self._synth_proc = EmgProcessor(fs=self.fs)
+        self._ext_proc = EmgProcessor(fs=self.fs)
         self._ext: np.ndarray | None = None  # newest external activations (2,)
         self._ext_t = -math.inf  # sim time of the newest external sample [s]
         self._stamp: float | None = None
@@ -142,8 +133,7 @@ class EmgInput:
     def set_slider(self, fds: float, edc: float) -> None:
         """Synthetic source activations [0-1]; takes control back from an external stream."""
         self.slider = (float(fds), float(edc))
-        if self.processing:
-            self._synth.set_activation(*self.slider)
+        self._synth.set_activation(*self.slider)
         self._ext = None
         self._stale_from = None
 
@@ -158,10 +148,7 @@ class EmgInput:
         """An external raw block (2, n) [raw units] at sim time `t` [s]."""
         if t < self._dropout_until:
             return
-        if self.processing:
-            act = np.asarray(self._ext_proc.process(raw), dtype=float)
-        else:  # no processor yet: mean rectified value as a stand-in is NOT provided
-            raise RuntimeError("raw EMG blocks need controllers/emg.py (EmgProcessor)")
+        act = np.asarray(self._ext_proc.process(raw), dtype=float)
         self._ext = np.clip(act, 0.0, 1.0)
         self._fresh(t, stamp)
 
@@ -190,9 +177,8 @@ class EmgInput:
 
     def start_calibration(self) -> None:
         """Start the processors' MVC calibration (controllers/emg.py)."""
-        if self.processing:
-            self._synth_proc.start_calibration()
-            self._ext_proc.start_calibration()
+        self._synth_proc.start_calibration()
+        self._ext_proc.start_calibration()
 
     # ------------------------------------------------------------------ per tick
     def update(self, t: float) -> EmgReading:
@@ -200,15 +186,13 @@ class EmgInput:
         dropout = t < self._dropout_until
         if self._ext is not None:
             pass  # the synthetic source pauses while an external stream has control
-        elif self.processing:
+        else:
             if self._synth_tick % SYNTH_BLOCK_TICKS == 0:
                 raw = self._synth.generate(self.samples_per_tick * SYNTH_BLOCK_TICKS)
                 if dropout:
                     raw = np.zeros_like(raw)
                 self._synthetic_act = np.asarray(self._synth_proc.process(raw), dtype=float)
             self._synth_tick += 1
-        else:
-            self._synthetic_act = np.zeros(2) if dropout else np.array(self.slider)
         stamp, self._stamp = self._stamp, None
         stale = False
         if self._ext is None:

@@ -8,8 +8,6 @@ import pytest
 from console_helpers import RunningConsole, wait_for
 from server_helpers import start_engine, stop_engine, wait_event
 
-pytest.importorskip("controllers.teleimpedance", reason="controller not written yet")
-
 
 def state_of(rc: RunningConsole, pred, timeout: float = 5.0):
     return rc.client.wait_state(pred, timeout=timeout)

@@ -6,9 +6,7 @@ import time
 import pytest
 import viser
 
-pytest.importorskip("sim.plant", reason="sim.plant not written yet")
-
-from web_ui.plant_demo import PlantDemo  # noqa: E402
+from web_ui.plant_demo import PlantDemo
 
 
 def _free_port() -> int:

@@ -4,12 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from sim.plant import Plant
+from sim.scene import SceneConfig, build_xml
 from web_ui.replica import Replica, ReplicaError
-
-pytest.importorskip("sim.plant", reason="sim.plant not written yet")
-
-from sim.plant import Plant  # noqa: E402
-from sim.scene import SceneConfig, build_xml  # noqa: E402
 
 TIP_XML = """
 <mujoco>
