@@ -228,20 +228,22 @@ class Plant:
             raise ConfigError("move_to: R must be a 3x3 rotation matrix")
         if not (math.isfinite(duration) and 0.05 <= duration <= 60.0):
             raise ConfigError(f"move_to: duration must be in [0.05, 60] s, got {duration}")
-        if self._force_dz:
-            self._target = Pose(self._target.p + [0.0, 0.0, self._force_dz], self._target.R)
-            self._force_dz = 0.0
+        self._bake_force_offset()
         self._queue = [Segment("move", self._target, Pose(p, R), duration)]
         self._next_segment()
 
     def start_segment(self, name: str, **params: float) -> None:
         """Start an arm trajectory segment from the current set-point (see `sim.segments`)."""
-        if self._force_dz:  # a slide was interrupted: start from where the arm really is
-            self._target = Pose(self._target.p + [0.0, 0.0, self._force_dz], self._target.R)
-            self._force_dz = 0.0
+        self._bake_force_offset()  # a slide was interrupted: start from where the arm is
         segs = plan_segment(name, self._target, self.monitor, params)
         self._queue = list(segs)
         self._next_segment()
+
+    def _bake_force_offset(self) -> None:
+        """Move the slide force loop's height offset into the set-point the arm now holds."""
+        if self._force_dz:
+            self._target = Pose(self._target.p + [0.0, 0.0, self._force_dz], self._target.R)
+            self._force_dz = 0.0
 
     @property
     def segment_active(self) -> str | None:
@@ -284,11 +286,8 @@ class Plant:
                 self._force_dz = float(np.clip(self._force_dz - step, -0.08, 0.02))
             if seg.done(t):
                 self._next_segment()
-                if not isinstance(self._segment, SlideSegment) and self._force_dz:
-                    # bake the force loop's height into the set-point the arm now holds
-                    p = self._target.p + np.array([0.0, 0.0, self._force_dz])
-                    self._target = Pose(p, self._target.R)
-                    self._force_dz = 0.0
+                if not isinstance(self._segment, SlideSegment):
+                    self._bake_force_offset()
         p_cmd = self._target.p
         if self._force_dz:
             p_cmd = p_cmd + np.array([0.0, 0.0, self._force_dz])
