@@ -47,12 +47,10 @@ class ObjectMonitor:
             self.object_bodies = [model.body(n).id for n in names]
             self.is_object_geom = np.isin(model.geom_bodyid, self.object_bodies)
         self.tip_geoms = dict(tip_geoms)
-        self._tip_of_geom = {g: f for f, g in tip_geoms.items()}
         self._fingers = list(tip_geoms)
         self._finger_of_geom = np.full(model.ngeom, -1)
         for i, f in enumerate(self._fingers):
             self._finger_of_geom[tip_geoms[f]] = i
-        self._frc = np.zeros(6)
         self.rest_z = 0.0
         self.reset()
 

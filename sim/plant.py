@@ -128,7 +128,6 @@ class Plant:
         self._tex[2][:] = 1.0
         self._tex_active = False
         self._acc_i = 0
-        self._frc = np.zeros(6)
         self._body_mass0 = self.model.body_mass.copy()
         self._body_inertia0 = self.model.body_inertia.copy()
         self.added_mass = 0.0
