@@ -112,34 +112,24 @@ def write_markdown(res: dict[str, object], path: Path, sections: list[str] | Non
     path.write_text("\n".join(rows))
 
 
-def _optional(module: str, function: str) -> dict[str, object]:
-    """Run ``server.<module>.<function>()`` if that benchmark exists (other issues)."""
-    import importlib
-
-    try:
-        fn = getattr(importlib.import_module(f"server.{module}"), function)
-    except (ImportError, AttributeError):
-        return {}
-    return dict(fn())
-
-
 def engine_sections(engine_seconds: float) -> list[str]:
     """Engine, controller-tick and haptics sections (server/bench_engine.py and friends)."""
+    from server.bench_controllers import bench_controller_tick
     from server.bench_engine import bench_headless, bench_realtime, markdown
+    from server.bench_haptics import bench_haptics_update
 
     today = dt.date.today().isoformat()
-    extra: dict[str, object] = {}
-    ctl = _optional("bench_controllers", "bench_controller_tick")
-    if ctl:
-        extra["controller tick (EMG 2 samples + synergy + impedance + observer) median / p99 "
-              f"[<= {ctl['controller_tick_goal_us']} us]"] = (
+    ctl = bench_controller_tick()
+    hap = bench_haptics_update()
+    extra: dict[str, object] = {
+        "controller tick (EMG 2 samples + synergy + impedance + observer) median / p99 "
+        f"[<= {ctl['controller_tick_goal_us']} us]": (
             f"{ctl['controller_tick_median_us']:.1f} / {ctl['controller_tick_p99_us']:.1f} us"
-        )  # fmt: skip
-    hap = _optional("bench_haptics", "bench_haptics_update")
-    if hap:
-        extra[f"haptics update per physics step median / p99 [<= {hap['haptics_goal_us']} us]"] = (
+        ),
+        f"haptics update per physics step median / p99 [<= {hap['haptics_goal_us']} us]": (
             f"{hap['haptics_update_median_us']:.1f} / {hap['haptics_update_p99_us']:.1f} us"
-        )
+        ),
+    }
     hl = bench_headless()
     print("headless:", hl)
     rt = bench_realtime(engine_seconds) if engine_seconds > 0 else None
