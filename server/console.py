@@ -2,16 +2,14 @@
 
 Both are plain Zenoh clients of one engine instance (:class:`server.bus.BusClient`).
 
-Hook for the viser console (issue 6): if ``web_ui/console.py`` defines
-``run(client: BusClient, host: str, port: int, stop: threading.Event) -> None``, it is started
-in a daemon thread with the shared client and must return soon after ``stop`` is set. Until
-it exists, ``serve`` runs the REST API only and says so.
+Unless headless, ``web_ui.console.run(client, host, port, stop)`` is started in a daemon
+thread with the shared client and returns soon after ``stop`` is set (imported only then, so
+a headless console does not load viser).
 """
 
 from __future__ import annotations
 
 import contextlib
-import importlib
 import ipaddress
 import signal
 import threading
@@ -32,16 +30,6 @@ def is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
-
-
-def viser_console() -> Callable[..., Any] | None:
-    """``web_ui.console.run`` if the viser console is installed, else None."""
-    try:
-        mod = importlib.import_module("web_ui.console")
-    except ImportError:
-        return None
-    run = getattr(mod, "run", None)
-    return run if callable(run) else None
 
 
 class _Server(uvicorn.Server):
@@ -69,13 +57,11 @@ def run_console(
     try:
         app = create_app(client, acks, token)
         if not headless:
-            run = viser_console()
-            if run is None:
-                print("teleimpedance: viser console not available yet (web_ui/console.py)")
-            else:
-                threading.Thread(
-                    target=run, args=(client, host, viser_port, stop), name="viser", daemon=True
-                ).start()
+            from web_ui.console import run
+
+            threading.Thread(
+                target=run, args=(client, host, viser_port, stop), name="viser", daemon=True
+            ).start()
         config = uvicorn.Config(app, host=host, port=port, log_level="warning", access_log=False)
         server = _Server(config)
 
