@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.errors import ParameterError
+from controllers.errors import check_range
 from controllers.rotations import axis_angle
 
 
@@ -46,9 +46,7 @@ class ArmImpedanceParams:
             ("k_null", 0.0, 100.0),
             ("zeta_null", 0.0, 2.0),
         ):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and lo <= v <= hi):
-                raise ParameterError(f"{name} must be in [{lo}, {hi}], got {v}")
+            check_range(name, getattr(self, name), lo, hi)
 
 
 def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:

@@ -28,12 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.errors import ParameterError
+from controllers.errors import ParameterError, check_range
 
 
 def _finite(name: str, v: float, lo: float = -math.inf, hi: float = math.inf) -> None:
-    if not (math.isfinite(v) and lo <= v <= hi):
-        raise ParameterError(f"{name} must be finite and in [{lo}, {hi}], got {v}")
+    check_range(name, v, lo, hi)
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from controllers.errors import ParameterError
+from controllers.errors import ParameterError, check_range
 
 try:  # the compiled kernel behind scipy.signal.sosfilt (in place, zi (n_signals, n_sections, 2))
     from scipy.signal._sosfilt import _sosfilt as _sos_kernel
@@ -41,9 +41,8 @@ CALIBRATION_SECONDS = 5.0
 
 
 def _finite_in(name: str, value: float, lo: float, hi: float) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and lo <= v <= hi):
-        raise ParameterError(f"{name} must be finite and in [{lo}, {hi}], got {value}")
+    v = float(value)  # numpy scalars of any width are accepted
+    check_range(name, v, lo, hi)
     return v
 
 

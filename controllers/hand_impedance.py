@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from controllers.errors import ParameterError
+from controllers.errors import check_range
 
 #: Default gear ratio N of the SoftHand (001 §2).
 GEAR_RATIO = 84.0
@@ -61,9 +61,7 @@ class ImpedanceParams:
             ("gear_ratio", 1.0, 1000.0),
             ("velocity_cutoff", 1.0, 1000.0),
         ):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and lo <= v <= hi):
-                raise ParameterError(f"{name} must be finite and in [{lo}, {hi}], got {v}")
+            check_range(name, getattr(self, name), lo, hi)
 
 
 class VelocityEstimator:
@@ -112,8 +110,7 @@ class ImpedanceLoop:
             ("dt", dt, 1e-5, 0.1),
             ("viscous_model", viscous_model, 0.0, 10.0),
         ):
-            if not (math.isfinite(v) and lo <= v <= hi):
-                raise ParameterError(f"{name} must be finite and in [{lo}, {hi}], got {v}")
+            check_range(name, v, lo, hi)
         self.params = params
         self.i_max = float(current_limit)
         self.kt = float(torque_per_amp)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from controllers.errors import ParameterError
+from controllers.errors import ParameterError, check_range
 
 
 @dataclass(frozen=True)
@@ -44,8 +44,7 @@ class ElectrotactileParams:
             ("electro.freq_max", self.freq_max, 0.0, 100.0, "Hz"),
             ("electro.voltage", self.voltage, 0.0, 20.0, "V"),
         ):
-            if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
-                raise ParameterError(f"{name} must be in [{lo}, {hi}] {unit}, got {v!r}")
+            check_range(name, v, lo, hi, unit)
         if not self.force_min < self.force_max:
             raise ParameterError(
                 f"electro.force_max must be > force_min ({self.force_min} N), got {self.force_max}"
