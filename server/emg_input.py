@@ -209,8 +209,9 @@ class EmgInput:
                 act = self._ext
         if t < self._noise_until and self._noise_std > 0:
             act = act + self._noise_std * self.rng.standard_normal(2)
-        act = np.clip(act, 0.0, 1.0)
-        self.last = EmgReading(float(act[0]), float(act[1]), source, stale, stamp)
+        fds = min(max(float(act[0]), 0.0), 1.0)
+        edc = min(max(float(act[1]), 0.0), 1.0)
+        self.last = EmgReading(fds, edc, source, stale, stamp)
         return self.last
 
     def sample_age(self, t: float) -> float:

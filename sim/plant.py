@@ -33,7 +33,6 @@ from sim.sensors import (
     ObjectStatus,
     SensorFrame,
     fsr_model,
-    quantise,
 )
 from sim.statics import FreeHandStatics
 from sim.texture import TextureVibration
@@ -45,11 +44,9 @@ MAX_ADDED_MASS = 2.0
 _ARM_GUESS = np.array([0.0, 0.9, 0.0, -1.3, 0.0, -0.85, 0.0])
 
 
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross costs ~15 us of argument handling)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+def _skew(a: np.ndarray) -> np.ndarray:
+    """Matrix (3, 3) of the cross product with `a`: ``_skew(a) @ b == a x b``."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
 class _Motor:
@@ -60,9 +57,10 @@ class _Motor:
         self.group = group
         self.current_limit = group.motor.current_limit
         jid = model.joint(f"{group.name}_motor").id
-        self.qadr = model.jnt_qposadr[jid]
-        self.dof = model.jnt_dofadr[jid]
+        self.qadr = int(model.jnt_qposadr[jid])
+        self.dof = int(model.jnt_dofadr[jid])
         self.act = model.actuator(f"{group.name}_motor").id
+        self.actadr = int(model.actuator_actadr[self.act])  # its activation = the current
         self.tendon = model.tendon(group.name).id
         self.encoder_step = 2.0 * math.pi / 2**group.motor.encoder_bits
         self.torque_per_amp = group.motor.gear_ratio * group.motor.torque_constant
@@ -103,6 +101,17 @@ class Plant:
         self._tip_geom = {f.name: m.geom(f"{f.name}_tip_g").id for f in self.hand.fingers}
         self._tip_site = {f.name: m.site(f"{f.name}_ft").id for f in self.hand.fingers}
         self._ft_geom = {f: self._ft_geometry(f) for f in self._ft}
+        # per F/T finger: (force slice, torque slice, site, shell mass, skew(shell COM))
+        self._ft_fast = {
+            f: (
+                slice(fa, fa + 3),
+                slice(ta, ta + 3),
+                self._tip_site[f],
+                self._ft_geom[f][0],
+                _skew(self._ft_geom[f][1]),
+            )
+            for f, (fa, ta) in self._ft.items()
+        }
         # geom -> index of accelerometer finger whose tip shell it is (-1 otherwise)
         self._geom_acc_finger = np.full(m.ngeom, -1)
         for i, f in enumerate(self.accel_fingers):
@@ -188,7 +197,7 @@ class Plant:
         if not math.isfinite(amps):
             raise ConfigError(f"motor current must be finite, got {amps}")
         mo = self.motors[motor]
-        applied = float(np.clip(amps, -mo.current_limit, mo.current_limit))
+        applied = min(max(float(amps), -mo.current_limit), mo.current_limit)
         self._current_cmd[motor] = applied
         self.data.ctrl[mo.act] = applied
         return applied
@@ -385,19 +394,24 @@ class Plant:
 
     # ------------------------------------------------------------------ reading
     def read_sensors(self) -> SensorFrame:
-        """The devices' view of the plant now (quantised, noisy, saturated)."""
+        """The devices' view of the plant now (quantised, noisy, saturated).
+
+        One noise draw serves the current sensors and the accelerometers (the same stream,
+        in the same order, as drawing them one by one)."""
         d = self.data
-        angles = np.array([quantise(d.qpos[mo.qadr], mo.encoder_step) for mo in self.motors])
-        currents = np.array(
-            [
-                d.act[self.model.actuator_actadr[mo.act]]
-                + mo.spec.current_noise * self.rng.standard_normal()
-                for mo in self.motors
-            ]
-        )
+        qpos, act = d.qpos, d.act
+        n_mo = len(self.motors)
+        noise = self.rng.standard_normal(n_mo + self._acc_raw.size)
+        angles = np.empty(n_mo)
+        currents = np.empty(n_mo)
+        for i, mo in enumerate(self.motors):
+            step = mo.encoder_step
+            angles[i] = round(qpos[mo.qadr] / step) * step
+            currents[i] = act[mo.actadr] + mo.spec.current_noise * noise[i]
         s = self.hand.sensors
+        sd = d.sensordata
         fsr = {
-            f: fsr_model(float(d.sensordata[a]), s.fsr_range, s.fsr_threshold, s.fsr_resolution)
+            f: fsr_model(float(sd[a]), s.fsr_range, s.fsr_threshold, s.fsr_resolution)
             for f, a in self._fsr.items()
         }
         ft = {f: self._ft_reading(f) for f in self._ft}
@@ -408,22 +422,24 @@ class Plant:
             motor_current=currents,
             ft=ft,
             fsr=fsr,
-            accel=self._accel_samples(),
+            accel=self._accel_samples(noise[n_mo:]),
             accel_fingers=self.accel_fingers,
-            arm_q=d.qpos[self.arm.qadr].copy(),
-            arm_qd=d.qvel[self.arm.dofs].copy(),
+            arm_q=qpos[self.arm.qadr],
+            arm_qd=d.qvel[self.arm.dofs],
             tcp_pos=p,
             tcp_rot=R,
         )
 
-    def _accel_samples(self) -> np.ndarray:
+    def _accel_samples(self, noise: np.ndarray) -> np.ndarray:
         """Samples of the last control period (n_acc, substeps, 3) [m/s^2], oldest first,
-        with ADXL327-like noise and +-2 g saturation."""
+        with ADXL327-like noise (`noise`: standard normal draws, one per value) and +-2 g
+        saturation."""
         k = self._acc_i % self.substeps
         raw = self._acc_raw[self._acc_order[k]].transpose(1, 0, 2)
-        out = raw + ACCEL_NOISE * self.rng.standard_normal(raw.shape)
+        out = raw + ACCEL_NOISE * noise.reshape(raw.shape)
         lim = self.hand.sensors.accel_range
-        return np.clip(out, -lim, lim, out=out)
+        np.minimum(out, lim, out=out)
+        return np.maximum(out, -lim, out=out)
 
     def _ft_geometry(self, finger: str) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, float]:
         """(shell mass [kg], its COM, capsule ends a, b [m], radius [m]) in the sensor frame."""
@@ -440,15 +456,15 @@ class Plant:
     def _ft_reading(self, finger: str) -> FTReading:
         """F/T of the tip shell, expressed as the wrench the object applies (sensor frame)."""
         d = self.data
-        fa, ta = self._ft[finger]
-        mass, com, a, b, radius = self._ft_geom[finger]
+        f_sl, t_sl, site, mass, com_x = self._ft_fast[finger]
         # MuJoCo's force/torque sensors give the wrench the child exerts... on the parent side;
-        # subtract the shell's own weight so an untouched fingertip reads ~0.
-        R = d.site_xmat[self._tip_site[finger]].reshape(3, 3)
-        w = mass * (R.T @ self.model.opt.gravity)
-        f_ext = -(d.sensordata[fa : fa + 3] + w)
-        t_ext = -(d.sensordata[ta : ta + 3] + _cross3(com, w))
-        return FTReading(f_ext, t_ext, (a, b, radius))
+        # subtract the shell's own weight (R^T g, in the sensor frame) so an untouched
+        # fingertip reads ~0.
+        w = mass * (self.model.opt.gravity @ d.site_xmat[site].reshape(3, 3))
+        sd = d.sensordata
+        f_ext = -(sd[f_sl] + w)
+        t_ext = -(sd[t_sl] + com_x @ w)
+        return FTReading(f_ext, t_ext, self._ft_geom[finger][2:])
 
     def truth(self) -> GroundTruth:
         """Simulator ground truth (never for controllers)."""

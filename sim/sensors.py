@@ -171,9 +171,9 @@ def quantise(x: np.ndarray | float, step: float) -> np.ndarray:
 
 def fsr_model(force: float, full_scale: float, threshold: float, resolution: float) -> float:
     """FSR reading [N]: 0 below `threshold`, saturated at `full_scale`, quantised."""
-    if not np.isfinite(force) or force < threshold:
+    if not math.isfinite(force) or force < threshold:
         return 0.0
-    return min(float(quantise(force, resolution)), full_scale)
+    return min(round(force / resolution) * resolution, full_scale)
 
 
 def contact_centroid_capsule(
