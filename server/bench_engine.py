@@ -58,20 +58,31 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
 
 
 def bench_realtime(
-    seconds: float = 30.0, warmup: float = 3.0, rt_priority: int = 0
+    seconds: float = 30.0,
+    warmup: float = 3.0,
+    rt_priority: int = 0,
+    cpu: int | None = None,
+    spin_us: float | None = None,
 ) -> dict[str, Any]:
     """Engine + console process + 1 kHz EMG injector for `seconds` [s] of wall time
-    (`rt_priority` > 0: the engine loop under SCHED_FIFO, if permitted)."""
+    (`rt_priority` > 0: the engine loop under SCHED_FIFO, if permitted; `cpu`: the engine's
+    ``--cpu``, with the console and the injector kept off that CPU)."""
     load0 = os.getloadavg()[0]
     zport, hport = _free_port(), _free_port()
     inst = f"bench{os.getpid()}"
     ep = f"tcp/127.0.0.1:{zport}"
     py = sys.executable
-    engine = subprocess.Popen(
-        [py, "-m", "server.engine", "--instance", inst, "--listen", ep,
-         "--rt-priority", str(rt_priority)],
-        cwd=ROOT,
-    )  # fmt: skip
+    args = [py, "-m", "server.engine", "--instance", inst, "--listen", ep,
+            "--rt-priority", str(rt_priority)]  # fmt: skip
+    if cpu is not None:
+        args += ["--cpu", str(cpu)]
+    if spin_us is not None:
+        args += ["--spin-us", str(spin_us)]
+    engine = subprocess.Popen(args, cwd=ROOT)
+    affinity0 = os.sched_getaffinity(0) if cpu is not None else None
+    if affinity0 is not None:
+        cpus = sorted(affinity0)
+        os.sched_setaffinity(0, affinity0 - {cpus[-1] if cpu == -1 else cpu})
     console = None
     client = BusClient(BusConfig(inst, connect=(ep,)))
     try:
@@ -107,6 +118,8 @@ def bench_realtime(
             _stop(console)
         client.close()
         _stop(engine)
+        if affinity0 is not None:
+            os.sched_setaffinity(0, affinity0)
     assert s0 is not None and s1 is not None
     wall = w1 - w0
     t0, t1 = s0["timing"], s1["timing"]
@@ -127,6 +140,8 @@ def bench_realtime(
         "emg_latency_p99_ms": run.get("emg_latency_p99_ms"),
         "loadavg_start_end": (round(load0, 2), round(os.getloadavg()[0], 2)),
         "rt_priority": rt_priority,
+        "cpu": cpu,
+        "spin_us": spin_us,
     }
 
 

@@ -14,6 +14,10 @@ key (under prefix)     rate         payload (docs/protocol.md)
 ``events``             on change    phase, object, watchdog, reset, rejected, accepted
 =====================  ===========  ==================================================
 
+The periodic jobs (the streams above and the timing statistics) run at different phases of
+their periods (:data:`PHASES`), so that no tick carries all of them: the heaviest tick sets
+the lateness tail.
+
 It never raises in the loop: bad commands become ``rejected`` events, a controller or
 physics failure resets the scenario and publishes an event. SIGINT/SIGTERM stop it cleanly
 (the recording is finalised).
@@ -63,6 +67,10 @@ from sim.segments import SEGMENT_PARAMS
 REJECTED_PER_S = 50
 #: Timing statistics are recomputed every this many ticks.
 STATS_EVERY = 100
+#: Tick offset of each periodic job within its period. Chosen so that the 10-tick jobs of the
+#: engine (state, vibro) and of the session (synthetic EMG block at 0, object flags at 3,
+#: divergence warnings at 8; server/session.py) never share a tick.
+PHASES = {"state": 5, "cuff": 1, "vibro": 7, "viz": 12, "stats": 46}
 
 
 class Engine:
@@ -90,12 +98,15 @@ class Engine:
         self.keys = self.bus.keys
         ctrl = session.control_dt
         self.pacer = Pacer(ctrl, spin=spin)
-        self._every = {
+        every = {
             "state": max(1, round(1.0 / (STATE_HZ * ctrl))),
             "cuff": max(1, round(1.0 / (CUFF_HZ * ctrl))),
             "vibro": max(1, round(1.0 / (VIBRO_BLOCK_HZ * ctrl))),
             "viz": max(1, round(1.0 / (VIZ_HZ * ctrl))),
+            "stats": STATS_EVERY,
         }
+        #: (period, phase) in ticks of each periodic job.
+        self._every = {k: (n, PHASES[k] % n) for k, n in every.items()}
         self._vibro: list[np.ndarray] = []
         self._timing: dict[str, Any] = {}
         self._latency = np.zeros(2000)
@@ -301,20 +312,25 @@ class Engine:
             block = s.vibro_block()
             if block is not None:
                 self._vibro.append(block)
-            if k % every["cuff"] == 0:
+            n, ph = every["cuff"]
+            if k % n == ph:
                 self._publish("haptics/cuff", s.cuff())
-            if k % every["vibro"] == 0 and self._vibro:
+            n, ph = every["vibro"]
+            if k % n == ph and self._vibro:
                 data = np.concatenate(self._vibro, axis=1)
                 self._vibro.clear()
                 self._publish(
                     "haptics/vibro",
                     {"fs": 1.0 / s.plant.dt, "volts": np.round(data, 5).tolist()},
                 )
-            if k % every["viz"] == 0:
+            n, ph = every["viz"]
+            if k % n == ph:
                 self._publish("viz", s.viz())
-            if k % STATS_EVERY == 0:
+            n, ph = every["stats"]
+            if k % n == ph:
                 self._update_timing()
-            if k % every["state"] == 0:
+            n, ph = every["state"]
+            if k % n == ph:
                 snap = s.snapshot()
                 snap["timing"] = self._timing
                 snap["instance"] = self.instance
@@ -336,6 +352,32 @@ class Engine:
         finally:
             if self.recorder is not None:
                 self.recorder.close()
+
+
+def _loop_cpu(cpu: int | None) -> int | None:
+    """The CPU to pin the control loop to (None: no pinning); ValueError when `cpu` is not
+    one of this process's CPUs or no CPU would be left for the other threads."""
+    if cpu is None:
+        return None
+    if not hasattr(os, "sched_setaffinity"):
+        raise ValueError("--cpu needs Linux CPU affinity (os.sched_setaffinity)")
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) < 2:
+        raise ValueError(f"--cpu needs at least 2 usable CPUs, this process has {cpus}")
+    chosen = cpus[-1] if cpu == -1 else cpu
+    if chosen not in cpus:
+        raise ValueError(f"--cpu must be -1 or one of {cpus}, got {cpu}")
+    return chosen
+
+
+def _pin_threads(cpus: set[int]) -> None:
+    """Restrict every thread of this process (the import-time BLAS workers included) to
+    `cpus`; threads started afterwards inherit the calling thread's set."""
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setaffinity(int(tid), cpus)
+        except ProcessLookupError:  # the thread ended meanwhile
+            pass
 
 
 def add_bus_args(parser: argparse.ArgumentParser) -> None:
@@ -379,7 +421,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--spin-us", type=float, default=SPIN_S * 1e6, help="busy-wait before each tick [us]"
     )
+    parser.add_argument(
+        "--cpu", type=int, default=None,
+        help="pin the control loop to this CPU and the engine's other threads to the rest "
+        "(Linux; -1: the last CPU)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    try:
+        loop_cpu = _loop_cpu(args.cpu)
+    except ValueError as exc:
+        print(f"teleimpedance engine: {exc}", file=sys.stderr)
+        return 2
     obj = None if args.object == "none" else args.object
     try:
         watchdog = WatchdogConfig(timeout=args.watchdog_timeout, action=args.watchdog_action)
@@ -388,11 +440,15 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2
+    if loop_cpu is not None:
+        _pin_threads(os.sched_getaffinity(0) - {loop_cpu})  # later threads inherit it
     try:
         engine = Engine(session, bus_config(args), record=args.record, spin=args.spin_us * 1e-6)
     except (ValueError, zenoh.ZError) as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2
+    if loop_cpu is not None:
+        os.sched_setaffinity(0, {loop_cpu})  # this thread only: the control loop
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: engine.stop())
     if args.rt_priority > 0:

@@ -61,6 +61,10 @@ MAX_QVEL = 1.0e3
 SLIP_SPEED = 0.03
 #: Grip force above which the hand counts as holding the object [N].
 SLIP_GRIP = 1.0
+#: Tick phases (seq mod 10) of the 100 Hz checks: object flags and slip, MuJoCo warnings.
+#: Kept off the engine's publishing phases (server/engine.py PHASES) to flatten the tick cost.
+FLAGS_PHASE = 3
+WARNINGS_PHASE = 8
 #: Default mode of the hosted controller.
 DEFAULT_MODE = "teleimpedance"
 
@@ -380,7 +384,7 @@ class Session:
             self.event("phase", segment=seg, protocol=self.protocol_name)
 
     def _watch_flags(self) -> None:
-        if self.seq % 10:
+        if self.seq % 10 != FLAGS_PHASE:
             return
         self._watch_slip()
         st = self.plant.object_status()
@@ -417,10 +421,10 @@ class Session:
         """NaN/huge velocities every tick, MuJoCo's bad-qacc/qpos warnings every 10 ticks
         (MuJoCo resets the data itself on those; we reset the scenario)."""
         d = self.plant.data
-        vmax = float(np.max(np.abs(d.qvel)))
+        vmax = float(np.abs(d.qvel).max())
         bad = not vmax <= MAX_QVEL  # also catches NaN
         warn = self._warn0
-        if not bad and self.seq % 10 == 0:
+        if not bad and self.seq % 10 == WARNINGS_PHASE:
             warn = self._bad_warnings()
             bad = warn != self._warn0
         if bad:

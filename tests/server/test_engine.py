@@ -4,11 +4,15 @@ scenarios, divergence recovery and a loose real-time check."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
-from server_helpers import EngineProc, assert_rt, wait_event
+from server_helpers import ROOT, EngineProc, assert_rt, start_engine, stop_engine, wait_event
 
 from controllers.emg import SyntheticEmg
 from controllers.synergy import SynergyParams, stiffness_command
@@ -269,3 +273,43 @@ def test_real_time_factor_and_no_state_loss(fresh: EngineProc) -> None:
         assert len(seqs) > 100, name
         assert seqs == list(range(seqs[0], seqs[0] + len(seqs))), f"{name}: gap or reorder"
     assert_rt(rtf > 0.9, f"RTF {rtf:.3f}")
+
+
+def _allowed_cpus(pid: int, tid: int) -> set[int]:
+    """CPUs thread `tid` of process `pid` may run on (/proc/<pid>/task/<tid>/status)."""
+    status = Path(f"/proc/{pid}/task/{tid}/status").read_text()
+    spec = next(ln.split(":", 1)[1].strip() for ln in status.splitlines() if
+                ln.startswith("Cpus_allowed_list"))  # fmt: skip
+    cpus: set[int] = set()
+    for part in spec.split(","):
+        lo, _, hi = part.partition("-")
+        cpus.update(range(int(lo), int(hi or lo) + 1))
+    return cpus
+
+
+@pytest.mark.skipif(
+    not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
+    reason="CPU pinning needs Linux and at least 2 CPUs",
+)
+def test_cpu_pins_the_loop_thread_and_keeps_the_others_off_it(tmp_path: Path) -> None:
+    last = max(os.sched_getaffinity(0))
+    e = start_engine(tmp_path, "--cpu", "-1", record=False)
+    try:
+        pid = e.proc.pid
+        assert _allowed_cpus(pid, pid) == {last}  # the main thread runs the loop
+        others = [int(t) for t in os.listdir(f"/proc/{pid}/task") if int(t) != pid]
+        assert others, "Zenoh runs threads of its own"
+        for tid in others:
+            assert last not in _allowed_cpus(pid, tid), f"thread {tid} may preempt the loop"
+        assert e.client.wait_state(lambda s: s["timing"].get("ticks", 0) > 500) is not None
+    finally:
+        assert stop_engine(e) == 0
+
+
+def test_bad_cpu_is_refused_naming_the_option() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "server.engine", "--cpu", "4096", "--duration", "0"],
+        cwd=ROOT, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 2
+    assert "--cpu must be -1 or one of" in out.stderr
