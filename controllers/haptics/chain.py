@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -62,7 +63,11 @@ class HapticsParams:
 
 @dataclass(frozen=True)
 class HapticsOutputs:
-    """Device outputs after the latest control tick.
+    """Device outputs after the latest control tick; arrays are read-only copies.
+
+    ``vibro_frequency`` (4,) [Hz] and ``vibro_amplitude`` (4,) [g] follow from ``vibro_rms``
+    through ``motor``: they are computed on first read (then cached), as a snapshot is taken
+    every control tick but they are read far less often.
 
     Attributes:
         t: Chain time (ticks x control_dt) [s].
@@ -74,10 +79,9 @@ class HapticsOutputs:
         vibro_voltage: Motor drive voltage samples of the tick (4, n_substeps) [V], |v| <= 1.8,
             rows thumb, index, middle, ring, oldest sample first.
         vibro_rms: Running RMS drive voltage (4,) [V].
-        vibro_frequency: Motor vibration frequency (4,) [Hz].
-        vibro_amplitude: Motor vibration amplitude (4,) [g].
         electro_frequency: Electrotactile pulse frequency [Hz], in [0, 100].
         electro_grade: Electrotactile grade, 0 (off) ... 8.
+        motor: Vibration motor model (maps ``vibro_rms`` to frequency and amplitude).
     """
 
     t: float
@@ -88,10 +92,23 @@ class HapticsOutputs:
     cuff_dx_load: float
     vibro_voltage: np.ndarray
     vibro_rms: np.ndarray
-    vibro_frequency: np.ndarray
-    vibro_amplitude: np.ndarray
     electro_frequency: float
     electro_grade: int
+    motor: ErmMotor = field(repr=False, compare=False)
+
+    @cached_property
+    def vibro_frequency(self) -> np.ndarray:
+        """Motor vibration frequency (4,) [Hz] (read-only)."""
+        freq = self.motor.frequency(self.vibro_rms, np.empty(self.vibro_rms.shape))
+        freq.setflags(write=False)
+        return freq
+
+    @cached_property
+    def vibro_amplitude(self) -> np.ndarray:
+        """Motor vibration amplitude (4,) [g] (read-only)."""
+        amp = self.motor.amplitude(self.vibro_frequency, np.empty(self.vibro_rms.shape))
+        amp.setflags(write=False)
+        return amp
 
 
 class HapticsChain:
@@ -199,7 +216,8 @@ class HapticsChain:
                 f"haptics accel_x must have shape {self._zero_acc.shape} (digits 1-4 x "
                 f"substeps) in m/s^2, got {getattr(accel_x, 'shape', type(accel_x).__name__)}"
             )
-        if not math.isfinite(float(accel_x.sum())):
+        # np.add.reduce is what ndarray.sum calls, without its Python wrapper (~0.1 us)
+        if not math.isfinite(np.add.reduce(accel_x, axis=None)):
             self.nan_inputs += 1
             accel_x = np.where(np.isfinite(accel_x), accel_x, 0.0)
         n = self.n_substeps
@@ -214,29 +232,29 @@ class HapticsChain:
         rms = self.vibro.rms
         freq = self.motor.frequency(rms, np.empty(4))
         amp = self.motor.amplitude(freq, np.empty(4))
-        for a in (rms, freq, amp):
-            a.flags.writeable = False
         return rms, freq, amp
 
     def outputs(self) -> HapticsOutputs:
-        """Immutable snapshot of the device outputs (arrays copied)."""
+        """Immutable snapshot of the device outputs (arrays copied, read-only)."""
         c = self.cuff
-        rms, freq, amp = self._motor()
+        rms = self.vibro.rms
+        rms.setflags(write=False)
         volts = self.vibro.voltage.copy()
-        volts.flags.writeable = False
+        volts.setflags(write=False)
+        # positional (matching 11 keywords costs ~0.4 us of this method's ~2.5 us); the order
+        # is HapticsOutputs' field order, checked by test_outputs_are_the_device_states
         return HapticsOutputs(
-            t=self._ticks * self.control_dt,
-            mode=self.params.mode,
-            cuff_force=c.force,
-            cuff_pressure=c.pressure_kpa,
-            cuff_current=c.current,
-            cuff_dx_load=c.dx_load,
-            vibro_voltage=volts,
-            vibro_rms=rms,
-            vibro_frequency=freq,
-            vibro_amplitude=amp,
-            electro_frequency=self.electro.frequency,
-            electro_grade=self.electro.grade,
+            self._ticks * self.control_dt,  # t
+            self.params.mode,  # mode
+            c.force,  # cuff_force
+            c.pressure_kpa,  # cuff_pressure
+            c.current,  # cuff_current
+            c.dx_load,  # cuff_dx_load
+            volts,  # vibro_voltage
+            rms,  # vibro_rms
+            self.electro.frequency,  # electro_frequency
+            self.electro.grade,  # electro_grade
+            self.motor,  # motor
         )
 
     def telemetry(self) -> dict[str, float | str | int | list[float]]:

@@ -156,8 +156,15 @@ class Cuff:
     def step(self, tau_int: float, n: int, enabled: bool = True) -> float:
         """Advance ``n`` physics steps with interaction torque ``tau_int`` [Nm]; returns the
         belt force [N]. With ``enabled`` False the motor is unpowered (the belt relaxes)."""
+        # Clamps are conditional expressions, not min(max(...)): the builtins cost ~0.1 us a
+        # call, a third of this method at one call per control tick. Same results, NaN too.
         p = self.params
-        f_des = min(max(p.a_cuff * tau_int, 0.0), p.f_max) if enabled else 0.0
+        f_max = p.f_max
+        if enabled:
+            f_des = p.a_cuff * tau_int
+            f_des = 0.0 if f_des < 0.0 else (f_max if f_des > f_max else f_des)
+        else:
+            f_des = 0.0
         xr = f_des / p.k_el  # 001 eq 12
         self.dx_load = xr
         k, k3, c, kel, d = p.tissue_k, p.tissue_k3, p.tissue_c, p.k_el, self._d
@@ -178,9 +185,10 @@ class Cuff:
             v += (fm - ft) * m_inv * dt
             x += v * dt
             if x < 0.0:
-                x, v = 0.0, max(v, 0.0)
+                x = 0.0
+                v = 0.0 if v < 0.0 else v
         self.x, self.v = x, v
         ft = (k * x + k3 * x * x * x + c * v) if x > 0.0 else 0.0
-        self.force = min(max(ft, 0.0), p.f_max)
+        self.force = 0.0 if ft < 0.0 else (f_max if ft > f_max else ft)
         self.current = fm * self._amp_per_n
         return self.force

@@ -75,7 +75,8 @@ class Electrotactile:
         p = self.params
         if force <= p.force_min:
             return 0
-        return min(math.ceil((force - p.force_min) * self._scale), p.n_grades)
+        grade = math.ceil((force - p.force_min) * self._scale)
+        return grade if grade < p.n_grades else p.n_grades  # not min(): called every tick
 
     def update(self, force: float, enabled: bool = True) -> float:
         """Set the outputs for grasp force [N]; returns the pulse frequency [Hz]."""

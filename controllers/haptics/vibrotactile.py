@@ -174,9 +174,16 @@ def lifted_block_matrix(sos: np.ndarray, n: int) -> np.ndarray:
 class VibrotactileArray:
     """``n_ch`` identical channels run together, in blocks of ``block`` samples at ``fs``.
 
-    The state lives in two ping-pong buffers ``[x; u]`` ((s + block), n_ch): one matmul with
-    the lifted matrix (gain folded into its output rows) writes ``[x'; y]`` into the other,
-    whose lower rows then receive the next block's inputs. Nothing is allocated per block.
+    The filter state lives in two ping-pong buffers ``[x; u]`` ((s + block), n_ch): one matmul
+    with the lifted matrix (gain folded into its output rows) writes ``[x'; g y]`` into the
+    other, whose lower rows then receive the next block's inputs. The running mean square is
+    one more product per block, ``ms' = w . [v^2; ms]``, ping-ponged the same way: it reads
+    ``[v^2; ms]`` from one (block + 1, n_ch) buffer and writes ``ms'`` into the other's last row.
+
+    Nothing is allocated per block. At one call per 1 ms tick on (block, 4) arrays, numpy's
+    per-call overhead is the whole cost (~0.3 us per ufunc, ~2 us per ``np.clip``), so each
+    step is one ufunc writing ``out=`` into a preallocated buffer, with its bounds
+    pre-broadcast to the buffer's shape (a scalar or broadcast operand costs ~0.1-0.4 us more).
 
     Args:
         params: Chain parameters (validated).
@@ -195,35 +202,41 @@ class VibrotactileArray:
         s = 2 * self.sos.shape[0]
         M = lifted_block_matrix(self.sos, block)  # [y; x'] = M [x; u]
         self._M = np.vstack([M[block:], params.overall_gain * M[:block]])  # [x'; g y]
-        self._s = s
+        self._k = 0  # index of the buffers holding the current state
         self._bufs = (np.zeros((s + block, n_ch)), np.zeros((s + block, n_ch)))
-        self._k = 0
-        self.voltage = np.zeros((n_ch, block))  # last block of drive voltage [V]
-        self._vsq = np.zeros((n_ch, block))
-        self._ms = np.zeros(n_ch)  # running mean square [V^2]
+        self._io = (self._bufs[0][s:], self._bufs[1][s:])  # their rows u, resp. g y
+        # [v^2 of the block, oldest sample first; ms] ((block + 1), n_ch) [V^2], and weights
+        # w with ms' = w . [v^2; ms] (exponential window: w = (1 - b) b^(block-1..0), b^block)
+        self._sq = (np.zeros((block + 1, n_ch)), np.zeros((block + 1, n_ch)))
+        self._sq_v = (self._sq[0][:block], self._sq[1][:block])
+        self._ms = (self._sq[0][block], self._sq[1][block])
         beta = math.exp(-1.0 / (params.rms_window * fs))
-        self._rms_decay = beta**block
-        self._rms_w = (1.0 - beta) * beta ** np.arange(block - 1, -1, -1)
-        self._sq = np.zeros(n_ch)
+        self._rms_w = np.append((1.0 - beta) * beta ** np.arange(block - 1, -1, -1), beta**block)
+        self._accel_hi = np.full((block, n_ch), ACCEL_LIMIT)
+        self._accel_lo = -self._accel_hi
+        # Drive voltage, stored sample-major so the clamp writes it straight from g y;
+        # ``voltage`` is its transposed view (not C-contiguous; copies of it are).
+        self._v = np.zeros((block, n_ch))
+        self.voltage = self._v.T  # last block of drive voltage (n_ch, block) [V]
         self.set_mask(np.ones(n_ch))
 
     def set_mask(self, mask: np.ndarray) -> None:
         """Which motors are driven: 1.0 driven, 0.0 off (n_ch,); off motors get 0 V while
         their filters keep running."""
-        hi = self.params.v_max * np.asarray(mask, float).reshape(self.n_ch, 1)
-        self._hi, self._lo = hi, -hi
+        hi = self.params.v_max * np.asarray(mask, float).reshape(1, self.n_ch)
+        self._hi = np.repeat(hi, self.block, axis=0)  # (block, n_ch), like g y
+        self._lo = -self._hi
 
     def reset(self) -> None:
-        for b in self._bufs:
+        for b in self._bufs + self._sq:
             b[:] = 0.0
-        self._ms[:] = 0.0
-        self.voltage[:] = 0.0
+        self._v[:] = 0.0
 
     @property
     def rms(self) -> np.ndarray:
         """Running RMS of each channel's drive voltage (n_ch,) [V] (exponential window
         ``rms_window``)."""
-        return np.sqrt(self._ms)
+        return np.sqrt(self._ms[self._k])
 
     def process(self, accel_x: np.ndarray) -> np.ndarray:
         """Filter one block; returns the drive voltage (n_ch, block) [V], |v| <= v_max (0 for
@@ -233,19 +246,18 @@ class VibrotactileArray:
             accel_x: Tangential accelerations (n_ch, block) [m/s^2], finite (clipped to
                 +-ACCEL_LIMIT).
         """
-        s = self._s
-        a = self._bufs[self._k]
-        b = self._bufs[1 - self._k]
-        self._k ^= 1
-        np.clip(accel_x.T, -ACCEL_LIMIT, ACCEL_LIMIT, out=a[s:])
-        np.matmul(self._M, a, out=b)
-        v = self.voltage
-        np.clip(b[s:].T, self._lo, self._hi, out=v)
-        np.multiply(v, v, out=self._vsq)
-        np.dot(self._vsq, self._rms_w, out=self._sq)
-        self._ms *= self._rms_decay
-        self._ms += self._sq
-        return v
+        k = self._k
+        self._k = j = 1 - k
+        u, v = self._io[k], self._v
+        # np.maximum then np.minimum is np.clip's arithmetic, without its wrapper
+        np.maximum(accel_x.T, self._accel_lo, out=u)
+        np.minimum(u, self._accel_hi, out=u)
+        np.dot(self._M, self._bufs[k], out=self._bufs[j])  # np.matmul costs ~0.3 us more
+        np.maximum(self._io[j], self._lo, out=v)
+        np.minimum(v, self._hi, out=v)
+        np.multiply(v, v, out=self._sq_v[k])
+        np.dot(self._rms_w, self._sq[k], out=self._ms[j])
+        return self.voltage
 
 
 class ErmMotor:

@@ -126,3 +126,28 @@ def test_outputs_are_immutable_snapshots_and_telemetry_is_json():
     tel = chain.telemetry()
     json.dumps(tel)
     assert tel["haptics_mode"] == "full" and len(tel["vibro_rms_v"]) == 4
+
+
+def test_outputs_are_the_device_states():
+    """Each snapshot field is its device's value (outputs() passes them by position); the
+    motor fields, derived on first read, follow the motor model and are read-only too."""
+    chain = HapticsChain(HapticsParams(mode="half"))
+    out = drive(chain, 200, tau=1.2, force=6.0)
+    c, e = chain.cuff, chain.electro
+    assert out.t == pytest.approx(200 * chain.control_dt) and out.mode == "half"
+    assert (out.cuff_force, out.cuff_pressure) == (c.force, c.pressure_kpa)
+    assert (out.cuff_current, out.cuff_dx_load) == (c.current, c.dx_load)
+    assert 0.0 < out.cuff_pressure < out.cuff_force and 0.0 < out.cuff_dx_load < 0.1
+    assert (out.electro_frequency, out.electro_grade) == (e.frequency, e.grade) == (37.5, 3)
+    assert np.array_equal(out.vibro_voltage, chain.vibro.voltage)
+    assert np.array_equal(out.vibro_rms, chain.vibro.rms)
+    freq = chain.motor.frequency(chain.vibro.rms, np.empty(4))
+    assert np.array_equal(out.vibro_frequency, freq) and np.all(freq[:2] > 0.0)
+    assert np.array_equal(out.vibro_amplitude, chain.motor.amplitude(freq, np.empty(4)))
+    assert out.vibro_frequency is out.vibro_frequency  # computed once
+    for a in (out.vibro_voltage, out.vibro_rms, out.vibro_frequency, out.vibro_amplitude):
+        with pytest.raises(ValueError):
+            a[0] = 1.0
+    tel = chain.telemetry()
+    assert tel["vibro_frequency_hz"] == out.vibro_frequency.tolist()
+    assert tel["vibro_amplitude_g"] == out.vibro_amplitude.tolist()
