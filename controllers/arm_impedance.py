@@ -8,13 +8,23 @@ and the dynamically consistent null-space projector N = I - J^T J#^T, J# = M^-1 
 Arm gravity is compensated by the plant; ``tau_load`` compensates the tool (hand) weight.
 
 Stiffness defaults: 1.5 kN/m translational and 100 Nm/rad rotational (REFERENCE A, 001 §8).
+
+The law runs in the arm's 1 kHz loop, so it is written for small matrices: the inertia terms
+call LAPACK / BLAS directly (numpy's linalg wrappers cost several us per 7x7 call) and can be
+computed in slices over consecutive ticks (:func:`inertia_term_stages`); the torque can write
+into preallocated buffers (:class:`ImpedanceWork`). The triangular solves use BLAS ``dtrsm``,
+not LAPACK ``dtrtrs``: OpenBLAS's own ``dtrtrs`` hands even a 7x7 solve to its thread pool,
+which stalled for milliseconds whenever the other core was busy.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
+from scipy.linalg import blas, lapack
 
 from controllers.errors import check_range
 from controllers.rotations import axis_angle
@@ -49,14 +59,11 @@ class ArmImpedanceParams:
             check_range(name, getattr(self, name), lo, hi)
 
 
-def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Axis-angle vector (3,) [rad] of R_desired R^T, in the world frame."""
-    return axis_angle(R_desired @ R.T)
-
-
-def _sqrtm_psd(A: np.ndarray) -> np.ndarray:
-    w, V = np.linalg.eigh(0.5 * (A + A.T))
-    return (V * np.sqrt(np.clip(w, 0.0, None))) @ V.T
+def rotation_error(
+    R_desired: np.ndarray, R: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
+    """Axis-angle vector (3,) [rad] of R_desired R^T, in the world frame (into `out` if given)."""
+    return axis_angle(R_desired @ R.T, out)
 
 
 @dataclass(frozen=True)
@@ -76,23 +83,114 @@ class InertiaTerms:
     k: np.ndarray
 
 
-def inertia_terms(params: ArmImpedanceParams, J: np.ndarray, M: np.ndarray) -> InertiaTerms:
-    """Damping from the damping ratio and the dynamically consistent null-space projector.
+@lru_cache(maxsize=16)
+def _stiffness_terms(params: ArmImpedanceParams) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness diagonal k (6,) [N/m, Nm/rad] and the damping gain G (6, 6) of `params`.
+
+    With K = diag(k) and Lambda^(1/2) = Ls, D = zeta (Ls K^(1/2) + K^(1/2) Ls) = Ls * G
+    (element-wise), G_ij = zeta (sqrt(k_i) + sqrt(k_j)). Cached per parameter set (read-only).
+    """
+    k = np.array([params.k_trans] * 3 + [params.k_rot] * 3)
+    ks = np.sqrt(k)
+    G = params.zeta * (ks[:, None] + ks[None, :])
+    k.flags.writeable = False
+    G.flags.writeable = False
+    return k, G
+
+
+@lru_cache(maxsize=4)
+def _identity(n: int) -> np.ndarray:
+    """Read-only identity matrix (n, n)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
+#: Regularisation of the task-space inertia inverse: Lambda = (J M^-1 J^T + 1e-9 I)^-1.
+LAMBDA_REG = 1e-9
+
+
+#: Number of steps of :func:`inertia_term_stages` (calls of ``next`` until the terms come out).
+INERTIA_STAGES = 4
+
+
+def inertia_term_stages(
+    params: ArmImpedanceParams, J: np.ndarray, M: np.ndarray
+) -> Iterator[InertiaTerms | None]:
+    """:func:`inertia_terms` in ``INERTIA_STAGES`` slices of similar cost, for a real-time loop
+    that spreads the computation over consecutive ticks.
+
+    Yields None after each slice but the last, then the terms. `J` and `M` are read until the
+    last slice: pass arrays that stay unchanged until then (snapshots).
+
+    Computed from the Cholesky factor M = L L^T and the SVD of the mass-weighted Jacobian
+    B = J L^-T = U S W^T (U (6, 6), W (n, 6)), which avoids forming and inverting the
+    ill-conditioned J M^-1 J^T near singularities (accurate to ~1e-11 there, where the direct
+    solve / inv / eigh route loses ~1e-7). With c = 1e-9 (``LAMBDA_REG``):
+
+        Lambda = (B B^T + c I)^-1 = U (S^2 + c)^-1 U^T,   Lambda^(1/2) = U (S^2 + c)^(-1/2) U^T
+        N = I - J^T Jbar^T = I - L W S^2 (S^2 + c)^-1 W^T L^-1
 
     Args:
         J: TCP Jacobian (6, n), rows [linear; angular], world frame.
-        M: Joint-space inertia (n, n) [kg m^2].
+        M: Joint-space inertia (n, n) [kg m^2], symmetric positive definite.
+
+    Raises:
+        numpy.linalg.LinAlgError: M is not positive definite, or the SVD did not converge.
     """
-    Minv_JT = np.linalg.solve(M, J.T)  # (n, 6)
-    Lam = np.linalg.inv(J @ Minv_JT + 1e-9 * np.eye(6))
-    Ks = np.sqrt(np.diag([params.k_trans] * 3 + [params.k_rot] * 3))
-    Ls = _sqrtm_psd(Lam)
-    D = params.zeta * (Ls @ Ks + Ks @ Ls)
-    Jbar = Minv_JT @ Lam  # dynamically consistent pseudo-inverse (n, 6)
-    N = np.eye(J.shape[1]) - J.T @ Jbar.T
-    d_null = 2.0 * params.zeta_null * np.sqrt(params.k_null * np.diag(M))
-    k = np.array([params.k_trans] * 3 + [params.k_rot] * 3)
-    return InertiaTerms(D, N, d_null, k)
+    L, info = lapack.dpotrf(M, lower=1)  # M = L L^T
+    if info != 0:
+        raise np.linalg.LinAlgError(f"joint-space inertia is not positive definite ({info})")
+    BT = blas.dtrsm(1.0, L, J.T, lower=1)  # B^T = L^-1 J^T (n, 6)
+    yield None
+    W, s, Ut, info = lapack.dgesdd(BT, full_matrices=0)  # B^T = W S U^T
+    if info != 0:
+        raise np.linalg.LinAlgError(f"SVD of the mass-weighted Jacobian failed ({info})")
+    yield None
+    s_sq = s * s
+    s2 = s_sq + LAMBDA_REG  # eigenvalues of Lambda^-1
+    k, G = _stiffness_terms(params)
+    D = ((Ut.T * s2**-0.5) @ Ut) * G  # Lambda^(1/2) * G
+    d_null = 2.0 * params.zeta_null * np.sqrt(params.k_null * M.diagonal())
+    yield None
+    LinvT_W = blas.dtrsm(1.0, L, W, lower=1, trans_a=1)  # L^-T W (n, 6)
+    N = _identity(J.shape[1]) - ((L @ W) * (s_sq / s2)) @ LinvT_W.T
+    yield InertiaTerms(D, N, d_null, k)
+
+
+def inertia_terms(params: ArmImpedanceParams, J: np.ndarray, M: np.ndarray) -> InertiaTerms:
+    """Damping from the damping ratio and the dynamically consistent null-space projector.
+
+    All slices of :func:`inertia_term_stages` at once (see there for the method).
+
+    Args:
+        J: TCP Jacobian (6, n), rows [linear; angular], world frame.
+        M: Joint-space inertia (n, n) [kg m^2], symmetric positive definite.
+
+    Raises:
+        numpy.linalg.LinAlgError: M is not positive definite, or the SVD did not converge.
+    """
+    *_, terms = inertia_term_stages(params, J, M)
+    assert terms is not None
+    return terms
+
+
+class ImpedanceWork:
+    """Preallocated buffers of :func:`cartesian_impedance_torque` for an n-joint arm.
+
+    Args:
+        n: Number of joints.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.e = np.zeros(6)  # pose error [m; rad]
+        self.e_p, self.e_r = self.e[:3], self.e[3:]
+        self.R_err = np.zeros((3, 3))
+        self.twist = np.zeros(6)  # J qd [m/s; rad/s]
+        self.F = np.zeros(6)  # TCP wrench [N; Nm]
+        self.DJqd = np.zeros(6)
+        self.tau_null = np.zeros(n)  # [Nm]
+        self.tmp = np.zeros(n)
 
 
 def cartesian_impedance_torque(
@@ -107,6 +205,9 @@ def cartesian_impedance_torque(
     q: np.ndarray,
     q_null: np.ndarray,
     wrench_ff: np.ndarray | None = None,
+    *,
+    work: ImpedanceWork | None = None,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Joint torques (n,) [Nm] of the Cartesian impedance law.
 
@@ -118,10 +219,21 @@ def cartesian_impedance_torque(
         qd: Joint velocities (n,) [rad/s].
         q, q_null: Joint positions (n,) [rad] and the null-space rest posture (n,) [rad].
         wrench_ff: Optional feed-forward wrench (6,) [N, Nm] added at the TCP.
+        work: Buffers to reuse (allocated per call if None); the 1 kHz loop passes its own.
+        out: Optional (n,) array to write the torques into (returned).
     """
-    e = np.concatenate([p_d - p, rotation_error(R_d, R)])
-    F = terms.k * e - terms.D @ (J @ qd)
+    w = work if work is not None else ImpedanceWork(J.shape[1])
+    np.subtract(p_d, p, out=w.e_p)
+    np.matmul(R_d, R.T, out=w.R_err)
+    axis_angle(w.R_err, out=w.e_r)
+    F = np.multiply(terms.k, w.e, out=w.F)
+    np.matmul(J, qd, out=w.twist)
+    F -= np.matmul(terms.D, w.twist, out=w.DJqd)
     if wrench_ff is not None:
-        F = F + wrench_ff
-    tau_null = params.k_null * (q_null - q) - terms.d_null * qd
-    return J.T @ F + terms.N @ tau_null
+        F += wrench_ff
+    tau_null = np.subtract(q_null, q, out=w.tau_null)
+    tau_null *= params.k_null
+    tau_null -= np.multiply(terms.d_null, qd, out=w.tmp)
+    tau = np.matmul(J.T, F, out=out)
+    tau += np.matmul(terms.N, tau_null, out=w.tmp)
+    return tau
