@@ -1,14 +1,18 @@
 """Wall-clock pacing of the control loop and its timing statistics (feasibility §4.1).
 
 Hybrid pacing: sleep until ``spin`` before the deadline, then spin on
-``time.perf_counter()``. The default spin (600 us) is longer than the 200 us of feasibility
-§4.1 because on this VM a tick that follows a sleep costs ~0.4 ms more than one that follows a
-spin (cold caches / vCPU wake-up: the engine tick measured 0.88 ms p50 after 200 us spins and
-0.48 ms after 600 us spins); with a ~0.5 ms tick the loop is nearly always busy anyway.
+``time.perf_counter()``. The engine's default spin is the whole 1 ms period, i.e. the loop
+never sleeps: on this VM any sleep, even one of 50 us, makes the next tick cost ~0.3 ms more
+(the idle vCPU is descheduled and comes back with cold caches). Measured with the engine, a
+console and a 1 kHz EMG client (docs/benchmarks.md): tick cost p50 0.65 ms with a 600 us spin
+against 0.36 ms spinning the whole period, lateness p99 4.0 against 0.05 ms. A loop with a
+~0.4 ms tick and a 600 us spin was busy nearly all the time anyway, so spinning costs about
+the same CPU (one core). ``--spin-us`` trades it back for power on a quieter machine.
 
-Deadlines are absolute (no drift). When the loop falls more than
-``STALL_PERIODS`` periods behind (a VM stall, a plant rebuild) the schedule is re-anchored
-instead of racing to catch up, and the stall is counted.
+Deadlines are absolute (no drift): after a short preemption the loop catches up by running
+its ticks back to back. Only when it falls more than ``STALL_PERIODS`` periods behind (a long
+VM stall, a plant rebuild) is the schedule re-anchored instead of racing to catch up, and the
+stall counted; the simulation then runs that much behind the wall clock.
 """
 
 from __future__ import annotations
@@ -18,10 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Spin (instead of sleep) during the last part of each period [s] (see module docstring).
-SPIN_S = 600e-6
-#: Re-anchor the schedule when this many periods behind.
-STALL_PERIODS = 5
+#: Spin (instead of sleep) during the last part of each period [s]: the whole 1 ms control
+#: period (see module docstring).
+SPIN_S = 1.0e-3
+#: Re-anchor the schedule when this many periods behind. This VM preempts a busy thread for
+#: 1-8 ms about once a second; catching up 20 ms takes ~30 ticks at 0.4 ms each (MuJoCo's
+#: `simulate` re-synchronises after 100 ms).
+STALL_PERIODS = 20
 #: Bin width [s] and count of the run-long histograms (10 us bins up to 100 ms).
 HIST_BIN = 10e-6
 HIST_BINS = 10_000

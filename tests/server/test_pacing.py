@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from server.pacing import HIST_BIN, Histogram, Pacer
+from server.pacing import HIST_BIN, STALL_PERIODS, Histogram, Pacer
 
 
 def test_histogram_percentiles_match_numpy_within_a_bin() -> None:
@@ -33,7 +33,7 @@ def test_pacer_holds_the_period_and_reanchors_after_a_stall() -> None:
     if elapsed > 0.23:  # only a loaded host is late, and the lateness is counted
         assert p.overruns > 0
     p.wait()
-    time.sleep(0.05)  # a stall of 25 periods
+    time.sleep(0.1)  # a stall of 50 periods > STALL_PERIODS
     p.done()
     t1 = time.perf_counter()
     for _ in range(10):
@@ -44,6 +44,24 @@ def test_pacer_holds_the_period_and_reanchors_after_a_stall() -> None:
     assert time.perf_counter() - t1 > 0.015
     st = p.stats()
     assert st.ticks == 111 and 0.0 < st.rtf <= 1.05
+
+
+def test_pacer_catches_up_after_a_short_preemption() -> None:
+    """A delay shorter than STALL_PERIODS is made up by back-to-back ticks: no stall counted,
+    and the schedule (hence the simulated time) is back on the wall clock afterwards."""
+    period = 0.002
+    p = Pacer(period, spin=0.0005)
+    p.wait()
+    t0 = time.perf_counter()  # the schedule's origin: tick k is due at t0 + k * period
+    time.sleep(STALL_PERIODS // 2 * period)  # a preemption of 10 periods
+    p.done()
+    for _ in range(30):
+        p.wait()
+        p.done()
+    assert p.stalls == 0
+    assert p.overruns >= 1
+    # 30 more ticks end at their own deadline, not 10 periods later
+    assert time.perf_counter() - t0 < 31 * period + 0.004
 
 
 def test_pacer_rejects_bad_settings() -> None:
