@@ -115,7 +115,7 @@ def write_markdown(res: dict[str, object], path: Path, sections: list[str] | Non
 def engine_sections(engine_seconds: float) -> list[str]:
     """Engine, controller-tick and haptics sections (server/bench_engine.py and friends)."""
     from server.bench_controllers import bench_controller_tick
-    from server.bench_engine import bench_headless, bench_realtime, markdown
+    from server.bench_engine import HEADLESS_SCENES, bench_headless, bench_realtime, markdown
     from server.bench_haptics import bench_haptics_update
 
     today = dt.date.today().isoformat()
@@ -130,7 +130,7 @@ def engine_sections(engine_seconds: float) -> list[str]:
             f"{hap['haptics_update_median_us']:.1f} / {hap['haptics_update_p99_us']:.1f} us"
         ),
     }
-    hl = bench_headless()
+    hl = [bench_headless(scene=scene) for scene in HEADLESS_SCENES]
     print("headless:", hl)
     rt = bench_realtime(engine_seconds) if engine_seconds > 0 else None
     print("real time:", rt)
@@ -145,7 +145,8 @@ def engine_sections(engine_seconds: float) -> list[str]:
             "",
         ]
     lines += [
-        "Headless: the same session unpaced (mug scene, synthetic EMG 0.5 / 0.2).",
+        "Headless: the same session unpaced (server/bench_engine.py HEADLESS_SCENES: the hand "
+        "closing in the air above the mug, and the mug grasped and lifted).",
         "",
         *markdown(rt, hl, extra),
         "",

@@ -26,7 +26,8 @@ import mujoco
 import numpy as np
 
 from server.bus import BusClient, BusConfig
-from server.commands import EmgActivations
+from server.commands import EmgActivations, ScenarioCommand
+from server.pacing import STALL_PERIODS
 from server.session import Session
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -145,28 +146,52 @@ def bench_realtime(
     }
 
 
-def bench_headless(sim_seconds: float = 5.0) -> dict[str, Any]:
-    """Unpaced session speed vs bare ``mj_step`` (two per tick) on the same mug scene."""
-    s = Session("mug")
-    s.apply(EmgActivations(fds=0.5, edc=0.2, source="synthetic"))
-    ticks = int(sim_seconds / s.control_dt)
-    for _ in range(500):
-        s.tick()
+#: Headless scenes: "free" = the hand closing in the air above the mug (synthetic EMG 0.5 /
+#: 0.2, 4 contacts); "grasp" = the mug held and lifted (``lift_and_hold``: 3.2 s of approach
+#: with the hand relaxed, 1.3 s of closing at EMG 0.8 / 0.2, then the timed run through the
+#: hold and the lift, ~13 contacts): heavier physics, every sensor model busy.
+HEADLESS_SCENES = ("free", "grasp")
+
+
+def _time_ticks(s: Session, ticks: int) -> float:
     t0 = time.perf_counter()
     for _ in range(ticks):
         s.tick()
-    full = (time.perf_counter() - t0) / ticks
+    return (time.perf_counter() - t0) / ticks
+
+
+def bench_headless(sim_seconds: float = 5.0, scene: str = "free") -> dict[str, Any]:
+    """Unpaced session speed vs bare ``mj_step`` (two per tick) from the same state
+    (`scene` one of :data:`HEADLESS_SCENES`)."""
+    if scene not in HEADLESS_SCENES:
+        raise ValueError(f"scene must be one of {HEADLESS_SCENES}, got {scene!r}")
+    s = Session("mug")
+    ticks = int(sim_seconds / s.control_dt)
+    if scene == "free":
+        s.apply(EmgActivations(fds=0.5, edc=0.2, source="synthetic"))
+        _time_ticks(s, 500)
+    else:
+        s.apply(ScenarioCommand(protocol="lift_and_hold"))
+        _time_ticks(s, int(3.2 / s.control_dt))  # approach with the hand relaxed
+        s.apply(EmgActivations(fds=0.8, edc=0.2, source="synthetic"))
+        _time_ticks(s, int(1.3 / s.control_dt))  # close on the mug
     m, d = s.plant.model, s.plant.data
+    ncon = int(d.ncon)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, state, spec)
+    full = _time_ticks(s, ticks)
+    grip = float(s.plant.monitor.grip_force)
+    mujoco.mj_setState(m, d, state, spec)
     n = s.plant.substeps
     t0 = time.perf_counter()
     for _ in range(ticks):
         mujoco.mj_step(m, d, n)
     bare = (time.perf_counter() - t0) / ticks
-    mujoco.mj_setState(m, d, state, spec)
     return {
+        "scene": scene,
+        "ncon_at_start": ncon,
+        "grip_force_at_end_N": round(grip, 1),
         "tick_us": round(full * 1e6, 1),
         "bare_tick_us": round(bare * 1e6, 1),
         "speed_x_realtime": round(s.control_dt / full, 2),
@@ -174,7 +199,9 @@ def bench_headless(sim_seconds: float = 5.0) -> dict[str, Any]:
     }
 
 
-def markdown(rt: dict[str, Any] | None, hl: dict[str, Any], extra: dict[str, Any]) -> list[str]:
+def markdown(
+    rt: dict[str, Any] | None, hl: list[dict[str, Any]], extra: dict[str, Any]
+) -> list[str]:
     """The rows of the engine table of docs/benchmarks.md (`rt` None: real-time run skipped)."""
     rows = ["| quantity [goal] | value |", "|---|---|"]
     if rt is not None:
@@ -184,17 +211,18 @@ def markdown(rt: dict[str, Any] | None, hl: dict[str, Any], extra: dict[str, Any
             f"{rt['lateness_p99_ms']} / {rt['lateness_p999_ms']} ms |",
             f"| tick cost p50 / p99 (budget 1 ms) | {rt['tick_cost_p50_ms']} / "
             f"{rt['tick_cost_p99_ms']} ms |",
-            f"| overruns (> 1 period late) / stalls (> 5, re-anchored) per minute | "
+            f"| overruns (> 1 period late) / stalls (> {STALL_PERIODS}, re-anchored) per minute | "
             f"{rt['overruns_per_min']} / {rt['stalls_per_min']} |",
             f"| EMG sample -> current command latency p50 / p99 [p99 < 3 ms] | "
             f"{rt['emg_latency_p50_ms']} / {rt['emg_latency_p99_ms']} ms |",
         ]
-    rows += [
-        f"| headless session tick (plant + EMG + controller + haptics) | {hl['tick_us']} us "
-        f"= {hl['speed_x_realtime']}x real time |",
-        f"| ratio to bare `mj_step` x2 ({hl['bare_tick_us']} us) [<= 1.5] | "
-        f"{hl['ratio_to_bare']} |",
-    ]
+    for h in hl:
+        rows += [
+            f"| headless session tick, {h['scene']} scene ({h['ncon_at_start']} contacts) | "
+            f"{h['tick_us']} us = {h['speed_x_realtime']}x real time |",
+            f"| ratio to bare `mj_step` x2 ({h['bare_tick_us']} us), {h['scene']} scene "
+            f"[<= 1.5] | {h['ratio_to_bare']} |",
+        ]
     for k, v in extra.items():
         rows.append(f"| {k} | {v} |")
     return rows

@@ -51,6 +51,10 @@ class ObjectMonitor:
         self._finger_of_geom = np.full(model.ngeom, -1)
         for i, f in enumerate(self._fingers):
             self._finger_of_geom[tip_geoms[f]] = i
+        # the same tables as Python lists, for the per-contact loop of update()
+        self._is_hand: list[bool] = self.is_hand_geom.tolist()
+        self._is_object: list[bool] = self.is_object_geom.tolist()
+        self._tip_of_geom: list[int] = self._finger_of_geom.tolist()
         self.rest_z = 0.0
         self.reset()
 
@@ -97,34 +101,48 @@ class ObjectMonitor:
         touching = False
         n = d.ncon
         if n:
-            geoms = d.contact.geom[:n]
-            h = self.is_hand_geom[geoms]  # (n, 2)
-            sel = np.nonzero(h[:, 0] | h[:, 1])[0]
-            if sel.size:
-                adr = d.contact.efc_address[sel]
+            # Plain Python over the contact list: with ~10-20 contacts this is about 3x
+            # faster than the ~25 small numpy operations of a vectorised scan.
+            con = d.contact
+            pairs = con.geom[:n].tolist()
+            adrs = con.efc_address[:n].tolist()
+            dims = con.dim[:n].tolist()
+            frames = con.frame[:n]
+            efc = d.efc_force
+            hand, obj, tip = self._is_hand, self._is_object, self._tip_of_geom
+            per_tip = [0.0] * len(self._fingers)
+            for j in range(n):
+                g1, g2 = pairs[j]
+                if hand[g1]:
+                    hand_g, other, sign = g1, g2, 1.0
+                elif hand[g2]:
+                    hand_g, other, sign = g2, g1, -1.0
+                else:
+                    continue
+                on_obj = obj[other]
+                touching = touching or on_obj
+                a = adrs[j]
+                if a < 0:  # contact not in the solver: no force
+                    continue
                 # elliptic cones: rows normal, tangent1, tangent2 in the contact frame
-                f_loc = np.zeros((sel.size, 3))
-                dim = d.contact.dim[sel]
-                for k in range(3):
-                    ok = (dim > k) & (adr >= 0)  # adr < 0: contact not in the solver
-                    f_loc[ok, k] = d.efc_force[adr[ok] + k]
-                fn = np.abs(f_loc[:, 0])
-                h1 = h[sel, 0]
-                hand_g = np.where(h1, geoms[sel, 0], geoms[sel, 1])
-                other = np.where(h1, geoms[sel, 1], geoms[sel, 0])
-                fi = self._finger_of_geom[hand_g]
-                on_tip = fi >= 0
-                if on_tip.any():
-                    per = np.bincount(fi[on_tip], fn[on_tip], minlength=len(self._fingers))
-                    tips = {f: float(v) for f, v in zip(self._fingers, per, strict=True)}
-                on_obj = self.is_object_geom[other]
-                if on_obj.any():
-                    touching = True
-                    grip = float(fn[on_obj].sum())
-                    # force on the object from the hand, world frame (normal points g1 -> g2)
-                    frames = d.contact.frame[sel[on_obj]].reshape(-1, 3, 3)
-                    fz = np.einsum("nij,ni->nj", frames, f_loc[on_obj])[:, 2]
-                    load = float(np.where(h1[on_obj], fz, -fz).sum())
+                dim = dims[j]
+                f0 = float(efc[a])
+                fn = abs(f0)
+                k = tip[hand_g]
+                if k >= 0:
+                    per_tip[k] += fn
+                if on_obj:
+                    grip += fn
+                    # upward force on the object from the hand (the normal points g1 -> g2)
+                    fr = frames[j]
+                    fz = f0 * fr[2]
+                    if dim > 1:
+                        fz += efc[a + 1] * fr[5]
+                    if dim > 2:
+                        fz += efc[a + 2] * fr[8]
+                    load += sign * float(fz)
+            if any(per_tip):
+                tips = dict(zip(self._fingers, per_tip, strict=True))
         self.grip_force = grip
         self._load = load
         self._tip_forces = tips

@@ -113,12 +113,12 @@ class Plant:
             for f, (fa, ta) in self._ft.items()
         }
         # geom -> index of accelerometer finger whose tip shell it is (-1 otherwise)
-        self._geom_acc_finger = np.full(m.ngeom, -1)
+        self._acc_finger_of_geom = [-1] * m.ngeom
         for i, f in enumerate(self.accel_fingers):
-            self._geom_acc_finger[self._tip_geom[f]] = i
+            self._acc_finger_of_geom[self._tip_geom[f]] = i
         self.monitor = ObjectMonitor(m, self.data, self.config.object_name, self._tip_geom)
         self._texture_of_geom = self.monitor.surface_table()
-        self._geom_textured = np.array([t is not None for t in self._texture_of_geom])
+        self._textured_geom = [t is not None for t in self._texture_of_geom]
         self._geom_texture = np.array(
             [
                 (t.wavelength, t.roughness, t.irregularity) if t else (1.0, 0.0, 0.0)
@@ -358,28 +358,42 @@ class Plant:
         tangential directions), without per-contact calls."""
         d = self.data
         tex = self._tex
-        tex[1][:] = 0.0  # normal force: 0 = not touching a texture
+        tex[1] = 0.0  # normal force: 0 = not touching a texture
         self._tex_active = False
         n = d.ncon
         if not n:
             return
-        geoms = d.contact.geom[:n]
-        fing = self._geom_acc_finger[geoms]  # (ncon, 2)
-        side = (fing[:, 0] < 0).astype(int)  # column of the tip geom
-        rows = np.arange(n)
-        finger = fing[rows, side]
-        other = geoms[rows, 1 - side]
-        adr = d.contact.efc_address[:n]
-        sel = np.nonzero((finger >= 0) & self._geom_textured[other] & (adr >= 0))[0]
-        if sel.size == 0:
+        # Plain Python over the contact list (see ObjectMonitor.update): the most loaded
+        # textured contact of each accelerometer finger; a later contact wins a tie.
+        pairs = d.contact.geom[:n].tolist()
+        adrs = d.contact.efc_address[:n].tolist()
+        acc, textured = self._acc_finger_of_geom, self._textured_geom
+        efc = d.efc_force
+        best: dict[int, tuple[float, int, int]] = {}  # finger -> (force, efc row, surface geom)
+        for j in range(n):
+            g1, g2 = pairs[j]
+            i = acc[g1]
+            if i >= 0:
+                other = g2
+            else:
+                i = acc[g2]
+                if i < 0:
+                    continue
+                other = g1
+            a = adrs[j]
+            if a < 0 or not textured[other]:
+                continue
+            fn = abs(float(efc[a]))
+            cur = best.get(i)
+            if cur is None or fn >= cur[0]:
+                best[i] = (fn, a, other)
+        if not best:
             return
-        a = adr[sel]
-        fn = np.abs(d.efc_force[a])
-        vt = np.hypot(d.efc_vel[a + 1], d.efc_vel[a + 2])
-        for k in np.argsort(fn):  # ascending: the most loaded contact of a finger wins
-            i, g = finger[sel[k]], other[sel[k]]
-            tex[0][i], tex[1][i] = vt[k], fn[k]
-            tex[2][i], tex[3][i], tex[4][i] = self._geom_texture[g]
+        vel = d.efc_vel
+        for i, (fn, a, other) in best.items():
+            tex[0, i] = math.hypot(vel[a + 1], vel[a + 2])
+            tex[1, i] = fn
+            tex[2:, i] = self._geom_texture[other]
         self._tex_active = bool(np.any(tex[1] > 0.0))
         if self._tex_active:
             self._tex_block = self.texture.block(self.substeps, *tex)

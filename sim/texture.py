@@ -62,19 +62,20 @@ class TextureVibration:
         w = self.rng.standard_normal(self.phase.shape) * self._jit_gain
         a = 1.0 - (1.0 - self._alpha) ** n
         self.jitter += a * (w - self.jitter)
-        lam = wavelength * np.clip(1.0 + irregularity * self.jitter, 0.3, 3.0)
+        # np.minimum/np.maximum: the same values as np.clip, without its ~4 us wrapper
+        lam = wavelength * np.minimum(np.maximum(1.0 + irregularity * self.jitter, 0.3), 3.0)
         freq = np.minimum(slip_speed / lam, 1000.0)
-        k = np.arange(1, n + 1)
+        k = np.arange(1.0, n + 1.0)
         phases = self.phase[:, None] + 2.0 * np.pi * (freq * self.dt)[:, None] * k
         self.phase = np.mod(phases[:, -1], 2.0 * np.pi)
         lo, hi = V_GATE
-        u = np.clip((slip_speed - lo) / (hi - lo), 0.0, 1.0)
+        u = np.minimum(np.maximum((slip_speed - lo) / (hi - lo), 0.0), 1.0)
         gate = u * u * (3.0 - 2.0 * u)
         amp = (
             np.sqrt(2.0)
             * roughness
-            * np.sqrt(np.clip(normal_force, 0.0, None) / F_REF)
-            * np.sqrt(np.clip(slip_speed, 0.0, None) / V_REF)
+            * np.sqrt(np.maximum(normal_force, 0.0) / F_REF)
+            * np.sqrt(np.maximum(slip_speed, 0.0) / V_REF)
             * gate
         )
         return amp[:, None] * np.sin(phases)
