@@ -132,16 +132,25 @@ def engine_sections(engine_seconds: float) -> list[str]:
     }
     hl = [bench_headless(scene=scene) for scene in HEADLESS_SCENES]
     print("headless:", hl)
-    rt = bench_realtime(engine_seconds) if engine_seconds > 0 else None
+    # The grasp run stops after 15 s: held at a constant command, the mug creeps out of the
+    # hand after ~20 s (MuJoCo soft-contact creep, docs/model.md "Known limitations").
+    seconds = {"free": engine_seconds, "grasp": min(engine_seconds, 15.0)}
+    rt = [bench_realtime(seconds[sc], scene=sc) for sc in HEADLESS_SCENES] if (
+        engine_seconds > 0
+    ) else []  # fmt: skip
     print("real time:", rt)
     lines = [f"## Engine ({today})", ""]
-    if rt is not None:
+    if rt:
+        load = ", ".join(
+            f"{r['scene']} {r['loadavg_start_end'][0]} / {r['loadavg_start_end'][1]}" for r in rt
+        )
+        runs = ", ".join(f"{r['scene']} {r['seconds']} s" for r in rt)
         lines += [
-            f"Engine process paced at 1 kHz for {rt['seconds']} s with one console process "
-            f"(REST API, Zenoh client) and a Zenoh client injecting EMG at {rt['emg_sent_hz']} Hz; "
-            "percentiles over the whole run after 2 s (10 us bins; 100 ms = overflow). Host "
-            f"load average (1 min, all processes) at start / end: {rt['loadavg_start_end'][0]} / "
-            f"{rt['loadavg_start_end'][1]} on {os.cpu_count()} cores; the engine alone is ~1.",
+            f"Engine process paced at 1 kHz ({runs}) with one console "
+            f"process (REST API, Zenoh client) and a Zenoh client injecting EMG at "
+            f"{rt[0]['emg_sent_hz']} Hz; percentiles over the whole run after 2 s (10 us bins; "
+            "100 ms = overflow). Host load average (1 min, all processes) at start / end: "
+            f"{load} on {os.cpu_count()} cores; the engine alone is ~1 (it spins its core).",
             "",
         ]
     lines += [

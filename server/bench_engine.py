@@ -58,16 +58,30 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
             proc.wait()
 
 
+#: Benchmark scenes (real time and headless). "free": the hand closing in the air above the
+#: mug (4 contacts). "grasp": the mug grasped and lifted (``lift_and_hold``: approach with the
+#: hand relaxed, then closing at a high flexor activation; ~13 contacts): heavier physics and
+#: every sensor model busy.
+HEADLESS_SCENES = ("free", "grasp")
+
+
 def bench_realtime(
     seconds: float = 30.0,
     warmup: float = 3.0,
     rt_priority: int = 0,
     cpu: int | None = None,
     spin_us: float | None = None,
+    scene: str = "free",
 ) -> dict[str, Any]:
     """Engine + console process + 1 kHz EMG injector for `seconds` [s] of wall time
     (`rt_priority` > 0: the engine loop under SCHED_FIFO, if permitted; `cpu`: the engine's
-    ``--cpu``, with the console and the injector kept off that CPU)."""
+    ``--cpu``, with the console and the injector kept off that CPU).
+
+    `scene` "free": the injected flexor activation ramps 0.2 -> 0.7 every 2 s with the hand
+    in the air; "grasp": the engine runs ``lift_and_hold`` on the mug, the injector sends 0.05
+    during the approach (3.5 s) and 0.8 from then on (the mug grasped, lifted and held)."""
+    if scene not in HEADLESS_SCENES:
+        raise ValueError(f"scene must be one of {HEADLESS_SCENES}, got {scene!r}")
     load0 = os.getloadavg()[0]
     zport, hport = _free_port(), _free_port()
     inst = f"bench{os.getpid()}"
@@ -94,8 +108,11 @@ def bench_realtime(
              "--connect", ep, "--port", str(hport)],
             cwd=ROOT, stdout=subprocess.DEVNULL,
         )  # fmt: skip
+        if scene == "grasp":
+            client.put("scenario", {"protocol": "lift_and_hold"})
         time.sleep(warmup)
         s0, w0 = client.state(), time.monotonic()
+        t_grasp = time.monotonic() + 3.5 - warmup
         period = 1e-3
         t_next = time.perf_counter() + period
         t_end = time.monotonic() + seconds
@@ -106,8 +123,10 @@ def bench_realtime(
                 time.sleep(rem - 200e-6)
             while time.perf_counter() < t_next:
                 pass
-            phase = (sent % 2000) / 2000.0
-            fds = 0.2 + 0.5 * phase
+            if scene == "grasp":
+                fds = 0.05 if time.monotonic() < t_grasp else 0.8
+            else:
+                fds = 0.2 + 0.5 * (sent % 2000) / 2000.0
             client.put("emg", {"fds": fds, "edc": 0.2, "stamp": time.perf_counter()})
             sent += 1
             t_next += period
@@ -143,14 +162,10 @@ def bench_realtime(
         "rt_priority": rt_priority,
         "cpu": cpu,
         "spin_us": spin_us,
+        "scene": scene,
+        "grip_force_at_end_N": s1["object"]["grip_force"],
+        "lifted_at_end": s1["object"]["lifted"],
     }
-
-
-#: Headless scenes: "free" = the hand closing in the air above the mug (synthetic EMG 0.5 /
-#: 0.2, 4 contacts); "grasp" = the mug held and lifted (``lift_and_hold``: 3.2 s of approach
-#: with the hand relaxed, 1.3 s of closing at EMG 0.8 / 0.2, then the timed run through the
-#: hold and the lift, ~13 contacts): heavier physics, every sensor model busy.
-HEADLESS_SCENES = ("free", "grasp")
 
 
 def _time_ticks(s: Session, ticks: int) -> float:
@@ -200,29 +215,50 @@ def bench_headless(sim_seconds: float = 5.0, scene: str = "free") -> dict[str, A
 
 
 def markdown(
-    rt: dict[str, Any] | None, hl: list[dict[str, Any]], extra: dict[str, Any]
+    rt: list[dict[str, Any]], hl: list[dict[str, Any]], extra: dict[str, Any]
 ) -> list[str]:
-    """The rows of the engine table of docs/benchmarks.md (`rt` None: real-time run skipped)."""
-    rows = ["| quantity [goal] | value |", "|---|---|"]
-    if rt is not None:
-        rows += [
-            f"| real-time factor [>= 0.999] | {rt['rtf']} |",
-            f"| tick lateness p50 / p99 / p99.9 [p99 < 0.5 ms] | {rt['lateness_p50_ms']} / "
-            f"{rt['lateness_p99_ms']} / {rt['lateness_p999_ms']} ms |",
-            f"| tick cost p50 / p99 (budget 1 ms) | {rt['tick_cost_p50_ms']} / "
-            f"{rt['tick_cost_p99_ms']} ms |",
-            f"| overruns (> 1 period late) / stalls (> {STALL_PERIODS}, re-anchored) per minute | "
-            f"{rt['overruns_per_min']} / {rt['stalls_per_min']} |",
-            f"| EMG sample -> current command latency p50 / p99 [p99 < 3 ms] | "
-            f"{rt['emg_latency_p50_ms']} / {rt['emg_latency_p99_ms']} ms |",
-        ]
-    for h in hl:
-        rows += [
-            f"| headless session tick, {h['scene']} scene ({h['ncon_at_start']} contacts) | "
-            f"{h['tick_us']} us = {h['speed_x_realtime']}x real time |",
-            f"| ratio to bare `mj_step` x2 ({h['bare_tick_us']} us), {h['scene']} scene "
-            f"[<= 1.5] | {h['ratio_to_bare']} |",
-        ]
+    """The rows of the engine table of docs/benchmarks.md: one column per scene (`rt` empty:
+    real-time runs skipped), then the `extra` rows."""
+    scenes = [h["scene"] for h in hl]
+    rows = [
+        "| quantity [goal] | " + " | ".join(f"{sc} scene" for sc in scenes) + " |",
+        "|---|" + "---|" * len(scenes),
+    ]
+
+    def row(label: str, cells: list[str]) -> None:
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+
+    by_scene = {r["scene"]: r for r in rt}
+    if by_scene:
+        rr = [by_scene.get(sc) for sc in scenes]
+
+        def cells(fmt: str) -> list[str]:
+            return ["-" if r is None else fmt.format(**r) for r in rr]
+
+        row("real-time factor [>= 0.999]", cells("{rtf}"))
+        row(
+            "tick lateness p50 / p99 / p99.9 [p99 < 0.5 ms]",
+            cells("{lateness_p50_ms} / {lateness_p99_ms} / {lateness_p999_ms} ms"),
+        )
+        row(
+            "tick cost p50 / p99 (budget 1 ms)", cells("{tick_cost_p50_ms} / {tick_cost_p99_ms} ms")
+        )
+        row(
+            f"overruns (> 1 period late) / stalls (> {STALL_PERIODS}, re-anchored) per minute",
+            cells("{overruns_per_min} / {stalls_per_min}"),
+        )
+        row(
+            "EMG sample -> current command latency p50 / p99 [p99 < 3 ms]",
+            cells("{emg_latency_p50_ms} / {emg_latency_p99_ms} ms"),
+        )
+        row("object grip force at the end of the run", cells("{grip_force_at_end_N:.1f} N"))
+    row("contacts (headless, at the start of the timed run)", [str(h["ncon_at_start"]) for h in hl])
+    row(
+        "headless session tick (plant + EMG + controller + haptics)",
+        [f"{h['tick_us']} us = {h['speed_x_realtime']}x real time" for h in hl],
+    )
+    row("bare `mj_step` x2 from the same state", [f"{h['bare_tick_us']} us" for h in hl])
+    row("ratio of the two [<= 1.5]", [str(h["ratio_to_bare"]) for h in hl])
     for k, v in extra.items():
-        rows.append(f"| {k} | {v} |")
+        row(k, [str(v)] + [""] * (len(scenes) - 1))
     return rows
