@@ -8,6 +8,7 @@ interpolated along the geodesic (axis-angle) between the two rotations.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -52,9 +53,18 @@ class Segment:
     def sample(self, t: float) -> Pose:
         """Set-point at time t [s] since the segment started."""
         s = min_jerk(t / self.duration)
-        p = self.start.p + s * (self.goal.p - self.start.p)
-        w = axis_angle(self.goal.R @ self.start.R.T)
-        return Pose(p, rotation_from_axis_angle(s * w) @ self.start.R)
+        p = self.start.p + s * self._dp
+        return Pose(p, rotation_from_axis_angle(s * self._rotvec) @ self.start.R)
+
+    @cached_property
+    def _dp(self) -> np.ndarray:
+        """Goal minus start position (3,) [m]."""
+        return self.goal.p - self.start.p
+
+    @cached_property
+    def _rotvec(self) -> np.ndarray:
+        """Axis-angle (3,) [rad] from the start to the goal rotation, world frame."""
+        return axis_angle(self.goal.R @ self.start.R.T)
 
     def done(self, t: float) -> bool:
         return t >= self.duration
