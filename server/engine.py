@@ -47,7 +47,7 @@ from server.commands import (
     parse_command,
 )
 from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
-from server.pacing import SPIN_S, Histogram, Pacer
+from server.pacing import RT_SPIN_S, SPIN_S, Histogram, Pacer
 from server.protocol import (
     COMMANDS,
     CUFF_HZ,
@@ -120,6 +120,8 @@ class Engine:
         self._stop = threading.Event()
         self._t_start = time.monotonic()
         self._seq = {"state": 0, "cuff": 0, "vibro": 0, "viz": 0, "events": 0}
+        #: How the loop thread is scheduled (``timing.scheduling``; set by :func:`main`).
+        self.scheduling: dict[str, Any] = {"policy": "normal", "cpu": None}
 
     # ------------------------------------------------------------------ info
     def _build_info(self) -> dict[str, Any]:
@@ -274,6 +276,7 @@ class Engine:
         st["run"] = self.run_stats()
         st["rejected"] = self.rejected
         st["accepted"] = self.accepted
+        st["scheduling"] = {**self.scheduling, "spin_us": round(self.pacer.spin * 1e6, 1)}
         if self.recorder is not None:
             st["recording"] = {
                 "path": str(self.recorder.path),
@@ -416,11 +419,15 @@ def main(argv: list[str] | None = None) -> int:
         help="safe state when the external EMG goes stale",
     )  # fmt: skip
     parser.add_argument(
-        "--rt-priority", type=int, default=0, help="SCHED_FIFO priority (0: normal scheduling)"
-    )
+        "--rt-priority", type=int, default=0,
+        help="SCHED_FIFO priority 1-99 of the control loop, if permitted (0: normal scheduling; "
+        "docs/engine.md)",
+    )  # fmt: skip
     parser.add_argument(
-        "--spin-us", type=float, default=SPIN_S * 1e6, help="busy-wait before each tick [us]"
-    )
+        "--spin-us", type=float, default=None,
+        help=f"busy-wait before each tick [us] (default {SPIN_S * 1e6:g}, the whole period; "
+        f"{RT_SPIN_S * 1e6:g} under SCHED_FIFO)",
+    )  # fmt: skip
     parser.add_argument(
         "--cpu", type=int, default=None,
         help="pin the control loop to this CPU and the engine's other threads to the rest "
@@ -429,6 +436,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         loop_cpu = _loop_cpu(args.cpu)
+        if not 0 <= args.rt_priority <= 99:
+            raise ValueError(f"--rt-priority must be in [0, 99], got {args.rt_priority}")
+        if args.spin_us is not None and not 0.0 <= args.spin_us <= 1e3:
+            raise ValueError(f"--spin-us must be in [0, 1000] us, got {args.spin_us:g}")
     except ValueError as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2
@@ -443,7 +454,7 @@ def main(argv: list[str] | None = None) -> int:
     if loop_cpu is not None:
         _pin_threads(os.sched_getaffinity(0) - {loop_cpu})  # later threads inherit it
     try:
-        engine = Engine(session, bus_config(args), record=args.record, spin=args.spin_us * 1e-6)
+        engine = Engine(session, bus_config(args), record=args.record)
     except (ValueError, zenoh.ZError) as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2
@@ -451,11 +462,24 @@ def main(argv: list[str] | None = None) -> int:
         os.sched_setaffinity(0, {loop_cpu})  # this thread only: the control loop
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: engine.stop())
+    fifo = False
     if args.rt_priority > 0:
-        try:
+        try:  # this thread only: the control loop
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
+            fifo = True
         except (PermissionError, OSError) as exc:
-            print(f"teleimpedance engine: SCHED_FIFO not available ({exc})", file=sys.stderr)
+            print(
+                f"teleimpedance engine: SCHED_FIFO not available ({exc}); normal scheduling",
+                file=sys.stderr,
+            )
+    # Under SCHED_FIFO the loop must sleep most of each period: a FIFO thread that spins the
+    # whole period exceeds the kernel's real-time budget (95 % by default) and is throttled.
+    default_spin = RT_SPIN_S if fifo else SPIN_S
+    engine.pacer.spin = default_spin if args.spin_us is None else args.spin_us * 1e-6
+    engine.scheduling = {
+        "policy": f"fifo {args.rt_priority}" if fifo else "normal",
+        "cpu": loop_cpu,
+    }
     sys.setswitchinterval(0.0005)  # the writer/zenoh threads yield the GIL quickly
     gc.collect()
     gc.freeze()  # long-lived objects out of the collector's way

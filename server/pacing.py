@@ -25,6 +25,9 @@ import numpy as np
 #: Spin (instead of sleep) during the last part of each period [s]: the whole 1 ms control
 #: period (see module docstring).
 SPIN_S = 1.0e-3
+#: Spin under SCHED_FIFO [s] (``--rt-priority``): short, so that the loop stays well inside
+#: the kernel's real-time budget (docs/engine.md).
+RT_SPIN_S = 100e-6
 #: Re-anchor the schedule when this many periods behind. This VM preempts a busy thread for
 #: 1-8 ms about once a second; catching up 20 ms takes ~30 ticks at 0.4 ms each (MuJoCo's
 #: `simulate` re-synchronises after 100 ms).

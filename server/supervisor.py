@@ -132,6 +132,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--record", help="engine: record to FILE.mcap")
     parser.add_argument("--watchdog-timeout", type=float, default=0.1, help="engine: EMG stale [s]")
     parser.add_argument("--watchdog-action", default="min_stiffness", help="engine: safe state")
+    parser.add_argument(
+        "--rt-priority", type=int, default=0,
+        help="engine: SCHED_FIFO priority of the loop, if permitted (docs/engine.md)",
+    )  # fmt: skip
+    parser.add_argument("--spin-us", type=float, help="engine: busy-wait before each tick [us]")
+    parser.add_argument("--cpu", type=int, help="engine: pin the loop to this CPU (-1: last)")
     args = parser.parse_args(argv)
 
     token = args.token
@@ -162,6 +168,11 @@ def main(argv: list[str] | None = None) -> int:
         engine_args += ["--object", args.object, "--seed", str(args.seed)]
         engine_args += ["--watchdog-timeout", str(args.watchdog_timeout)]
         engine_args += ["--watchdog-action", args.watchdog_action]
+        engine_args += ["--rt-priority", str(args.rt_priority)]
+        if args.spin_us is not None:
+            engine_args += ["--spin-us", str(args.spin_us)]
+        if args.cpu is not None:
+            engine_args += ["--cpu", str(args.cpu)]
         sup = Supervisor(engine_args, record=args.record)
         sup.start()
 

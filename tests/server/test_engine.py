@@ -5,6 +5,7 @@ scenarios, divergence recovery and a loose real-time check."""
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -12,10 +13,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from server_helpers import ROOT, EngineProc, assert_rt, start_engine, stop_engine, wait_event
+from server_helpers import (
+    ROOT,
+    START_TIMEOUT,
+    EngineProc,
+    assert_rt,
+    free_port,
+    start_engine,
+    stop_engine,
+    wait_event,
+)
 
 from controllers.emg import SyntheticEmg
 from controllers.synergy import SynergyParams, stiffness_command
+from server.bus import BusClient, BusConfig
+from server.pacing import RT_SPIN_S, SPIN_S
 from server.protocol import SCHEMA, decode
 
 K_MIN = SynergyParams().k_min
@@ -313,3 +325,63 @@ def test_bad_cpu_is_refused_naming_the_option() -> None:
     )  # fmt: skip
     assert out.returncode == 2
     assert "--cpu must be -1 or one of" in out.stderr
+
+
+def _fifo_permitted() -> bool:
+    """Whether this process may switch a thread to SCHED_FIFO (tried on a throwaway one)."""
+    if not hasattr(os, "sched_setscheduler"):
+        return False
+    out = subprocess.run(
+        [sys.executable, "-c",
+         "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"],
+        capture_output=True, timeout=30,
+    )  # fmt: skip
+    return out.returncode == 0
+
+
+def test_rt_priority_runs_the_loop_under_sched_fifo_or_says_why_not(tmp_path: Path) -> None:
+    """Permitted: the loop thread (the main one) is SCHED_FIFO at the requested priority, the
+    other threads are not, and the short RT spin is in use. Not permitted: a warning, and the
+    engine runs with normal scheduling."""
+    permitted = _fifo_permitted()
+    port = free_port()
+    argv = [sys.executable, "-m", "server.engine", "--instance", f"rt{port}",
+            "--listen", f"tcp/127.0.0.1:{port}", "--rt-priority", "5", "--duration", "30"]  # fmt: skip
+    proc = subprocess.Popen(argv, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    client = BusClient(BusConfig(f"rt{port}", connect=(f"tcp/127.0.0.1:{port}",)))
+    try:
+        st = client.wait_state(lambda s: "scheduling" in s["timing"], timeout=START_TIMEOUT)
+        assert st is not None, "engine did not publish its timing"
+        sched = st["timing"]["scheduling"]
+        if permitted:
+            pid = proc.pid
+            assert os.sched_getscheduler(pid) == os.SCHED_FIFO
+            assert os.sched_getparam(pid).sched_priority == 5
+            others = [int(t) for t in os.listdir(f"/proc/{pid}/task") if int(t) != pid]
+            assert all(os.sched_getscheduler(t) != os.SCHED_FIFO for t in others)
+            assert sched == {"policy": "fifo 5", "cpu": None, "spin_us": RT_SPIN_S * 1e6}
+        else:
+            assert sched["policy"] == "normal" and sched["spin_us"] == SPIN_S * 1e6
+        assert client.wait_state(lambda s: s["timing"]["ticks"] > 1000) is not None
+    finally:
+        client.close()
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0
+    assert permitted or "SCHED_FIFO not available" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--rt-priority", "100"], "--rt-priority must be in [0, 99]"),
+        (["--spin-us", "5000"], "--spin-us must be in [0, 1000] us"),
+    ],
+)
+def test_bad_scheduling_options_are_refused_naming_them(args: list[str], message: str) -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "server.engine", *args, "--duration", "0"],
+        cwd=ROOT, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 2
+    assert message in out.stderr
