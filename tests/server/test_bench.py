@@ -1,0 +1,37 @@
+"""`make bench`'s engine sections on short runs: the scenes are what they claim to be and the
+report has its rows (the numbers themselves belong to docs/benchmarks.md, not to tests)."""
+
+from __future__ import annotations
+
+import pytest
+
+from server.bench_engine import HEADLESS_SCENES, bench_headless, markdown
+
+
+@pytest.fixture(scope="module")
+def headless() -> list[dict]:
+    return [bench_headless(sim_seconds=0.2, scene=sc) for sc in HEADLESS_SCENES]
+
+
+def test_headless_scenes_are_free_and_grasp(headless: list[dict]) -> None:
+    free, grasp = headless
+    assert free["scene"] == "free" and grasp["scene"] == "grasp"
+    assert free["grip_force_at_end_N"] == 0.0  # the hand closes in the air
+    assert grasp["grip_force_at_end_N"] > 20.0  # the mug is held
+    assert grasp["ncon_at_start"] > free["ncon_at_start"]
+    for h in headless:
+        assert h["tick_us"] > h["bare_tick_us"] > 0.0  # the full stack includes the physics
+        assert h["ratio_to_bare"] == pytest.approx(h["tick_us"] / h["bare_tick_us"], rel=0.02)
+
+
+def test_markdown_has_one_column_per_scene(headless: list[dict]) -> None:
+    rows = markdown([], headless, {"controller tick": "14 us"})
+    assert rows[0] == "| quantity [goal] | free scene | grasp scene |"
+    assert any(r.startswith("| ratio of the two [<= 1.5] |") for r in rows)
+    assert rows[-1] == "| controller tick | 14 us |  |"
+    assert all(r.count("|") == 4 for r in rows if not r.startswith("|---"))
+
+
+def test_unknown_scene_is_refused() -> None:
+    with pytest.raises(ValueError, match="scene must be one of"):
+        bench_headless(sim_seconds=0.1, scene="juggling")
