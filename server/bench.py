@@ -132,10 +132,7 @@ def engine_sections(engine_seconds: float) -> list[str]:
     }
     hl = [bench_headless(scene=scene) for scene in HEADLESS_SCENES]
     print("headless:", hl)
-    # The grasp run stops after 15 s: held at a constant command, the mug creeps out of the
-    # hand after ~20 s (MuJoCo soft-contact creep, docs/model.md "Known limitations").
-    seconds = {"free": engine_seconds, "grasp": min(engine_seconds, 15.0)}
-    rt = [bench_realtime(seconds[sc], scene=sc) for sc in HEADLESS_SCENES] if (
+    rt = [bench_realtime(engine_seconds, scene=sc) for sc in HEADLESS_SCENES] if (
         engine_seconds > 0
     ) else []  # fmt: skip
     print("real time:", rt)

@@ -44,8 +44,10 @@ class SceneConfig:
         timestep: Physics time step in [s] (0.5 ms = 2 kHz).
         control_period: Controller period in [s] (1 ms = 1 kHz); an integer multiple of timestep.
         seed: Seed of the sensor-noise and texture random generators.
-        impratio: Ratio of frictional to normal constraint impedance (10 holds grasps, see
-            feasibility notes §1.2).
+        impratio: Ratio of frictional to normal constraint impedance. A sticking soft contact
+            creeps at v = R_t f_t / B (R_t = R_n / impratio the friction rows' regularisation,
+            B = 2 / (dmax tc) their damping): at 10 a held mug creeps out of the hand in
+            ~20 s, at 100 its grip holds within 2 % for 30 s (docs/model.md).
         object_fixed: Fix the object to the table (no free joint), e.g. the textured bars of
             the texture experiment, which a dragged fingertip must not push along.
         blocker: World position [m] of a small fixed box (e.g. in the path of one finger, for
@@ -58,7 +60,7 @@ class SceneConfig:
     timestep: float = 0.0005
     control_period: float = 0.001
     seed: int = 0
-    impratio: float = 10.0
+    impratio: float = 100.0
     object_fixed: bool = False
     blocker: tuple[float, float, float] | None = None
 

@@ -265,9 +265,11 @@ NOTES = """## Why this set-up (and what the plant does)
   the 1.13 kg bottle stays in the side grasp from ~0.5 Nm of interaction torque (Compliant
   lost it at 0.35–0.47 Nm and held it at 0.6 Nm), the 0.35 kg mug needs ~0.9 Nm (0.76 Nm
   slipped out during the hold): the short mug is the harder grasp here, so it also gets a
-  high co-contraction. The soft ball (top grasp) is lost by Stiff: the palm-down grasp
-  squeezes a small ball out at high force (docs/model.md), the paper's "undesired
-  deformations" of the Stiff controller.
+  high co-contraction. The soft ball (top grasp) is held in every mode with the posture
+  just past contact; with the full-closure posture (variant) Stiff and Teleimpedance squeeze
+  it out of the palm-down grasp at high force, the paper's "undesired deformations" of the
+  Stiff controller. (Before the friction cone's `impratio` went from 10 to 100, docs/model.md
+  "Grasp creep", Stiff lost the ball in the main set-up too.)
 * **Ties.** On the mug and the bottle Teleimpedance's K ≈ 38 and Stiff's K = 40 give the same
   torque within 2 % (the claim allows a 2 % tie); the difference the paper shows is on the
   soft object, where the low co-contraction gives K ≈ 19 and clearly less torque than Stiff.

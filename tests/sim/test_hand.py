@@ -157,6 +157,7 @@ def test_fingertip_ft_agrees_with_contact_forces() -> None:
             break
     f6 = np.zeros(6)
     f_world = np.zeros(3)
+    f_normal = 0.0  # normal contact force on the tip (contact frame, row 0)
     points = []
     for i in range(d.ncon):
         c = d.contact[i]
@@ -164,6 +165,7 @@ def test_fingertip_ft_agrees_with_contact_forces() -> None:
             mujoco.mj_contactForce(m, d, i, f6)
             f = c.frame.reshape(3, 3).T @ f6[:3]
             f_world += f if c.geom[1] == tip else -f  # force on the tip shell
+            f_normal += f6[0]
             points.append(c.pos.copy())
     assert points, "middle tip does not touch the blocker"
     site = m.site("middle_ft").id
@@ -172,7 +174,11 @@ def test_fingertip_ft_agrees_with_contact_forces() -> None:
     f_sensor = R.T @ f_world
     assert np.linalg.norm(f_sensor) > 0.5
     np.testing.assert_allclose(reading.force, f_sensor, atol=0.03 + 0.02 * np.linalg.norm(f_sensor))
-    assert reading.fn == pytest.approx(np.linalg.norm(f_sensor), rel=0.1)
+    # intrinsic contact sensing splits the wrench along the capsule normal at the centroid:
+    # the solver's normal and tangential parts
+    assert reading.fn == pytest.approx(f_normal, rel=0.05, abs=0.03)
+    f_tangential = math.sqrt(max(float(f_sensor @ f_sensor) - f_normal**2, 0.0))
+    assert reading.ft == pytest.approx(f_tangential, rel=0.1, abs=0.05)
     contact_local = R.T @ (np.mean(points, axis=0) - d.site_xpos[site])
     np.testing.assert_allclose(reading.centroid, contact_local, atol=2e-3)
 
