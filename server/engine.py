@@ -68,8 +68,9 @@ REJECTED_PER_S = 50
 #: Timing statistics are recomputed every this many ticks.
 STATS_EVERY = 100
 #: Tick offset of each periodic job within its period. Chosen so that the 10-tick jobs of the
-#: engine (state, vibro) and of the session (synthetic EMG block at 0, object flags at 3,
-#: divergence warnings at 8; server/session.py) never share a tick.
+#: engine (state at 5, vibro at 7) and of the session (object flags at 3, MuJoCo warnings at
+#: 8; server/session.py) never share a tick (the synthetic EMG block keeps its own 10-tick
+#: counter, which pauses while an external stream has control).
 PHASES = {"state": 5, "cuff": 1, "vibro": 7, "viz": 12, "stats": 46}
 
 
