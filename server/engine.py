@@ -98,7 +98,7 @@ class Engine:
         self.recorder = Recorder(record, {"instance": bus.instance}) if record else None
         self.keys = self.bus.keys
         ctrl = session.control_dt
-        self.pacer = Pacer(ctrl, spin=spin)
+        self.pacer = Pacer(ctrl, spin=min(spin, ctrl))  # at most the whole period
         every = {
             "state": max(1, round(1.0 / (STATE_HZ * ctrl))),
             "cuff": max(1, round(1.0 / (CUFF_HZ * ctrl))),
@@ -476,7 +476,8 @@ def main(argv: list[str] | None = None) -> int:
     # Under SCHED_FIFO the loop must sleep most of each period: a FIFO thread that spins the
     # whole period exceeds the kernel's real-time budget (95 % by default) and is throttled.
     default_spin = RT_SPIN_S if fifo else SPIN_S
-    engine.pacer.spin = default_spin if args.spin_us is None else args.spin_us * 1e-6
+    spin = default_spin if args.spin_us is None else args.spin_us * 1e-6
+    engine.pacer.spin = min(spin, engine.pacer.period)
     engine.scheduling = {
         "policy": f"fifo {args.rt_priority}" if fifo else "normal",
         "cpu": loop_cpu,
