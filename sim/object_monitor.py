@@ -48,13 +48,13 @@ class ObjectMonitor:
             self.is_object_geom = np.isin(model.geom_bodyid, self.object_bodies)
         self.tip_geoms = dict(tip_geoms)
         self._fingers = list(tip_geoms)
-        self._finger_of_geom = np.full(model.ngeom, -1)
+        # geom -> finger index of the tip shells (-1 otherwise), and the hand/object tables
+        # as Python lists: the per-contact loop of update() indexes them
+        self._tip_of_geom = [-1] * model.ngeom
         for i, f in enumerate(self._fingers):
-            self._finger_of_geom[tip_geoms[f]] = i
-        # the same tables as Python lists, for the per-contact loop of update()
+            self._tip_of_geom[tip_geoms[f]] = i
         self._is_hand: list[bool] = self.is_hand_geom.tolist()
         self._is_object: list[bool] = self.is_object_geom.tolist()
-        self._tip_of_geom: list[int] = self._finger_of_geom.tolist()
         self.rest_z = 0.0
         self.reset()
 

@@ -33,6 +33,7 @@ from sim.sensors import (
     ObjectStatus,
     SensorFrame,
     fsr_model,
+    quantise,
 )
 from sim.statics import FreeHandStatics
 from sim.texture import TextureVibration
@@ -419,8 +420,7 @@ class Plant:
         angles = np.empty(n_mo)
         currents = np.empty(n_mo)
         for i, mo in enumerate(self.motors):
-            step = mo.encoder_step
-            angles[i] = round(qpos[mo.qadr] / step) * step
+            angles[i] = quantise(float(qpos[mo.qadr]), mo.encoder_step)
             currents[i] = act[mo.actadr] + mo.spec.current_noise * noise[i]
         s = self.hand.sensors
         sd = d.sensordata

@@ -164,16 +164,16 @@ class ObjectStatus:
     peak_grip_force: float
 
 
-def quantise(x: np.ndarray | float, step: float) -> np.ndarray:
-    """Round to the nearest multiple of `step`."""
-    return np.round(np.asarray(x) / step) * step
+def quantise(x: float, step: float) -> float:
+    """Round `x` to the nearest multiple of `step` (halves to even, as np.round)."""
+    return round(x / step) * step
 
 
 def fsr_model(force: float, full_scale: float, threshold: float, resolution: float) -> float:
     """FSR reading [N]: 0 below `threshold`, saturated at `full_scale`, quantised."""
     if not math.isfinite(force) or force < threshold:
         return 0.0
-    return min(round(force / resolution) * resolution, full_scale)
+    return min(quantise(force, resolution), full_scale)
 
 
 def contact_centroid_capsule(

@@ -39,11 +39,6 @@ class TextureVibration:
         self.phase[:] = 0.0
         self.jitter[:] = 0.0
 
-    def _wavelength(self, wavelength: np.ndarray, irregularity: np.ndarray) -> np.ndarray:
-        """Jittered wavelength [m] (np.minimum/np.maximum: np.clip's values without its
-        ~4 us wrapper)."""
-        return wavelength * np.minimum(np.maximum(1.0 + irregularity * self.jitter, 0.3), 3.0)
-
     def block(
         self,
         n: int,
@@ -69,14 +64,15 @@ class TextureVibration:
         self.jitter += a * (w - self.jitter)
         lo, hi = V_GATE
         u = np.minimum(np.maximum((slip_speed - lo) / (hi - lo), 0.0), 1.0)
+        # np.minimum/np.maximum: np.clip's values without its ~4 us wrapper
+        lam = wavelength * np.minimum(np.maximum(1.0 + irregularity * self.jitter, 0.3), 3.0)
+        freq = np.minimum(slip_speed / lam, 1000.0)
         if not u.any():
             # every tip below the stiction gate (a static grasp): silence; the oscillators
             # advance exactly as below
-            freq = np.minimum(slip_speed / self._wavelength(wavelength, irregularity), 1000.0)
             step = 2.0 * np.pi * (freq * self.dt) * float(n)
             self.phase = np.mod(self.phase + step, 2.0 * np.pi)
             return np.zeros((self.phase.size, n))
-        freq = np.minimum(slip_speed / self._wavelength(wavelength, irregularity), 1000.0)
         k = np.arange(1.0, n + 1.0)
         phases = self.phase[:, None] + 2.0 * np.pi * (freq * self.dt)[:, None] * k
         self.phase = np.mod(phases[:, -1], 2.0 * np.pi)
