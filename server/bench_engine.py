@@ -27,13 +27,15 @@ import numpy as np
 
 from server.bus import BusClient, BusConfig
 from server.commands import EmgActivations, ScenarioCommand
+from server.engine import loop_cpu
 from server.pacing import STALL_PERIODS
 from server.session import Session
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A currently free TCP port on 127.0.0.1 (for the benchmarks' engines and consoles)."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
@@ -48,7 +50,8 @@ def _wait(pred, timeout: float) -> bool:
     return False
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
+def stop_process(proc: subprocess.Popen[Any]) -> None:
+    """SIGTERM `proc` and wait for it (15 s, then SIGKILL)."""
     if proc.poll() is None:
         proc.send_signal(signal.SIGTERM)
         try:
@@ -63,6 +66,11 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
 #: hand relaxed, then closing at a high flexor activation; ~13 contacts): heavier physics and
 #: every sensor model busy.
 HEADLESS_SCENES = ("free", "grasp")
+
+
+def _check_scene(scene: str) -> None:
+    if scene not in HEADLESS_SCENES:
+        raise ValueError(f"scene must be one of {HEADLESS_SCENES}, got {scene!r}")
 
 
 def bench_realtime(
@@ -80,10 +88,9 @@ def bench_realtime(
     `scene` "free": the injected flexor activation ramps 0.2 -> 0.7 every 2 s with the hand
     in the air; "grasp": the engine runs ``lift_and_hold`` on the mug, the injector sends 0.05
     during the approach (3.5 s) and 0.8 from then on (the mug grasped, lifted and held)."""
-    if scene not in HEADLESS_SCENES:
-        raise ValueError(f"scene must be one of {HEADLESS_SCENES}, got {scene!r}")
+    _check_scene(scene)
     load0 = os.getloadavg()[0]
-    zport, hport = _free_port(), _free_port()
+    zport, hport = free_port(), free_port()
     inst = f"bench{os.getpid()}"
     ep = f"tcp/127.0.0.1:{zport}"
     py = sys.executable
@@ -96,8 +103,7 @@ def bench_realtime(
     engine = subprocess.Popen(args, cwd=ROOT)
     affinity0 = os.sched_getaffinity(0) if cpu is not None else None
     if affinity0 is not None:
-        cpus = sorted(affinity0)
-        os.sched_setaffinity(0, affinity0 - {cpus[-1] if cpu == -1 else cpu})
+        os.sched_setaffinity(0, affinity0 - {loop_cpu(cpu)})
     console = None
     client = BusClient(BusConfig(inst, connect=(ep,)))
     try:
@@ -135,9 +141,9 @@ def bench_realtime(
         s1, w1 = client.state(), time.monotonic()
     finally:
         if console is not None:
-            _stop(console)
+            stop_process(console)
         client.close()
-        _stop(engine)
+        stop_process(engine)
         if affinity0 is not None:
             os.sched_setaffinity(0, affinity0)
     assert s0 is not None and s1 is not None
@@ -178,8 +184,7 @@ def _time_ticks(s: Session, ticks: int) -> float:
 def bench_headless(sim_seconds: float = 5.0, scene: str = "free") -> dict[str, Any]:
     """Unpaced session speed vs bare ``mj_step`` (two per tick) from the same state
     (`scene` one of :data:`HEADLESS_SCENES`)."""
-    if scene not in HEADLESS_SCENES:
-        raise ValueError(f"scene must be one of {HEADLESS_SCENES}, got {scene!r}")
+    _check_scene(scene)
     s = Session("mug")
     ticks = int(sim_seconds / s.control_dt)
     if scene == "free":

@@ -358,7 +358,7 @@ class Engine:
                 self.recorder.close()
 
 
-def _loop_cpu(cpu: int | None) -> int | None:
+def loop_cpu(cpu: int | None) -> int | None:
     """The CPU to pin the control loop to (None: no pinning); ValueError when `cpu` is not
     one of this process's CPUs or no CPU would be left for the other threads."""
     if cpu is None:
@@ -436,7 +436,7 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     args = parser.parse_args(argv)
     try:
-        loop_cpu = _loop_cpu(args.cpu)
+        pinned = loop_cpu(args.cpu)
         if not 0 <= args.rt_priority <= 99:
             raise ValueError(f"--rt-priority must be in [0, 99], got {args.rt_priority}")
         if args.spin_us is not None and not 0.0 <= args.spin_us <= 1e3:
@@ -452,15 +452,15 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2
-    if loop_cpu is not None:
-        _pin_threads(os.sched_getaffinity(0) - {loop_cpu})  # later threads inherit it
+    if pinned is not None:
+        _pin_threads(os.sched_getaffinity(0) - {pinned})  # later threads inherit it
     try:
         engine = Engine(session, bus_config(args), record=args.record)
     except (ValueError, zenoh.ZError) as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2
-    if loop_cpu is not None:
-        os.sched_setaffinity(0, {loop_cpu})  # this thread only: the control loop
+    if pinned is not None:
+        os.sched_setaffinity(0, {pinned})  # this thread only: the control loop
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: engine.stop())
     fifo = False
@@ -480,7 +480,7 @@ def main(argv: list[str] | None = None) -> int:
     engine.pacer.spin = min(spin, engine.pacer.period)
     engine.scheduling = {
         "policy": f"fifo {args.rt_priority}" if fifo else "normal",
-        "cpu": loop_cpu,
+        "cpu": pinned,
     }
     sys.setswitchinterval(0.0005)  # the writer/zenoh threads yield the GIL quickly
     gc.collect()

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import socket
 import subprocess
 import sys
 import time
@@ -21,13 +20,9 @@ from typing import Any
 
 import httpx
 
+from server.bench_engine import free_port, stop_process
+
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def _health(port: int, timeout: float) -> dict[str, Any]:
@@ -50,7 +45,7 @@ def run(seconds: float, engine_args: list[str]) -> dict[str, Any]:
     chromium = shutil.which("chromium")
     if chromium is None:
         raise RuntimeError("needs Debian's chromium (make test installs it)")
-    zport, hport, vport = _free_port(), _free_port(), _free_port()
+    zport, hport, vport = free_port(), free_port(), free_port()
     inst = f"brw{zport}"
     ep = f"tcp/127.0.0.1:{zport}"
     py = sys.executable
@@ -82,12 +77,8 @@ def run(seconds: float, engine_args: list[str]) -> dict[str, Any]:
             h1, w1 = _health(hport, 5.0), time.monotonic()
             browser.close()
     finally:
-        for proc in (console, engine):
-            proc.terminate()
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        stop_process(console)
+        stop_process(engine)
     t0, t1 = h0["timing"], h1["timing"]
     minutes = (t1["uptime_s"] - t0["uptime_s"]) / 60.0
     return {

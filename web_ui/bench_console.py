@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import socket
 import subprocess
 import sys
 import threading
@@ -24,16 +23,11 @@ import viser
 import websockets.sync.client as ws_client
 from websockets.typing import Subprotocol
 
+from server.bench_engine import free_port, stop_process
 from server.bus import BusClient, BusConfig
 from web_ui.console import Console
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 class _Reader(threading.Thread):
@@ -106,7 +100,7 @@ def _control_latency(client: BusClient, console: Console, n: int = 10) -> list[f
 
 def run_bench(seconds: float = 8.0, clients: int = 5) -> dict[str, Any]:
     """Measure with 0, 1 and `clients` websocket clients; returns phases, latency, costs."""
-    port, vport = _free_port(), _free_port()
+    port, vport = free_port(), free_port()
     instance = f"bench{port}"
     argv_e = [sys.executable, "-m", "server.engine", "--instance", instance]
     argv_e += ["--listen", f"tcp/127.0.0.1:{port}"]
@@ -146,8 +140,7 @@ def run_bench(seconds: float = 8.0, clients: int = 5) -> dict[str, Any]:
         console.close()
         server.stop()
         client.close()
-        engine.terminate()
-        engine.wait(timeout=10)
+        stop_process(engine)
 
 
 def markdown(res: dict[str, Any]) -> list[str]:
