@@ -42,7 +42,11 @@ class EngineProc:
         return BusConfig(self.instance, connect=(f"tcp/127.0.0.1:{self.port}",))
 
 
-def start_engine(tmp: Path, *extra: str, record: bool = True) -> EngineProc:
+def start_engine(
+    tmp: Path, *extra: str, record: bool = True, stderr: int | None = None
+) -> EngineProc:
+    """An engine subprocess publishing on a free loopback port (`stderr`: e.g.
+    ``subprocess.PIPE`` to read its messages)."""
     port = free_port()
     instance = f"t{os.getpid()}x{port}"
     rec = tmp / "session.mcap" if record else None
@@ -50,7 +54,7 @@ def start_engine(tmp: Path, *extra: str, record: bool = True) -> EngineProc:
     argv += ["--listen", f"tcp/127.0.0.1:{port}", *extra]
     if rec is not None:
         argv += ["--record", str(rec)]
-    proc = subprocess.Popen(argv, cwd=ROOT)
+    proc = subprocess.Popen(argv, cwd=ROOT, stderr=stderr)
     client = BusClient(
         BusConfig(instance, connect=(f"tcp/127.0.0.1:{port}",)),
         streams=("state", "haptics/cuff", "haptics/vibro", "viz"),

@@ -18,7 +18,6 @@ from server_helpers import (
     START_TIMEOUT,
     EngineProc,
     assert_rt,
-    free_port,
     start_engine,
     stop_engine,
     wait_event,
@@ -26,7 +25,6 @@ from server_helpers import (
 
 from controllers.emg import SyntheticEmg
 from controllers.synergy import SynergyParams, stiffness_command
-from server.bus import BusClient, BusConfig
 from server.pacing import RT_SPIN_S, SPIN_S
 from server.protocol import SCHEMA, decode
 
@@ -344,17 +342,13 @@ def test_rt_priority_runs_the_loop_under_sched_fifo_or_says_why_not(tmp_path: Pa
     other threads are not, and the short RT spin is in use. Not permitted: a warning, and the
     engine runs with normal scheduling."""
     permitted = _fifo_permitted()
-    port = free_port()
-    argv = [sys.executable, "-m", "server.engine", "--instance", f"rt{port}",
-            "--listen", f"tcp/127.0.0.1:{port}", "--rt-priority", "5", "--duration", "30"]  # fmt: skip
-    proc = subprocess.Popen(argv, cwd=ROOT, stderr=subprocess.PIPE, text=True)
-    client = BusClient(BusConfig(f"rt{port}", connect=(f"tcp/127.0.0.1:{port}",)))
+    e = start_engine(tmp_path, "--rt-priority", "5", record=False, stderr=subprocess.PIPE)
     try:
-        st = client.wait_state(lambda s: "scheduling" in s["timing"], timeout=START_TIMEOUT)
+        st = e.client.wait_state(lambda s: "scheduling" in s["timing"], timeout=START_TIMEOUT)
         assert st is not None, "engine did not publish its timing"
         sched = st["timing"]["scheduling"]
         if permitted:
-            pid = proc.pid
+            pid = e.proc.pid
             assert os.sched_getscheduler(pid) == os.SCHED_FIFO
             assert os.sched_getparam(pid).sched_priority == 5
             others = [int(t) for t in os.listdir(f"/proc/{pid}/task") if int(t) != pid]
@@ -362,13 +356,13 @@ def test_rt_priority_runs_the_loop_under_sched_fifo_or_says_why_not(tmp_path: Pa
             assert sched == {"policy": "fifo 5", "cpu": None, "spin_us": RT_SPIN_S * 1e6}
         else:
             assert sched["policy"] == "normal" and sched["spin_us"] == SPIN_S * 1e6
-        assert client.wait_state(lambda s: s["timing"]["ticks"] > 1000) is not None
+        assert e.client.wait_state(lambda s: s["timing"]["ticks"] > 1000) is not None
     finally:
-        client.close()
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=20)
-    assert proc.returncode == 0
-    assert permitted or "SCHED_FIFO not available" in err
+        e.client.close()
+        e.proc.send_signal(signal.SIGTERM)
+        _, err = e.proc.communicate(timeout=20)
+    assert e.proc.returncode == 0
+    assert permitted or b"SCHED_FIFO not available" in err
 
 
 @pytest.mark.parametrize(
