@@ -9,6 +9,7 @@ configuration the tests use. The registry below maps names to modules (imported 
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -23,6 +24,11 @@ EXPERIMENTS: dict[str, str] = {
 }
 #: Default output folder of experiment NAME: docs/experiments/NAME/.
 DOCS_DIR = Path(__file__).resolve().parents[2] / "docs" / "experiments"
+
+
+def claims_line(claims: dict[str, Any], fmt: Callable[[Any], str] = str) -> str:
+    """The ``Claims: `name` = value, ...`` line that ends an experiment's README table."""
+    return "Claims: " + ", ".join(f"`{k}` = {fmt(v)}" for k, v in claims.items()) + "\n"
 
 
 def get_experiment(name: str) -> ModuleType:

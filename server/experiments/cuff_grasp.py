@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from controllers.haptics.cuff import CuffParams
+from server.experiments import claims_line
 from server.experiments.grasp_and_lift import RunConfig, RunResult, run_grasp
 from server.experiments.progress import Progress
 from server.experiments.teleimpedance_grasp import FULL_TIMING, GRASPS, QUICK_TIMING
@@ -145,8 +146,7 @@ def write_outputs(res: CuffResult, out_dir: Path) -> list[Path]:
         f"(2ζ/ωn; 10–90 % rise {d['rise_10_90_s']:.3f}) |\n"
         f"| hold force / F_des | {s['hold_ratio']} | {d['steady_ratio']} |\n"
         f"| hold force mean [N] | {s['force_hold_mean_n']} | - |\n"
-        f"| mug held at the end | {s['claims']['mug_held']} | - |\n\n"
-        "Claims: " + ", ".join(f"`{k}` = {v}" for k, v in s["claims"].items()) + "\n"
+        f"| mug held at the end | {s['claims']['mug_held']} | - |\n\n" + claims_line(s["claims"])
     )
     p2 = out_dir / "README.md"
     p2.write_text(text)

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from controllers.disturbance import DisturbanceModel, DisturbanceParams, load_disturbance
+from server.experiments import claims_line
 from server.experiments.progress import Progress
 from sim.experiments.identification import (
     DEFAULT_PARAMS_PATH,
@@ -215,7 +216,7 @@ def write_outputs(res: IdentificationResult, out_dir: Path) -> list[Path]:
         "model removes almost all of the friction and elastic error; the real hand's friction "
         "does not, hence the paper's smaller 35 %.\n"
     )
-    lines.append("Claims: " + ", ".join(f"`{k}` = {v}" for k, v in s["claims"].items()) + "\n")
+    lines.append(claims_line(s["claims"]))
     p2 = out_dir / "README.md"
     p2.write_text("\n".join(lines))
     return [p1, p2]

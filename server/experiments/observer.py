@@ -26,6 +26,7 @@ import numpy as np
 from controllers.disturbance import load_disturbance
 from controllers.hand_impedance import ImpedanceParams
 from controllers.teleimpedance import TeleimpedanceController, TeleimpedanceParams
+from server.experiments import claims_line
 from server.experiments.progress import Progress
 from sim.adapters import actuator_limits, apply_command, control_frame, motor_inertia
 from sim.experiments.identification import DEFAULT_PARAMS_PATH
@@ -263,7 +264,7 @@ def write_outputs(res: ObserverResult, out_dir: Path) -> list[Path]:
         f"{rows}\n\n"
         f"Delay of τ̂ behind τ (cross-correlation, closures 2-3): {s['lag_est_vs_true_s']} s "
         f"(observer time constant 1/λ = {s['observer_time_constant_s']} s).\n\n"
-        "Claims: " + ", ".join(f"`{k}` = {v}" for k, v in s["claims"].items()) + "\n"
+        + claims_line(s["claims"])
     )
     p2 = out_dir / "README.md"
     p2.write_text(text)

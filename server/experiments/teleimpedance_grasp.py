@@ -29,6 +29,7 @@ import numpy as np
 
 from controllers.synergy import SynergyParams
 from controllers.teleimpedance import TeleimpedanceParams
+from server.experiments import claims_line
 from server.experiments.grasp_and_lift import GRASP_MODES, RunConfig, RunResult, run_many
 from server.experiments.progress import Progress
 
@@ -382,17 +383,13 @@ def write_outputs(exp: GraspExperiment, out_dir: Path) -> list[Path]:
         + "\n",
         "## Results: posture just past contact\n",
         table(s["posture"]["runs"]),
-        "Claims: "
-        + ", ".join(f"`{k}` = {_fmt(v)}" for k, v in s["posture"]["claims"].items())
-        + "\n",
+        claims_line(s["posture"]["claims"], _fmt),
     ]
     if "full_closure" in s:
         text += [
             "## Variant: posture at the free full closure (4.5 rad)\n",
             table(s["full_closure"]["runs"]),
-            "Claims: "
-            + ", ".join(f"`{k}` = {_fmt(v)}" for k, v in s["full_closure"]["claims"].items())
-            + "\n",
+            claims_line(s["full_closure"]["claims"], _fmt),
         ]
     text.append(NOTES)
     p3 = out_dir / "README.md"
