@@ -101,18 +101,19 @@ class Plant:
         self._acc_site = np.array([m.site(f"{f}_imu").id for f in self.accel_fingers])
         self._tip_geom = {f.name: m.geom(f"{f.name}_tip_g").id for f in self.hand.fingers}
         self._tip_site = {f.name: m.site(f"{f.name}_ft").id for f in self.hand.fingers}
-        self._ft_geom = {f: self._ft_geometry(f) for f in self._ft}
-        # per F/T finger: (force slice, torque slice, site, shell mass, skew(shell COM))
-        self._ft_fast = {
-            f: (
+        # per F/T finger: (force slice, torque slice, site, shell mass, skew(shell COM),
+        # capsule (a, b, radius)), all in the sensor frame
+        self._ft_fast = {}
+        for f, (fa, ta) in self._ft.items():
+            mass, com, a, b, radius = self._ft_geometry(f)
+            self._ft_fast[f] = (
                 slice(fa, fa + 3),
                 slice(ta, ta + 3),
                 self._tip_site[f],
-                self._ft_geom[f][0],
-                _skew(self._ft_geom[f][1]),
+                mass,
+                _skew(com),
+                (a, b, radius),
             )
-            for f, (fa, ta) in self._ft.items()
-        }
         # geom -> index of accelerometer finger whose tip shell it is (-1 otherwise)
         self._acc_finger_of_geom = [-1] * m.ngeom
         for i, f in enumerate(self.accel_fingers):
@@ -470,7 +471,7 @@ class Plant:
     def _ft_reading(self, finger: str) -> FTReading:
         """F/T of the tip shell, expressed as the wrench the object applies (sensor frame)."""
         d = self.data
-        f_sl, t_sl, site, mass, com_x = self._ft_fast[finger]
+        f_sl, t_sl, site, mass, com_x, capsule = self._ft_fast[finger]
         # MuJoCo's force/torque sensors give the wrench the child exerts... on the parent side;
         # subtract the shell's own weight (R^T g, in the sensor frame) so an untouched
         # fingertip reads ~0.
@@ -478,7 +479,7 @@ class Plant:
         sd = d.sensordata
         f_ext = -(sd[f_sl] + w)
         t_ext = -(sd[t_sl] + com_x @ w)
-        return FTReading(f_ext, t_ext, self._ft_geom[finger][2:])
+        return FTReading(f_ext, t_ext, capsule)
 
     def truth(self) -> GroundTruth:
         """Simulator ground truth (never for controllers)."""
