@@ -142,14 +142,24 @@ def test_accelerometers_sample_every_physics_step_with_gravity() -> None:
 
 def test_fingertip_ft_agrees_with_contact_forces() -> None:
     """The middle tip presses a fixed box; the F/T wrench equals the contact force on the shell
-    (tolerance: the 2 g shell's weight is compensated, its inertia at rest is ~0)."""
+    (tolerance: the 2 g shell's weight is compensated, its inertia at rest is ~0).
+
+    The 16 mm box sits 2 mm below the open tip on its palm side (the tip geom's local +x), in
+    the path of the closing tip, and touches nothing at the start. (Before MuJoCo 4.1 it was
+    placed 24 mm along the capsule axis, inside the middle phalanx: 4.0.1's capsule-box
+    collider reported that overlap as 2 mm deep and the tip still reached the box; 4.1 reports
+    the full 17 mm and pushes the finger away, docs/model.md "MuJoCo 4.1".)"""
+    tip_radius, box_half, gap = 0.0085, 0.008, 0.002
     plant = Plant(
         SceneConfig(
-            object_name=None, blocker=_point_at_home("geom", "middle_tip_g", (0.0, 0.0, 0.024))
+            object_name=None,
+            blocker=_point_at_home("geom", "middle_tip_g", (tip_radius + box_half + gap, 0.0, 0.0)),
         )
     )
     m, d = plant.model, plant.data
     tip = m.geom("middle_tip_g").id
+    mujoco.mj_forward(m, d)
+    assert d.ncon == 0, "the blocker must not overlap the open hand"
     for amps in (0.35, 0.45, 0.6, 0.8, 1.0):  # the current at which the tip reaches the box
         plant.set_motor_current(amps)  # depends on friction and gravity: close until it does
         settle(plant, 0.6)
