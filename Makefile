@@ -93,6 +93,7 @@ lock:
 test-latest: chromium
 	rm -rf $(LATEST_VENV)
 	$(PYTHON) -m venv $(LATEST_VENV)
+	$(LATEST_VENV)/bin/pip install $(PIP_FLAGS) --upgrade setuptools wheel
 	$(LATEST_VENV)/bin/pip install $(PIP_FLAGS) -e '.[test]'
 	$(LATEST_VENV)/bin/python .ci/lock.py diff $(TEST_LOCK) $(LATEST_VENV)/bin/python
 	$(LATEST_VENV)/bin/python -m pytest $(PYTEST_ARGS)
