@@ -1,0 +1,306 @@
+"""The slip reflexes (000 eq 4, 10, 11): contract, response to a step in S_w, bounds, arming,
+EMG feed-forward, safety states, bumpless switching and bad input.
+
+A slip step is made with contacts whose index is known: thumb (Fn 5 N, Ft = mu_T (Fn + S) /
+(1 + m)) gives S_1 = S exactly (000 eq 2 with the margin m), the middle finger stays firm.
+The motor angle is held fixed (the object blocks the hand), so the impedance term is
+analytic: I = I_FF + k dq_d / (N K_t) once the reference velocity has died out.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from controllers.disturbance import DisturbanceParams
+from controllers.errors import ParameterError
+from controllers.hand_impedance import output_stiffness
+from controllers.interfaces import ActuatorLimits, ControlFrame, HandController
+from controllers.slip_reflex import (
+    MODES,
+    PARAMETERS,
+    SlipFrame,
+    SlipReflexController,
+    SlipReflexParams,
+    parameter_table,
+)
+from controllers.slippage import SlippageParams, TipContact
+
+#: The SoftHand's limits (docs/model.md): 2.165 A, N K_t = 0.924 Nm/A, travel 0..5.5 rad.
+LIMITS = ActuatorLimits(np.array([2.0 / 0.924]), np.array([0.924]), np.array([[0.0, 5.5]]))
+I_MAX = float(LIMITS.current_limit[0])
+NKT = float(LIMITS.torque_per_amp[0])
+DIST = DisturbanceParams.eq9(k_te=0.1, q_o=0.5, n_s1=0.25, n_s2=0.35, d_1=0.04, d_2=0.03)
+SLIP = SlippageParams()  # mu_T 0.55, margin 0.2
+Q = 2.0  # blocked motor angle [rad]
+DT = 0.001
+
+
+def contacts(s: float) -> dict[str, TipContact]:
+    """Thumb slipping with S_1 = `s` [N] (>= -Fn), middle finger firm (S_3 < 0)."""
+    fn = 5.0
+    ft = SLIP.mu_t * (fn + s) / (1.0 + SLIP.safety_margin)
+    return {"thumb": TipContact(fn, ft, 0.0), "middle": TipContact(fn, 0.3, 0.0)}
+
+
+def frame(s: float = -2.0, q: float = Q, i: float = 0.0, t: float = 0.0, **emg: float) -> SlipFrame:
+    return SlipFrame(t, DT, np.array([q]), np.array([i]), emg, tip_contact=contacts(s))
+
+
+def started(mode: str, i: float = 0.8, q: float = Q, **kw) -> SlipReflexController:
+    """Controller in `mode`, reset at angle `q` and I_FF = `i` (settled), armed."""
+    c = SlipReflexController(LIMITS, SlipReflexParams(i_ff=i, **kw), disturbance=DIST)
+    c.set_mode(mode)
+    c.reset(frame(q=q, i=i))
+    c.arm()
+    return c
+
+
+def run(c: SlipReflexController, s: float, seconds: float, q: float = Q) -> float:
+    """Tick `seconds` at slippage `s`; returns the last current command [A]."""
+    out = 0.0
+    for _ in range(round(seconds / DT)):
+        out = float(c.tick(frame(s, q=q)).motor_current[0])
+    return out
+
+
+def test_implements_the_hand_controller_contract() -> None:
+    c: HandController = started("impedance")
+    assert c.name == "slip_reflex"
+    cmd = c.tick(frame())
+    assert cmd.motor_current.shape == (1,)
+    tel = c.telemetry()
+    for key in ("mode", "armed", "s_w", "s_thumb", "s_middle", "i_ff", "stiffness", "motor_ref"):
+        assert key in tel
+    assert all(isinstance(v, str | float | int | bool) for v in tel.values())
+    assert all(math.isfinite(v) for v in tel.values() if isinstance(v, float))
+
+
+def test_parameter_table_declares_every_numeric_gain() -> None:
+    table = {row[0]: row for row in parameter_table()}
+    assert set(table) == set(PARAMETERS)
+    for name, default, lo, hi, unit, doc in table.values():
+        assert lo <= default <= hi, name
+        assert unit and doc
+
+
+@pytest.mark.parametrize("mode", ["baseline", "current", "pose", "impedance"])
+def test_no_slip_no_reflex(mode: str) -> None:
+    c = started(mode)
+    assert run(c, -2.0, 0.5) == pytest.approx(0.8, abs=1e-9)
+    assert c.telemetry()["s_w"] == 0.0
+
+
+def test_baseline_is_i_ff_only() -> None:
+    c = started("baseline")
+    assert run(c, 2.0, 0.5) == pytest.approx(0.8, abs=1e-12)
+    assert c.s_w == pytest.approx(2.0)  # the index is still computed and published
+
+
+def test_current_reflex_integrates_c_f_s_w() -> None:
+    c = started("current")
+    run(c, 1.0, 0.1)  # S_w = 1 N for 0.1 s: dI_d = c_F * 1 N * 0.1 s = 0.5 A
+    assert c.telemetry()["delta_i"] == pytest.approx(5.0 * 0.1, rel=1e-6)
+    # the slip stops: the increment is held (ratchet)
+    assert run(c, -1.0, 0.3) == pytest.approx(0.8 + 0.5, rel=1e-6)
+
+
+def test_pose_reflex_moves_the_reference_into_the_object() -> None:
+    c = started("pose")
+    run(c, 1.0, 0.1)  # dq_d = c_P * 1 N * 0.1 s = 0.25 rad at K_pose = 20
+    tel = c.telemetry()
+    assert tel["delta_q"] == pytest.approx(0.25, rel=1e-6)
+    assert tel["stiffness"] == 20.0
+    assert tel["motor_ref"] == pytest.approx(Q + 0.25, rel=1e-6)
+    i = run(c, -1.0, 0.5)  # reference velocity and its feed-forward have died out
+    assert i == pytest.approx(0.8 + output_stiffness(20.0) * 0.25 / NKT, abs=1e-4)
+
+
+def test_impedance_reflex_raises_pose_and_stiffness_with_less_current_than_pose() -> None:
+    c = started("impedance")
+    run(c, 1.0, 0.1)  # dq_d = 0.25 rad, dK = cbar_I * 0.1 N s = 5 -> K = 15
+    tel = c.telemetry()
+    assert tel["delta_q"] == pytest.approx(0.25, rel=1e-6)
+    assert tel["delta_k"] == pytest.approx(5.0, rel=1e-6)
+    assert tel["stiffness"] == pytest.approx(15.0, rel=1e-6)
+    i = run(c, -1.0, 0.5)
+    assert i == pytest.approx(0.8 + output_stiffness(15.0) * 0.25 / NKT, abs=1e-4)
+    # 000 footnote 8: for the same slip, (k + dk) dq < k_pose dq when K_0 + dK < K_pose
+    pose = started("pose")
+    run(pose, 1.0, 0.1)
+    assert i < run(pose, -1.0, 0.5)
+
+
+def test_response_scales_with_the_slip_and_the_gain() -> None:
+    small, big = started("current"), started("current", c_f=10.0)
+    run(small, 0.5, 0.1)
+    run(big, 0.5, 0.1)
+    assert small.telemetry()["delta_i"] == pytest.approx(0.25, rel=1e-6)
+    assert big.telemetry()["delta_i"] == pytest.approx(0.5, rel=1e-6)
+
+
+@pytest.mark.parametrize("mode", ["current", "pose", "impedance"])
+def test_outputs_stay_within_current_stiffness_and_travel_limits(mode: str) -> None:
+    # armed 0.1 rad below the end of travel: q_d stops at 5.5 rad, dq_d at 0.1 rad
+    c = started(mode, i=2.0, q=5.4, c_f=100.0, c_p=50.0, c_i=50.0, c_i_bar=2000.0)
+    for _ in range(3000):
+        i = float(c.tick(frame(50.0, q=5.4)).motor_current[0])
+        tel = c.telemetry()
+        assert abs(i) <= I_MAX
+        assert tel["stiffness"] <= 50.0
+        assert 0.0 <= tel["delta_q"] <= 0.1 + 1e-12
+        assert tel["motor_ref"] <= 5.5 + 1e-12
+    assert tel["saturated"] and i == pytest.approx(I_MAX)
+
+
+def test_no_windup_against_the_current_limit() -> None:
+    c = started("current", i=2.0)
+    run(c, 5.0, 1.0)  # saturated almost at once: dI_d stops at what reaches the limit
+    assert c.telemetry()["delta_i"] == pytest.approx(I_MAX - 2.0, abs=5.0 * 5.0 * DT)
+
+
+def test_auto_arm_waits_for_a_settled_grasp_in_contact() -> None:
+    c = SlipReflexController(LIMITS, disturbance=DIST)
+    c.set_mode("current")
+    c.reset(frame())
+    q = Q
+    for _ in range(300):  # closing at 1 rad/s: never armed
+        q += 1.0 * DT
+        c.tick(frame(1.0, q=q))
+    assert not c.armed and c.telemetry()["delta_i"] == 0.0
+    free = {"thumb": TipContact(0.0, 0.0), "middle": TipContact(0.05, 0.0)}
+    for _ in range(300):  # still, but not touching
+        c.tick(SlipFrame(0.0, DT, np.array([q]), np.array([0.8]), tip_contact=free))
+    assert not c.armed
+    for _ in range(130):  # still and touching: the velocity estimate settles, then 0.1 s
+        c.tick(frame(-1.0, q=q))
+    assert c.armed
+    c2 = SlipReflexController(LIMITS, SlipReflexParams(auto_arm=False))
+    c2.set_mode("pose")
+    c2.reset(frame())
+    run(c2, -1.0, 1.0)
+    assert not c2.armed
+
+
+def test_i_ff_from_emg_cocontraction() -> None:
+    c = SlipReflexController(LIMITS, SlipReflexParams(i_ff_source="emg"))
+    c.set_mode("baseline")
+    c.reset(frame())
+    for _ in range(400):
+        out = float(c.tick(frame(fds=0.5, edc=0.5)).motor_current[0])
+    k_s = 1.87 * math.tanh(0.5 * 0.579 * 1.0)  # 001 eq 5 at FDS + EDC = 1
+    assert out == pytest.approx(2.0 * k_s, rel=1e-9)
+    # bad EMG is rejected without raising; the last valid activations are kept
+    assert float(c.tick(frame(fds=1.5, edc=0.5)).motor_current[0]) == pytest.approx(out)
+    assert c.rejected_inputs == 1 and "fds" in str(c.last_error)
+
+
+def test_reset_is_bumpless_and_i_ff_is_rate_limited() -> None:
+    c = SlipReflexController(LIMITS, SlipReflexParams(i_ff=1.5))
+    c.reset(frame(i=0.3))
+    first = float(c.tick(frame()).motor_current[0])
+    assert first == pytest.approx(0.3 + 10.0 * DT)  # i_ff_rate 10 A/s
+    assert run(c, -1.0, 0.2) == pytest.approx(1.5)
+
+
+def test_switching_reflex_while_armed_is_bumpless() -> None:
+    c = started("current")
+    before = run(c, 1.0, 0.1)
+    for mode in ("pose", "impedance", "current"):
+        c.set_mode(mode)
+        assert float(c.tick(frame(-1.0)).motor_current[0]) == pytest.approx(before, abs=0.01)
+    c.set_mode("baseline")  # ramped out at I_max / safe_time: 0.5 A in 23 ms
+    assert run(c, -1.0, 0.01) == pytest.approx(before - 0.01 * I_MAX / 0.1, abs=1e-6)
+    assert run(c, -1.0, 0.09) == pytest.approx(0.8)
+
+
+def test_safe_states() -> None:
+    c = SlipReflexController(LIMITS, SlipReflexParams(i_ff_source="emg"))
+    c.set_mode("current")
+    c.reset(frame())
+    for _ in range(400):
+        c.tick(frame(-1.0, fds=0.6, edc=0.6))
+    c.arm()
+    run(c, 1.0, 0.05)
+    held = c.telemetry()["i_ff"]
+    # hold: the stale operator input is ignored, the reflex (hand sensors only) keeps acting
+    c.set_safe("hold")
+    assert c.mode == "hold"
+    for _ in range(100):
+        c.tick(frame(1.0, fds=0.0, edc=0.0))
+    tel = c.telemetry()
+    assert tel["i_ff"] == held and tel["delta_i"] > 0.25
+    # open: reflex released and I_FF to 0 within safe_time
+    c.set_mode("open")
+    for _ in range(100):
+        out = float(c.tick(frame(1.0)).motor_current[0])
+    assert out == pytest.approx(0.0, abs=1e-9) and not c.armed
+    c.set_mode("current")  # back: I_FF follows the EMG again
+    assert c.mode == "current"
+    run(c, -1.0, 0.3)
+    assert c.telemetry()["i_ff"] == pytest.approx(0.0)  # fds = edc = 0 now
+
+
+def test_release_time_decays_the_increments() -> None:
+    c = started("current", release_time=0.5)
+    run(c, 1.0, 0.1)
+    d0 = c.telemetry()["delta_i"]
+    run(c, -1.0, 0.5)
+    assert c.telemetry()["delta_i"] == pytest.approx(d0 * math.exp(-1.0), rel=1e-3)
+
+
+def test_falls_back_to_the_tip_force_of_a_plain_control_frame() -> None:
+    c = started("current")
+    # thumb: 5 N into the pad, 3 N tangential: S = 1.2 * 3 / 0.55 - 5 = 1.545 N
+    tip = {"thumb": np.array([3.0, 0.0, -5.0]), "middle": np.array([0.0, 0.0, -5.0])}
+    c.tick(ControlFrame(0.0, DT, np.array([Q]), np.array([0.8]), tip_force=tip))
+    assert c.s_w == pytest.approx(1.2 * 3.0 / 0.55 - 5.0)
+
+
+def test_set_friction_uses_the_estimate() -> None:
+    c = started("current")
+    c.set_friction(0.35, 0.002)
+    assert c.telemetry()["mu_t"] == 0.35 and c.telemetry()["mu_r"] == 0.002
+    c.set_friction(0.4)
+    assert c.telemetry()["mu_r"] == 0.002
+
+
+def test_non_finite_motor_reading_raises_before_any_change() -> None:
+    c = started("current")
+    run(c, 1.0, 0.01)
+    tel = dict(c.telemetry())
+    with pytest.raises(ParameterError, match="must be finite"):
+        c.tick(frame(1.0, q=math.nan))
+    assert c.telemetry() == tel
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"c_f": -1.0}, r"c_f must be finite and in \[0.0, 100.0\] A/\(N s\)"),
+        ({"k_pose": 60.0}, r"k_pose must be finite and in \[5.0, 50.0\] Nm/rad"),
+        ({"k_min": 20.0, "k_impedance": 10.0}, r"k_impedance must be finite and in \[20.0, 50.0\]"),
+        ({"i_ff": 9.0}, r"i_ff must be finite and in \[0.0, 5.0\] A"),
+        ({"i_ff_source": "voice"}, r"i_ff_source must be one of \('param', 'emg'\)"),
+        ({"mu_t": 0.0}, r"mu_t must be finite and in \[0.01, 5.0\]"),
+        ({"damping_ratio": 9.0}, r"damping_ratio must be finite and in \[0.0, 3.0\]"),
+        ({"gain": 1.0}, "unknown parameter 'gain'; valid: "),
+    ],
+)
+def test_bad_params_are_rejected_naming_the_field_and_nothing_changes(
+    changes: dict, message: str
+) -> None:
+    c = started("impedance")
+    before = c.params
+    with pytest.raises(ParameterError, match=message):
+        c.set_params(None, **changes)
+    assert c.params is before
+
+
+def test_bad_mode_is_rejected() -> None:
+    c = started("pose")
+    with pytest.raises(ParameterError, match="mode must be one of"):
+        c.set_mode("grip")
+    assert c.mode == "pose" and set(MODES) >= {"baseline", "current", "pose", "impedance"}
