@@ -1,0 +1,55 @@
+"""Adapter between the plant's fingertip F/T sensors and the slip controllers of 000
+(`controllers.slippage`, `controllers.friction_estimation`, `controllers.slip_reflex`).
+
+The ThimbleSense-like readings of :class:`sim.sensors.FTReading` already carry the contact
+quantities of intrinsic contact sensing (normal force, tangential force, torsion about the
+contact normal at the contact centroid); this module hands them to the controllers as
+:class:`controllers.slippage.TipContact` and builds the :class:`SlipFrame` the reflex
+controller reads. The model's own friction (what the estimate should find) is read here too,
+for tests and reports only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from controllers.slip_reflex import SlipFrame
+from controllers.slippage import TipContact
+from sim.adapters import control_frame
+from sim.plant import Plant
+from sim.sensors import SensorFrame
+
+
+def tip_contacts(frame: SensorFrame) -> dict[str, TipContact]:
+    """||F_n|| [N], ||F_t|| [N] and the torsion tau [Nm] of every F/T fingertip of `frame`
+    (0, 0, 0 for a tip out of contact)."""
+    return {f: TipContact(r.fn, r.ft, r.tau) for f, r in frame.ft.items()}
+
+
+def slip_frame(
+    plant: Plant, frame: SensorFrame, emg: Mapping[str, float] | None = None
+) -> SlipFrame:
+    """The reflex controller's view of one sensor frame: the ordinary control frame
+    (``sim.adapters.control_frame``) plus the fingertip contacts."""
+    base = control_frame(plant, frame, emg)
+    return SlipFrame(
+        t=base.t,
+        dt=base.dt,
+        motor_angle=base.motor_angle,
+        motor_current=base.motor_current,
+        emg=base.emg,
+        tip_force=base.tip_force,
+        fsr=base.fsr,
+        accel=base.accel,
+        accel_fingers=base.accel_fingers,
+        tip_contact=tip_contacts(frame),
+    )
+
+
+def true_friction(plant: Plant) -> tuple[float, float]:
+    """(mu_T [-], mu_R [m]) of the object's first geom as MuJoCo uses them against the hand:
+    the object geoms have ``priority`` 1, so their sliding and torsional coefficients govern
+    the hand's contacts with them (docs/model.md). Ground truth, never for controllers."""
+    m = plant.model
+    geom = m.geom("object_g0").id
+    return float(m.geom_friction[geom][0]), float(m.geom_friction[geom][1])
