@@ -22,7 +22,9 @@ Our choices, each documented on its field:
   peak; 0 gives the raw peak of the paper.
 * **Validity.** An estimate needs ``min_samples`` gated samples in its window. A slide that
   only translates leaves tau ~ 0: its mu_R is then a lower bound, not the torsional limit
-  (000 slid the sensor "along both translational and rotational directions").
+  (000 slid the sensor "along both translational and rotational directions"), and the
+  estimate says so (``rotational`` False when the peak torsion is below ``min_torsion``);
+  feeding such a mu_R to eq 2 would turn torque noise into slip.
 
 Each sensed finger is tracked separately; :meth:`FrictionEstimator.estimate` reports the finger
 that slid (the one with the most gated samples) unless a finger is named.
@@ -55,6 +57,9 @@ class FrictionEstimationParams:
             for noisy sensors; 0 = the raw peak of 000).
         min_samples: Gated samples needed in the window for a valid estimate [-] (our
             choice 50, i.e. 50 ms at 1 kHz).
+        min_torsion: Peak |tau| in the window below which the slide did not twist the
+            contact and mu_R is only a lower bound [Nm] (our choice 1 mNm: a fifth of the
+            torsion limit at 5 N for mu_R = 1 mm, the low end for a fingertip pad).
         fingers: Sensed fingers (000 §III-A: thumb and middle).
     """
 
@@ -62,6 +67,7 @@ class FrictionEstimationParams:
     min_normal_force: float = 1.0
     filter_time: float = 0.001
     min_samples: int = 50
+    min_torsion: float = 0.001
     fingers: tuple[str, ...] = SENSED_FINGERS
 
     def validate(self) -> None:
@@ -69,6 +75,7 @@ class FrictionEstimationParams:
         check_range("min_normal_force", self.min_normal_force, 1e-3, 50.0, "N")
         check_range("filter_time", self.filter_time, 0.0, 1.0, "s")
         check_range("min_samples", self.min_samples, 1, 1_000_000)
+        check_range("min_torsion", self.min_torsion, 0.0, 1.0, "Nm")
         if not isinstance(self.min_samples, int):
             raise ParameterError(f"min_samples must be an integer, got {self.min_samples!r}")
         if not self.fingers or len(set(self.fingers)) != len(self.fingers):
@@ -88,6 +95,9 @@ class FrictionEstimate:
         t_peak_t: Time of the mu_T peak after the window opened [s] (NaN if none).
         t_peak_r: Time of the mu_R peak after the window opened [s] (NaN if none).
         complete: The window has closed (its full length was observed).
+        torsion: Peak smoothed |tau| in the window [Nm] (0 without gated samples).
+        rotational: ``torsion >= min_torsion``: the slide twisted the contact, so mu_R is
+            the torsional limit; otherwise it is only a lower bound (keep a prior mu_R).
     """
 
     finger: str
@@ -98,12 +108,27 @@ class FrictionEstimate:
     t_peak_t: float
     t_peak_r: float
     complete: bool
+    torsion: float = 0.0
+    rotational: bool = False
 
 
 class _FingerWindow:
     """Smoothing state and running peaks of one finger."""
 
-    __slots__ = ("fn", "ft", "tau", "primed", "t", "open", "n", "mu_t", "mu_r", "tp_t", "tp_r")
+    __slots__ = (
+        "fn",
+        "ft",
+        "tau",
+        "primed",
+        "t",
+        "open",
+        "n",
+        "mu_t",
+        "mu_r",
+        "tp_t",
+        "tp_r",
+        "tau_max",
+    )
 
     def __init__(self) -> None:
         self.clear()
@@ -116,6 +141,7 @@ class _FingerWindow:
         self.n = 0
         self.mu_t = self.mu_r = -1.0
         self.tp_t = self.tp_r = math.nan
+        self.tau_max = 0.0
 
 
 class FrictionEstimator:
@@ -187,6 +213,8 @@ class FrictionEstimator:
                 w.mu_t, w.tp_t = r_t, w.t
             if r_r > w.mu_r:
                 w.mu_r, w.tp_r = r_r, w.t
+            if w.tau > w.tau_max:
+                w.tau_max = w.tau
 
     def estimate(self, finger: str | None = None) -> FrictionEstimate:
         """The estimate of `finger`, or of the finger with the most gated samples (the one
@@ -206,6 +234,8 @@ class FrictionEstimator:
             t_peak_t=w.tp_t,
             t_peak_r=w.tp_r,
             complete=w.open and w.t >= self.params.window,
+            torsion=w.tau_max,
+            rotational=w.tau_max >= self.params.min_torsion,
         )
 
 

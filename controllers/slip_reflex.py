@@ -305,7 +305,8 @@ class SlipReflexController:
 
     def set_friction(self, mu_t: float, mu_r: float | None = None) -> None:
         """Use friction coefficients estimated in the Slide phase (mu_T [-], mu_R [m]; None
-        keeps mu_R, e.g. after a translation-only slide)."""
+        keeps mu_R: pass it only from a slide that twisted the contact,
+        ``FrictionEstimate.rotational``)."""
         changes: dict[str, float] = {"mu_t": mu_t}
         if mu_r is not None:
             changes["mu_r"] = mu_r

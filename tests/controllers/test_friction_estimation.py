@@ -67,6 +67,13 @@ def test_recovers_a_known_friction_from_noisy_samples(mu_s: float, mu_r: float) 
         assert est.mu_t == pytest.approx(mu_s, abs=0.012), seed
         assert est.mu_r == pytest.approx(mu_r, abs=1e-4), seed
         assert est.t_peak_t == pytest.approx(0.15, abs=0.02)
+        assert est.rotational and est.torsion == pytest.approx(mu_r * 5.0, rel=0.05)
+
+
+def test_a_slide_without_torsion_flags_mu_r_as_a_lower_bound() -> None:
+    est = estimate_friction(*slide(0.5, 0.0), DT)
+    assert est.valid and not est.rotational and est.torsion < 1e-3
+    assert est.mu_t == pytest.approx(0.5, abs=0.012)
 
 
 def test_smoothing_removes_the_noise_bias_of_the_raw_peak() -> None:
@@ -129,6 +136,7 @@ def test_streaming_picks_the_finger_that_slid() -> None:
         ({"min_normal_force": -1.0}, r"min_normal_force must be finite and in \[0.001, 50.0\] N"),
         ({"filter_time": 2.0}, r"filter_time must be finite and in \[0.0, 1.0\] s"),
         ({"min_samples": 0}, r"min_samples must be finite and in \[1, 1000000\]"),
+        ({"min_torsion": -1.0}, r"min_torsion must be finite and in \[0.0, 1.0\] Nm"),
         ({"fingers": ()}, "fingers must name distinct fingers"),
     ],
 )

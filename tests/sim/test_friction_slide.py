@@ -50,6 +50,7 @@ def test_the_drag_is_a_real_5_n_slide(slides) -> None:
 
 def test_translation_only_slide_gives_a_lower_bound_on_mu_r(slides) -> None:
     for r in slides.values():
+        assert not r.estimate.rotational
         assert 0.0 <= r.estimate.mu_r < r.true_mu_r
 
 
