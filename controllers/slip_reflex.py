@@ -3,35 +3,39 @@
 All modes start from the feed-forward grasp current I_FF (000: "the grasping action ... is
 achieved by applying a feedforward term I_FF to the current controller"), a parameter or the
 operator's EMG co-contraction through the stiffness synergy of 001 eq 5. Once the grasp has
-settled (or :meth:`SlipReflexController.arm` is called, e.g. at lift-off) the reflex of the
-mode acts on the worst-case slippage index S_w [N] (:mod:`controllers.slippage`)::
+settled (or :meth:`SlipReflexController.arm` is called, e.g. at lift-off as in 000) the
+reflex of the mode acts on the worst-case slippage index S_w [N]
+(:mod:`controllers.slippage`)::
 
-    baseline    I = I_FF                                       (no reflex)
-    current     I = I_FF + dI_d,   d(dI_d)/dt = c_F S_w                          (000 eq 4)
+    baseline    I = I_FF                                                  (no reflex)
+    current     I = I_FF + dI_d,   dI_d = c_F S_w                                   (000 eq 4)
     pose        I = I_FF + sat(k (q_d - q) - d qd + tau_ff) / (N K_t),  K = K_pose
-                q_d = q_0 + dq_d,  d(dq_d)/dt = c_P S_w                         (000 eq 10)
-    impedance   as pose with  d(dq_d)/dt = c_I S_w,  K = K_0 + dK,  d(dK)/dt = cbar_I S_w
-                                                                                (000 eq 11)
+                q_d = q_0 + dq_d,  dq_d = c_P S_w                                  (000 eq 10)
+    impedance   as pose with  dq_d = c_I S_w,  K = K_0 + dK,  dK = cbar_I S_w        (000 eq 11)
 
 q_0 is the motor angle when the reflex arms, so the impedance term starts at zero error and
-the grip force grows as (K + dK) dq_d, the picture of 000 footnote 8. k, d are the output-side
+the grip force grows as (K + dK) dq_d, the picture of 000 footnote 8; while armed, q_0 follows
+the hand when it closes further (q_0 = max(q_0, q): the soft fingers keep wrapping under
+I_FF, and a fixed q_0 would pull them back and loosen the grip), and the impedance resists
+only opening beyond it. k, d are the output-side
 gains of :class:`controllers.hand_impedance.ImpedanceLoop` (k = 0.084 K Nm/rad, damping from
 the inertia). The identified disturbance model is the feed-forward of the impedance term
 (000 Fig. 5b): ``tau_ff = tau_DM(q, qd_ref) - tau_DM(q_0, 0)``, the change of the hand's own
 elastic and friction torque since arming (I_FF already balances it at q_0), at the filtered
 reference velocity.
 
-**Reading of "Delta".** 000 calls eq 4, 10, 11 update laws whose coefficients set "the desired
-reflex speed" (footnote 6): the increments are integrated, dX/dt = c S_w, so a reflex ratchets
-the grip up while the contact slips and keeps it once the slip stops (S_w = 0); the
-coefficients are rates, e.g. c_F in [A/(N s)]. ``release_time`` > 0 lets the increments decay
-back towards I_FF (a slow relaxation; 0 = hold them, the default).
+**Reading of "Delta".** By default the increments are proportional to S_w, as eq 4, 10, 11
+are written; footnote 8's argument (a slip S*/b gives (k + dk/b)(dq/b)) holds only for this
+reading. The reflex then settles where the added grip brings S_w down to the value that
+sustains it. With ``integral_time`` T_i > 0 the increments are integrated instead,
+dX/dt = c S_w / T_i (a ratchet that keeps the grip once the slip stops; ``release_time`` > 0
+lets it decay). The gains c keep their units [A/N], [rad/N], [Nm/rad/N] under both laws.
 
 Bounds: |I| <= the motor's current limit; 0 <= dq_d <= ``dq_max`` and q_d within the motor's
-angle range; K within [``k_min``, ``k_max``] (001 §6: 5-50). While the command sits at
-the current limit the increments stop integrating (no windup). Units: currents [A]; angles [rad]
-encoder (output) side; K in the paper's "Nm/rad" (motor-side mNm/rad, docs/model.md);
-S [N].
+angle range; K within [``k_min``, ``k_max``] (001 §6: 5-50). Under the integral law the
+increments stop integrating while the command sits at the current limit (no windup). Units:
+currents [A]; angles [rad] encoder (output) side; K in the paper's "Nm/rad" (motor-side
+mNm/rad, docs/model.md); S [N].
 """
 
 from __future__ import annotations
@@ -84,19 +88,21 @@ PARAMETERS: dict[str, tuple[float, float, str, str]] = {
     "i_ff": (0.0, 5.0, "A", "feed-forward grasp current I_FF (source param)"),
     "i_ff_emg_max": (0.0, 5.0, "A", "I_FF at a stiffness synergy K_s = 1 (source emg)"),
     "i_ff_rate": (0.1, 1000.0, "A/s", "largest I_FF change per second"),
-    "c_f": (0.0, 100.0, "A/(N s)", "Current reflex rate c_F (000 eq 4)"),
-    "c_p": (0.0, 50.0, "rad/(N s)", "Pose reflex rate c_P (000 eq 10)"),
+    "c_f": (0.0, 10.0, "A/N", "Current reflex gain c_F (000 eq 4)"),
+    "c_p": (0.0, 5.0, "rad/N", "Pose reflex gain c_P (000 eq 10)"),
     "k_pose": (5.0, 50.0, "Nm/rad", "constant stiffness K of the Pose reflex"),
-    "c_i": (0.0, 50.0, "rad/(N s)", "Impedance reflex pose rate c_I (000 eq 11)"),
-    "c_i_bar": (0.0, 2000.0, "Nm/rad/(N s)", "Impedance reflex stiffness rate cbar_I (eq 11)"),
-    "k_impedance": (5.0, 50.0, "Nm/rad", "stiffness K_0 of the Impedance reflex at arming"),
+    "c_i": (0.0, 5.0, "rad/N", "Impedance reflex pose gain c_I (000 eq 11)"),
+    "c_i_bar": (0.0, 100.0, "Nm/rad/N", "Impedance reflex stiffness gain cbar_I (000 eq 11)"),
+    "k_impedance": (5.0, 50.0, "Nm/rad", "stiffness K_0 of the Impedance reflex at rest"),
     "k_min": (5.0, 50.0, "Nm/rad", "lower stiffness bound (001 §6)"),
     "k_max": (5.0, 50.0, "Nm/rad", "upper stiffness bound (001 §6)"),
     "dq_max": (0.0, 5.0, "rad", "largest reflex reference excursion dq_d"),
-    "release_time": (0.0, 600.0, "s", "decay time of the increments; 0 = hold them"),
-    "settle_speed": (0.0, 10.0, "rad/s", "auto-arm: motor speed below this ..."),
+    "slip_cutoff": (0.0, 500.0, "Hz", "low-pass of S_w before the reflex; 0 = none (000)"),
+    "integral_time": (0.0, 100.0, "s", "0 = proportional law; > 0 integrates c S_w / T_i"),
+    "release_time": (0.0, 600.0, "s", "integral law: decay time of the increments; 0 = hold"),
+    "settle_speed": (0.0, 10.0, "rad/s", "auto-arm: mean motor speed below this ..."),
     "settle_time": (0.0, 10.0, "s", "... for this long, with a sensed finger in contact"),
-    "safe_time": (1e-3, 5.0, "s", "time to release the reflex (open, baseline)"),
+    "safe_time": (1e-3, 5.0, "s", "time to ramp a released reflex (and I_FF for open) out"),
     "ff_velocity_cutoff": (0.1, 1000.0, "Hz", "low-pass of the reference velocity (tau_ff)"),
 }
 
@@ -105,10 +111,12 @@ PARAMETERS: dict[str, tuple[float, float, str, str]] = {
 class SlipReflexParams:
     """Gains of the reflex controller (flat names are accepted by ``set_params``).
 
-    Defaults (000 gives no numbers: "experimentally identified based on the desired reflex
-    speed", footnote 6) are derived in docs/slip_reflex.md from this plant's units: the
-    current limit 2.165 A (2 Nm at the output), N K_t = 0.924 Nm/A, the output stiffness
-    0.084 K Nm/rad, and a reflex that adds ~0.5 A for a slip of S_w = 1 N within 0.1 s.
+    000 gives no numbers ("experimentally identified based on the desired reflex speed",
+    footnote 6). The defaults are derived in docs/slip_reflex.md from this plant: current
+    limit 2.165 A (2 Nm), N K_t = 0.924 Nm/A, output stiffness 0.084 K Nm/rad, and, measured
+    on the block_tape side grasp, ~4.7 N of middle-tip normal force per ampere and a standing
+    S_w that itself grows by ~2.4 N per ampere while the soft fingers wrap (the tips creep at
+    their friction limit, docs/model.md "Grasp creep"): c_F a < 1 keeps that loop stable.
 
     Attributes:
         i_ff: I_FF when ``i_ff_source`` is ``param`` [A] (our choice 0.8: between the
@@ -119,24 +127,33 @@ class SlipReflexParams:
         i_ff_emg_max: I_FF at K_s = 1 [A] (our choice 2.0, below the 2.165 A limit;
             co-contraction 1 gives K_s 0.53, 1.06 A).
         i_ff_rate: Rate limit of I_FF [A/s] (our choice 10: 0 -> 2 A in 0.2 s, bumpless).
-        c_f: Current reflex rate c_F [A/(N s)] (our choice 5: +0.5 A in 0.1 s at S_w = 1 N).
-        c_p: Pose reflex rate c_P [rad/(N s)] (our choice 2.5: at K_pose = 20, k = 1.68
-            Nm/rad, it gives 4.5 A/(N s), the same reflex speed as c_F when blocked).
-        k_pose: Constant K of the Pose reflex [paper Nm/rad] (our choice 20; 000 footnote 8
-            compares Pose at the stiffness Impedance reaches, K_0 + dK).
-        c_i: Impedance reflex pose rate c_I [rad/(N s)] (our choice = c_p).
-        c_i_bar: Impedance reflex stiffness rate cbar_I [paper Nm/rad per N s] (our choice
-            50: +10 in 0.2 N s of slip, from K_0 = 10 to K_pose = 20).
+        c_f: Current reflex gain c_F [A/N] (our choice 0.2: a 1 N slip adds 0.2 A, ~1 N more
+            on the middle tip; loop gain 0.2 x 2.4 N/A ~ 0.5 against the wrap creep).
+        c_p: Pose reflex gain c_P [rad/N] (our choice 0.1: at K_pose = 20, k = 1.68 Nm/rad,
+            a blocked hand gets 0.18 A per N of slip, as c_F).
+        k_pose: Constant K of the Pose reflex [paper Nm/rad] (our choice 20 = K_0 + dK of the
+            Impedance reflex at S_w = 2 N: 000 footnote 8 presets Pose at k + dk).
+        c_i: Impedance reflex pose gain c_I [rad/N] (our choice = c_p).
+        c_i_bar: Impedance reflex stiffness gain cbar_I [paper Nm/rad per N] (our choice 5:
+            K_0 = 10 -> 20 at S_w = 2 N; below 2 N Impedance then adds less current than
+            Pose, above it more, footnote 8).
         k_impedance: K_0 of the Impedance reflex [paper Nm/rad] (001 Fig. 8: compliant 10).
         k_min: Lower K bound [paper Nm/rad] (001 §6: 5).
         k_max: Upper K bound [paper Nm/rad] (001 §6: 50).
         dq_max: Largest dq_d [rad] (our choice 1.5: at K = 50, 6.3 Nm, beyond the limit).
-        release_time: Exponential decay time of dI_d, dq_d, dK [s] (0 = held; our default).
+        slip_cutoff: First-order low-pass of S_w for the reflex [Hz] (0 = none, 000: its
+            footnote 7 notes that filtering delays the reflex; the Current reflex then passes
+            S_w noise straight to the current, the oscillation of 000 Fig. 7).
+        integral_time: T_i of the integral law [s]; 0 = proportional (the default, 000 eq 4,
+            10, 11 as written).
+        release_time: Integral law: exponential decay time of dI_d, dq_d, dK [s] (0 = held).
         auto_arm: Arm the reflex by itself once the grasp settles (else only :meth:`arm`).
-        settle_speed: Auto-arm speed threshold [rad/s] (our choice 0.2: ~5 % of the free
-            closing speed).
+        settle_speed: Auto-arm speed threshold [rad/s]: the motor moved less than
+            settle_speed x settle_time during settle_time (our choice 0.2: ~5 % of the free
+            closing speed; 0.02 rad = 13 encoder steps over 0.1 s).
         settle_time: Auto-arm dwell [s] (our choice 0.1).
-        safe_time: Time to ramp the reflex (and, for ``open``, I_FF) to zero [s].
+        safe_time: Time to ramp a released reflex current (mode switch, ``baseline``,
+            ``open``) and, for ``open``, I_FF to zero [s] (as controllers/teleimpedance.py).
         ff_velocity_cutoff: Low-pass of the reference velocity fed to tau_ff [Hz] (as
             controllers/teleimpedance.py: 10).
         impedance: Impedance-loop gains (inertia, damping ratio, gear ratio, feed-forward).
@@ -148,15 +165,17 @@ class SlipReflexParams:
     i_ff_source: str = "param"
     i_ff_emg_max: float = 2.0
     i_ff_rate: float = 10.0
-    c_f: float = 5.0
-    c_p: float = 2.5
+    c_f: float = 0.2
+    c_p: float = 0.1
     k_pose: float = 20.0
-    c_i: float = 2.5
-    c_i_bar: float = 50.0
+    c_i: float = 0.1
+    c_i_bar: float = 5.0
     k_impedance: float = 10.0
     k_min: float = 5.0
     k_max: float = 50.0
     dq_max: float = 1.5
+    slip_cutoff: float = 0.0
+    integral_time: float = 0.0
     release_time: float = 0.0
     auto_arm: bool = True
     settle_speed: float = 0.2
@@ -271,14 +290,18 @@ class SlipReflexController:
         )
         self._ff_a = math.exp(-2.0 * math.pi * p.ff_velocity_cutoff * self.dt)
         self._decay = math.exp(-self.dt / p.release_time) if p.release_time > 0.0 else 1.0
+        self._slip_a = math.exp(-2.0 * math.pi * p.slip_cutoff * self.dt) if p.slip_cutoff else 0.0
 
     def _clear(self, q: float, i_ff: float) -> None:
         """Disarmed state at angle `q` [rad] with I_FF state `i_ff` [A]."""
         self.armed = False
         self._settled = 0.0
-        self._q = self._q0 = q
+        self._q = self._q0 = self._q_anchor = q
         self._tau_hold = 0.0
-        self._di = 0.0  # reflex current dI_d (current mode; carried offset otherwise) [A]
+        self._s = 0.0  # S_w as the reflex sees it (after slip_cutoff) [N]
+        self._carry = 0.0  # command step a switch would make, ramped out [A]
+        self._bumpless = False  # next tick: take up the step into _carry
+        self._di = 0.0  # dI_d [A]
         self._dq = 0.0  # dq_d [rad]
         self._dk = 0.0  # dK [paper Nm/rad]
         self._qd_ref = 0.0
@@ -324,9 +347,10 @@ class SlipReflexController:
         return self.safe or self.reflex
 
     def set_mode(self, name: str) -> None:
-        """Switch live. A reflex mode leaves any safety state; switching between reflexes
-        while armed carries the reflex current over as an offset (no step) and re-latches
-        q_0; ``baseline`` ramps the reflex out within ``safe_time``."""
+        """Switch live. A reflex mode leaves any safety state. Switching while armed
+        re-latches q_0 and is bumpless: the step between the last command and the new
+        mode's command is carried as an offset that ramps out within ``safe_time``
+        (``baseline`` so releases the reflex)."""
         if name not in MODES:
             raise ParameterError(f"mode must be one of {MODES}, got {name!r}")
         if name in SAFE_STATES:
@@ -336,8 +360,8 @@ class SlipReflexController:
         if name == self.reflex:
             return
         if self.armed:
-            self._di = self._i_cmd - self._i_ff  # present reflex current, carried
             self._relatch()
+            self._bumpless = True
         self.reflex = name
 
     def set_safe(self, kind: str = "hold") -> None:
@@ -349,8 +373,8 @@ class SlipReflexController:
             raise ParameterError(f"safe state must be one of {SAFE_STATES}, got {kind!r}")
         self.safe = kind
         if kind == "open" and self.armed:
-            self._di = self._i_cmd - self._i_ff  # ramped out within safe_time
             self._relatch()
+            self._bumpless = True
             self.armed = False
             self._settled = 0.0
 
@@ -363,15 +387,15 @@ class SlipReflexController:
     def disarm(self) -> None:
         """Drop the reflex at once (the increments are cleared; I_FF stays)."""
         self.armed = False
-        self._di = self._dq = self._dk = self._i_imp = self._tau_ff = 0.0
+        self._carry = self._di = self._dq = self._dk = self._i_imp = self._tau_ff = 0.0
         self._settled = 0.0
 
     def _relatch(self) -> None:
-        """q_0 = present angle, pose/stiffness increments cleared (their current moved into
-        the carried offset by the caller)."""
+        """q_0 = present angle, increments cleared (their current moved into the carried
+        offset by the caller)."""
         self._q0 = self._q
         self._tau_hold = self.disturbance.torque(self._q, 0.0)
-        self._dq = self._dk = self._qd_ref = 0.0
+        self._di = self._dq = self._dk = self._qd_ref = 0.0
         self._i_imp = self._tau_ff = 0.0
 
     # ------------------------------------------------------------------ control
@@ -447,39 +471,55 @@ class SlipReflexController:
         qd = self.loop.velocity.update(q)
         self._q = q
         # arming: grasp settled with a sensed finger in contact
+        # (moved less than settle_speed * settle_time over settle_time: robust to the
+        # encoder's quantisation, which the 50 Hz velocity estimate turns into 0.4 rad/s spikes)
         if not self.armed and self.safe != "open" and self.reflex != "baseline":
-            if p.auto_arm and self.slip.in_contact and abs(qd) < p.settle_speed:
+            band = p.settle_speed * p.settle_time
+            if p.auto_arm and self.slip.in_contact and abs(q - self._q_anchor) <= band:
                 self._settled += dt
                 if self._settled >= p.settle_time:
                     self.arm()
             else:
                 self._settled = 0.0
+                self._q_anchor = q
         release = not self.armed or self.reflex == "baseline" or self.safe == "open"
         reflex = "baseline" if release else self.reflex
-        # increments: integrated update laws (000 eq 4, 10, 11), decayed if release_time
-        decay = self._decay
-        if self._saturated and self._i_cmd > 0.0:
-            s_w = 0.0  # conditional integration: no windup against the current limit
-        if release:  # ramp any carried reflex current out within safe_time
-            r = self.i_max * dt / p.safe_time
-            di = self._di
-            self._di = di - r if di > r else (di + r if di < -r else 0.0)
-        elif reflex == "current":
-            self._di = min(max(decay * self._di + p.c_f * s_w * dt, -self.i_max), self.i_max)
-        else:
-            self._di *= decay
+        if not release and q > self._q0:
+            # q_0 follows the closure I_FF makes (a soft hand keeps wrapping after contact),
+            # so the impedance term adds grip instead of holding the fingers back
+            self._q0 = q
+            self._tau_hold = self.disturbance.torque(q, 0.0)
+        a = self._slip_a
+        self._s = a * self._s + (1.0 - a) * s_w
+        s = self._s
+        # carried current (mode switch, release) ramps out within safe_time
+        r = self.i_max * dt / p.safe_time
+        c = self._carry
+        self._carry = c - r if c > r else (c + r if c < -r else 0.0)
+        # increments (000 eq 4, 10, 11): proportional, or integrated over integral_time
         dq_prev = self._dq
         dq_cap = min(p.dq_max, max(self.q_max - self._q0, 0.0))
+        dk_cap = p.k_max - p.k_impedance
+        if p.integral_time > 0.0:
+            g = dt / p.integral_time
+            if self._saturated and self._i_cmd > 0.0:
+                g = 0.0  # no windup against the current limit
+            e = self._decay
+            di = e * self._di + g * p.c_f * s
+            dq = e * self._dq + g * (p.c_p if reflex == "pose" else p.c_i) * s
+            dk = e * self._dk + g * p.c_i_bar * s
+        else:
+            di = p.c_f * s
+            dq = (p.c_p if reflex == "pose" else p.c_i) * s
+            dk = p.c_i_bar * s
+        self._di = min(di, self.i_max) if reflex == "current" else 0.0
+        self._dq = min(dq, dq_cap) if reflex in ("pose", "impedance") else 0.0
+        self._dk = min(dk, dk_cap) if reflex == "impedance" else 0.0
         if reflex == "pose":
-            self._dq = min(decay * self._dq + p.c_p * s_w * dt, dq_cap)
-            self._dk = 0.0
             k = p.k_pose
         elif reflex == "impedance":
-            self._dq = min(decay * self._dq + p.c_i * s_w * dt, dq_cap)
-            self._dk = min(decay * self._dk + p.c_i_bar * s_w * dt, p.k_max - p.k_impedance)
             k = min(max(p.k_impedance + self._dk, p.k_min), p.k_max)
         else:
-            self._dq = self._dk = 0.0
             k = 0.0
         # impedance term about q_0 (pose, impedance), feed-forward of the model's change
         if k > 0.0:
@@ -497,6 +537,10 @@ class SlipReflexController:
             imp_saturated = False
         self._k = k
         i = self._i_ff + self._di + self._i_imp
+        if self._bumpless:  # a switch: the difference to the last command ramps out
+            self._carry = self._i_cmd - i
+            self._bumpless = False
+        i += self._carry
         self._saturated = abs(i) > self.i_max or imp_saturated
         self._i_cmd = self.i_max if i > self.i_max else (-self.i_max if i < -self.i_max else i)
         self._cmd[0] = self._i_cmd
@@ -522,8 +566,9 @@ class SlipReflexController:
         """Published state. Keys and units:
 
         mode; reflex: reflex mode; armed; s_w: worst slippage index [N]; s_<finger>: S_i [N];
-        mu_t [-], mu_r [m]: friction coefficients in use; i_ff: feed-forward current [A];
-        delta_i: reflex current dI_d (carried offset outside ``current``) [A]; delta_q:
+        s_reflex: S_w after slip_cutoff, the reflex input [N]; mu_t [-], mu_r [m]: friction
+        coefficients in use; i_ff: feed-forward current [A]; delta_i: reflex current dI_d
+        [A]; current_carried: reflex current carried over a switch, ramping out [A]; delta_q:
         dq_d [rad]; delta_k: dK [paper Nm/rad]; stiffness: K [paper Nm/rad] (0 when current
         controlled); motor_ref: q_d [rad]; motor_q [rad]; motor_qd [rad/s]; current_cmd [A];
         current_impedance: impedance-term current [A]; tau_ff: feed-forward torque change
@@ -540,10 +585,12 @@ class SlipReflexController:
         sp = self.params.slippage
         out.update(
             {
+                "s_reflex": self._s,
                 "mu_t": sp.mu_t,
                 "mu_r": sp.mu_r,
                 "i_ff": self._i_ff,
                 "delta_i": self._di,
+                "current_carried": self._carry,
                 "delta_q": self._dq,
                 "delta_k": self._dk,
                 "stiffness": self._k,

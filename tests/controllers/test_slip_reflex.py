@@ -99,66 +99,98 @@ def test_baseline_is_i_ff_only() -> None:
     assert c.s_w == pytest.approx(2.0)  # the index is still computed and published
 
 
-def test_current_reflex_integrates_c_f_s_w() -> None:
+def test_current_reflex_is_c_f_s_w() -> None:
     c = started("current")
-    run(c, 1.0, 0.1)  # S_w = 1 N for 0.1 s: dI_d = c_F * 1 N * 0.1 s = 0.5 A
-    assert c.telemetry()["delta_i"] == pytest.approx(5.0 * 0.1, rel=1e-6)
-    # the slip stops: the increment is held (ratchet)
-    assert run(c, -1.0, 0.3) == pytest.approx(0.8 + 0.5, rel=1e-6)
+    assert run(c, 1.0, 0.01) == pytest.approx(0.8 + 0.2 * 1.0)  # c_F = 0.2 A/N, eq 4
+    assert run(c, 2.5, 0.01) == pytest.approx(0.8 + 0.2 * 2.5)
+    assert run(c, -1.0, 0.01) == pytest.approx(0.8)  # no slip: back to I_FF
 
 
 def test_pose_reflex_moves_the_reference_into_the_object() -> None:
     c = started("pose")
-    run(c, 1.0, 0.1)  # dq_d = c_P * 1 N * 0.1 s = 0.25 rad at K_pose = 20
+    i = run(c, 1.0, 0.5)  # dq_d = c_P * 1 N = 0.1 rad at K_pose = 20 (eq 10)
     tel = c.telemetry()
-    assert tel["delta_q"] == pytest.approx(0.25, rel=1e-6)
+    assert tel["delta_q"] == pytest.approx(0.1)
     assert tel["stiffness"] == 20.0
-    assert tel["motor_ref"] == pytest.approx(Q + 0.25, rel=1e-6)
-    i = run(c, -1.0, 0.5)  # reference velocity and its feed-forward have died out
-    assert i == pytest.approx(0.8 + output_stiffness(20.0) * 0.25 / NKT, abs=1e-4)
+    assert tel["motor_ref"] == pytest.approx(Q + 0.1)
+    # the hand is blocked: k dq_d / (N K_t) once the reference velocity has died out
+    assert i == pytest.approx(0.8 + output_stiffness(20.0) * 0.1 / NKT, abs=1e-4)
+    assert run(c, -1.0, 0.5) == pytest.approx(0.8, abs=1e-4)
 
 
-def test_impedance_reflex_raises_pose_and_stiffness_with_less_current_than_pose() -> None:
+def test_impedance_reflex_raises_pose_and_stiffness() -> None:
     c = started("impedance")
-    run(c, 1.0, 0.1)  # dq_d = 0.25 rad, dK = cbar_I * 0.1 N s = 5 -> K = 15
+    i = run(c, 1.0, 0.5)  # dq_d = c_I * 1 N = 0.1 rad, dK = cbar_I * 1 N = 5 (eq 11)
     tel = c.telemetry()
-    assert tel["delta_q"] == pytest.approx(0.25, rel=1e-6)
-    assert tel["delta_k"] == pytest.approx(5.0, rel=1e-6)
-    assert tel["stiffness"] == pytest.approx(15.0, rel=1e-6)
-    i = run(c, -1.0, 0.5)
-    assert i == pytest.approx(0.8 + output_stiffness(15.0) * 0.25 / NKT, abs=1e-4)
-    # 000 footnote 8: for the same slip, (k + dk) dq < k_pose dq when K_0 + dK < K_pose
-    pose = started("pose")
-    run(pose, 1.0, 0.1)
-    assert i < run(pose, -1.0, 0.5)
+    assert tel["delta_q"] == pytest.approx(0.1)
+    assert tel["delta_k"] == pytest.approx(5.0)
+    assert tel["stiffness"] == pytest.approx(15.0)
+    assert i == pytest.approx(0.8 + output_stiffness(15.0) * 0.1 / NKT, abs=1e-4)
+
+
+def test_footnote_8_impedance_adds_less_than_pose_below_the_design_slip() -> None:
+    """Pose is preset at K_0 + dK of the worst-case slip S* = 2 N (K = 20): for smaller
+    slips Impedance adds less grip current, (k + dk/b)(dq/b) < (k + dk)(dq/b)."""
+    for s, less in ((0.5, True), (1.0, True), (2.0, None), (3.0, False)):
+        imp, pose = started("impedance"), started("pose")
+        i_imp, i_pose = run(imp, s, 0.5) - 0.8, run(pose, s, 0.5) - 0.8
+        if less is None:
+            assert i_imp == pytest.approx(i_pose, rel=1e-3), s
+        else:
+            assert (i_imp < i_pose) == less, s
 
 
 def test_response_scales_with_the_slip_and_the_gain() -> None:
-    small, big = started("current"), started("current", c_f=10.0)
-    run(small, 0.5, 0.1)
-    run(big, 0.5, 0.1)
-    assert small.telemetry()["delta_i"] == pytest.approx(0.25, rel=1e-6)
-    assert big.telemetry()["delta_i"] == pytest.approx(0.5, rel=1e-6)
+    small, big = started("current"), started("current", c_f=0.4)
+    assert run(small, 0.5, 0.01) - 0.8 == pytest.approx(0.1)
+    assert run(big, 0.5, 0.01) - 0.8 == pytest.approx(0.2)
+
+
+def test_integral_law_ratchets_and_holds() -> None:
+    c = started("current", integral_time=0.1)
+    run(c, 1.0, 0.1)  # dI_d' = c_F S_w / T_i = 2 A/s for 0.1 s
+    assert c.telemetry()["delta_i"] == pytest.approx(0.2, rel=1e-6)
+    assert run(c, -1.0, 0.3) == pytest.approx(0.8 + 0.2, rel=1e-6)  # held once S_w = 0
+    p = started("impedance", integral_time=0.1)
+    run(p, 1.0, 0.1)
+    tel = p.telemetry()
+    assert tel["delta_q"] == pytest.approx(0.1, rel=1e-6)
+    assert tel["delta_k"] == pytest.approx(5.0, rel=1e-6)
+
+
+def test_integral_law_does_not_wind_up_against_the_current_limit() -> None:
+    c = started("current", i=2.0, integral_time=0.1)
+    run(c, 5.0, 1.0)  # saturated after ~17 ms: dI_d stops where the limit is reached
+    assert c.telemetry()["delta_i"] == pytest.approx(I_MAX - 2.0, abs=0.2 * 5.0 * DT / 0.1)
+
+
+def test_release_time_decays_the_integrated_increments() -> None:
+    c = started("current", integral_time=0.1, release_time=0.5)
+    run(c, 1.0, 0.1)
+    d0 = c.telemetry()["delta_i"]
+    run(c, -1.0, 0.5)
+    assert c.telemetry()["delta_i"] == pytest.approx(d0 * math.exp(-1.0), rel=1e-3)
+
+
+def test_slip_cutoff_low_passes_the_reflex_input() -> None:
+    c = started("current", slip_cutoff=10.0)
+    run(c, 1.0, 1.0 / (2.0 * math.pi * 10.0))  # one time constant
+    assert c.telemetry()["s_reflex"] == pytest.approx(1.0 - math.exp(-1.0), abs=0.01)
+    assert c.telemetry()["s_w"] == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("mode", ["current", "pose", "impedance"])
 def test_outputs_stay_within_current_stiffness_and_travel_limits(mode: str) -> None:
     # armed 0.1 rad below the end of travel: q_d stops at 5.5 rad, dq_d at 0.1 rad
-    c = started(mode, i=2.0, q=5.4, c_f=100.0, c_p=50.0, c_i=50.0, c_i_bar=2000.0)
-    for _ in range(3000):
-        i = float(c.tick(frame(50.0, q=5.4)).motor_current[0])
+    c = started(mode, i=2.0, q=5.4, c_f=10.0, c_p=5.0, c_i=5.0, c_i_bar=100.0)
+    for s in (0.5, 50.0, 500.0):
+        i = run(c, s, 0.3, q=5.4)
         tel = c.telemetry()
         assert abs(i) <= I_MAX
         assert tel["stiffness"] <= 50.0
         assert 0.0 <= tel["delta_q"] <= 0.1 + 1e-12
         assert tel["motor_ref"] <= 5.5 + 1e-12
     assert tel["saturated"] and i == pytest.approx(I_MAX)
-
-
-def test_no_windup_against_the_current_limit() -> None:
-    c = started("current", i=2.0)
-    run(c, 5.0, 1.0)  # saturated almost at once: dI_d stops at what reaches the limit
-    assert c.telemetry()["delta_i"] == pytest.approx(I_MAX - 2.0, abs=5.0 * 5.0 * DT)
 
 
 def test_auto_arm_waits_for_a_settled_grasp_in_contact() -> None:
@@ -210,10 +242,13 @@ def test_switching_reflex_while_armed_is_bumpless() -> None:
     before = run(c, 1.0, 0.1)
     for mode in ("pose", "impedance", "current"):
         c.set_mode(mode)
-        assert float(c.tick(frame(-1.0)).motor_current[0]) == pytest.approx(before, abs=0.01)
-    c.set_mode("baseline")  # ramped out at I_max / safe_time: 0.5 A in 23 ms
-    assert run(c, -1.0, 0.01) == pytest.approx(before - 0.01 * I_MAX / 0.1, abs=1e-6)
-    assert run(c, -1.0, 0.09) == pytest.approx(0.8)
+        assert float(c.tick(frame(1.0)).motor_current[0]) == pytest.approx(before, abs=0.01)
+        run(c, 1.0, 0.2)  # the step is ramped out within safe_time
+        assert c.telemetry()["current_carried"] == 0.0
+        before = run(c, 1.0, 0.01)
+    c.set_mode("baseline")  # released at I_max / safe_time (from the tick after the switch)
+    assert run(c, 1.0, 0.005) == pytest.approx(before - 0.004 * I_MAX / 0.1, abs=1e-6)
+    assert run(c, 1.0, 0.01) == pytest.approx(0.8)
 
 
 def test_safe_states() -> None:
@@ -231,7 +266,7 @@ def test_safe_states() -> None:
     for _ in range(100):
         c.tick(frame(1.0, fds=0.0, edc=0.0))
     tel = c.telemetry()
-    assert tel["i_ff"] == held and tel["delta_i"] > 0.25
+    assert tel["i_ff"] == held and tel["delta_i"] == pytest.approx(0.2)
     # open: reflex released and I_FF to 0 within safe_time
     c.set_mode("open")
     for _ in range(100):
@@ -241,14 +276,6 @@ def test_safe_states() -> None:
     assert c.mode == "current"
     run(c, -1.0, 0.3)
     assert c.telemetry()["i_ff"] == pytest.approx(0.0)  # fds = edc = 0 now
-
-
-def test_release_time_decays_the_increments() -> None:
-    c = started("current", release_time=0.5)
-    run(c, 1.0, 0.1)
-    d0 = c.telemetry()["delta_i"]
-    run(c, -1.0, 0.5)
-    assert c.telemetry()["delta_i"] == pytest.approx(d0 * math.exp(-1.0), rel=1e-3)
 
 
 def test_falls_back_to_the_tip_force_of_a_plain_control_frame() -> None:
@@ -279,7 +306,8 @@ def test_non_finite_motor_reading_raises_before_any_change() -> None:
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
-        ({"c_f": -1.0}, r"c_f must be finite and in \[0.0, 100.0\] A/\(N s\)"),
+        ({"c_f": -1.0}, r"c_f must be finite and in \[0.0, 10.0\] A/N"),
+        ({"integral_time": -1.0}, r"integral_time must be finite and in \[0.0, 100.0\] s"),
         ({"k_pose": 60.0}, r"k_pose must be finite and in \[5.0, 50.0\] Nm/rad"),
         ({"k_min": 20.0, "k_impedance": 10.0}, r"k_impedance must be finite and in \[20.0, 50.0\]"),
         ({"i_ff": 9.0}, r"i_ff must be finite and in \[0.0, 5.0\] A"),
