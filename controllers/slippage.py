@@ -22,6 +22,11 @@ slip limit; 000 §II (footnote 2) measured 16-42 % in humans, [1] 10-40 %, so th
 A finger whose normal force is below ``contact_force`` is not touching: its S_i is 0 (eq 2
 would read F/T noise as slip).
 
+``limit_surface`` ``linear`` is eq 1 (Howe et al.'s linear approximation, the default);
+``elliptic`` uses ``sqrt((||F_t|| / mu_T)^2 + (||tau|| / mu_R)^2)`` instead of the sum: the
+elliptic friction cone MuJoCo uses for the plant's condim-4 contacts (docs/model.md), on which
+the linear sum reads slip before the contact slides when both loads are present.
+
 Units: forces [N], torsional torque [Nm], mu_T [-], mu_R [m] (torque per unit normal force),
 indices [N].
 """
@@ -36,6 +41,9 @@ from typing import NamedTuple
 import numpy as np
 
 from controllers.errors import ParameterError, check_range
+
+#: Limit surfaces of the friction load (module docstring).
+LIMIT_SURFACES: tuple[str, ...] = ("linear", "elliptic")
 
 #: Fingers that carry a ThimbleSense on the SoftHand, in the order of eq 2 (S_1, S_3).
 SENSED_FINGERS: tuple[str, ...] = ("thumb", "middle")
@@ -84,18 +92,24 @@ class SlippageParams:
         contact_force: Normal force below which a finger is not in contact and contributes
             S_i = 0 [N] (our choice 0.2 N: the FSR threshold of 002, ~10x the plant's F/T
             contact-sensing error of 0.03 N).
+        limit_surface: ``linear`` (000 eq 1) or ``elliptic`` (the simulator's cone).
     """
 
     mu_t: float = 0.55
     mu_r: float = 0.005
     safety_margin: float = 0.2
     contact_force: float = 0.2
+    limit_surface: str = "linear"
 
     def validate(self) -> None:
         check_range("mu_t", self.mu_t, 0.01, 5.0)
         check_range("mu_r", self.mu_r, 1e-5, 0.1, "m")
         check_range("safety_margin", self.safety_margin, 0.0, 2.0)
         check_range("contact_force", self.contact_force, 0.0, 50.0, "N")
+        if self.limit_surface not in LIMIT_SURFACES:
+            raise ParameterError(
+                f"limit_surface must be one of {LIMIT_SURFACES}, got {self.limit_surface!r}"
+            )
 
 
 def slippage_index(contact: TipContact, params: SlippageParams) -> float:
@@ -103,7 +117,9 @@ def slippage_index(contact: TipContact, params: SlippageParams) -> float:
     fn = abs(contact.fn)
     if fn < params.contact_force:
         return 0.0
-    load = abs(contact.ft) / params.mu_t + abs(contact.tau) / params.mu_r
+    lt = abs(contact.ft) / params.mu_t
+    lr = abs(contact.tau) / params.mu_r
+    load = lt + lr if params.limit_surface == "linear" else math.sqrt(lt * lt + lr * lr)
     return (1.0 + params.safety_margin) * load - fn
 
 

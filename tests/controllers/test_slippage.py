@@ -41,6 +41,15 @@ def test_safety_margin_scales_the_friction_load() -> None:
     assert slippage_index(TipContact(6.0, 0.5 * 6.0 / 1.2), p) == pytest.approx(0.0, abs=1e-12)
 
 
+def test_elliptic_limit_surface_matches_the_simulators_cone() -> None:
+    p = SlippageParams(mu_t=0.5, mu_r=0.004, safety_margin=0.0, limit_surface="elliptic")
+    # translational 3/0.5 = 6 N, torsional 0.032/0.004 = 8 N: sqrt(36 + 64) - 10 = 0
+    assert slippage_index(TipContact(10.0, 3.0, 0.032), p) == pytest.approx(0.0, abs=1e-12)
+    assert slippage_index(TipContact(10.0, 3.0, 0.032), EQ2) == pytest.approx(4.0)  # linear
+    # with one load alone the two surfaces agree
+    assert slippage_index(TipContact(4.0, 3.0), p) == slippage_index(TipContact(4.0, 3.0), EQ2)
+
+
 def test_worst_case_is_eq_3() -> None:
     assert worst_slippage((-1.0, 2.0)) == 2.0
     assert worst_slippage((-1.0, -3.0)) == 0.0
@@ -82,10 +91,14 @@ def test_contact_from_force_uses_the_pad_normal() -> None:
         ("mu_r", -1.0, "mu_r must be finite and in [1e-05, 0.1] m"),
         ("safety_margin", math.nan, "safety_margin must be finite and in [0.0, 2.0]"),
         ("contact_force", 100.0, "contact_force must be finite and in [0.0, 50.0] N"),
+        ("limit_surface", "round", "limit_surface must be one of ('linear', 'elliptic')"),
     ],
 )
 def test_bad_params_name_the_field_and_range(field: str, value: float, message: str) -> None:
-    with pytest.raises(ParameterError, match=message.replace("[", r"\[").replace("]", r"\]")):
+    pattern = (
+        message.replace("[", r"\[").replace("]", r"\]").replace("(", r"\(").replace(")", r"\)")
+    )
+    with pytest.raises(ParameterError, match=pattern):
         SlippageMonitor(SlippageParams(**{field: value}))
     m = SlippageMonitor()
     with pytest.raises(ParameterError):
