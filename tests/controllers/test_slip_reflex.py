@@ -18,14 +18,8 @@ from controllers.disturbance import DisturbanceParams
 from controllers.errors import ParameterError
 from controllers.hand_impedance import output_stiffness
 from controllers.interfaces import ActuatorLimits, ControlFrame, HandController
-from controllers.slip_reflex import (
-    MODES,
-    PARAMETERS,
-    SlipFrame,
-    SlipReflexController,
-    SlipReflexParams,
-    parameter_table,
-)
+from controllers.slip_reflex import MODES, SlipFrame, SlipReflexController
+from controllers.slip_reflex_params import PARAMETERS, SlipReflexParams, parameter_table
 from controllers.slippage import SlippageParams, TipContact
 
 #: The SoftHand's limits (docs/model.md): 2.165 A, N K_t = 0.924 Nm/A, travel 0..5.5 rad.

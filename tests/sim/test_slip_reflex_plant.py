@@ -12,7 +12,8 @@ from __future__ import annotations
 import pytest
 
 from controllers.disturbance import load_disturbance
-from controllers.slip_reflex import SlipReflexController, SlipReflexParams
+from controllers.slip_reflex import SlipReflexController
+from controllers.slip_reflex_params import SlipReflexParams
 from controllers.slippage import slippage_index
 from sim.adapters import actuator_limits, apply_command, control_period
 from sim.experiments.identification import DEFAULT_PARAMS_PATH
