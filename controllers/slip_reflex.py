@@ -177,10 +177,12 @@ class SlipReflexController:
         self.set_params(None, **changes)
 
     def set_disturbance(self, disturbance: DisturbanceParams | None) -> None:
-        """Swap the hand disturbance model (validated first)."""
+        """Swap the hand disturbance model (validated first); the feed-forward's reference
+        tau_DM(q_0, 0) is re-evaluated with it."""
         model = DisturbanceModel(disturbance)
         self.disturbance = model
         self.loop.viscous_model = min(model.params.d_close, model.params.d_open)
+        self._tau_hold = model.torque(self._q0, 0.0)
 
     @property
     def mode(self) -> str:
@@ -232,8 +234,8 @@ class SlipReflexController:
         self._settled = 0.0
 
     def _relatch(self) -> None:
-        """q_0 = present angle, increments cleared (their current moved into the carried
-        offset by the caller)."""
+        """q_0 = present angle, increments cleared (a caller that switches while armed sets
+        ``_bumpless`` so that the command step is carried and ramped out)."""
         self._q0 = self._q
         self._tau_hold = self.disturbance.torque(self._q, 0.0)
         self._di = self._dq = self._dk = self._qd_ref = 0.0

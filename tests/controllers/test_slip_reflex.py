@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.disturbance import DisturbanceParams
+from controllers.disturbance import DisturbanceModel, DisturbanceParams
 from controllers.errors import ParameterError
 from controllers.hand_impedance import output_stiffness
 from controllers.interfaces import ActuatorLimits, ControlFrame, HandController
@@ -326,3 +326,20 @@ def test_bad_mode_is_rejected() -> None:
     with pytest.raises(ParameterError, match="mode must be one of"):
         c.set_mode("grip")
     assert c.mode == "pose" and set(MODES) >= {"baseline", "current", "pose", "impedance"}
+
+
+def test_feed_forward_is_the_models_change_since_arming() -> None:
+    # pushed 0.1 rad open from q_0 = 2 rad, no slip: the impedance resists with k 0.1 rad,
+    # and the feed-forward adds tau_DM(1.9, 0) - tau_DM(2.0, 0) (the hand's springs relax)
+    c = started("pose")
+    i = run(c, -1.0, 0.5, q=Q - 0.1)
+    model = DisturbanceModel(DIST)
+    tau_ff = model.torque(Q - 0.1, 0.0) - model.torque(Q, 0.0)
+    assert c.telemetry()["tau_ff"] == pytest.approx(tau_ff)
+    assert i == pytest.approx(0.8 + (output_stiffness(20.0) * 0.1 + tau_ff) / NKT, abs=1e-4)
+    # a new model: its own reference at q_0, no step from the old one
+    new = DisturbanceParams.eq9(0.2, 0.3, 0.2, 0.3, 0.05, 0.04)
+    c.set_disturbance(new)
+    run(c, -1.0, 0.01, q=Q - 0.1)
+    m2 = DisturbanceModel(new)
+    assert c.telemetry()["tau_ff"] == pytest.approx(m2.torque(Q - 0.1, 0.0) - m2.torque(Q, 0.0))
