@@ -58,6 +58,7 @@ from controllers.slippage import (
     TipContact,
     contact_from_force,
 )
+from controllers.synergy import stiffness_synergy
 
 #: Reflex modes (000 §III-B2) and the no-reflex baseline.
 REFLEX_MODES: tuple[str, ...] = ("baseline", "current", "pose", "impedance")
@@ -294,8 +295,7 @@ class SlipReflexController:
                 break
         else:
             self._fds, self._edc = float(fds), float(edc)
-        s = p.synergy
-        k_s = s.a_k * math.tanh(0.5 * s.b_k * (self._fds + self._edc))  # 001 eq 5
+        k_s = stiffness_synergy(self._fds, self._edc, p.synergy)  # 001 eq 5
         return p.i_ff_emg_max * min(max(k_s, 0.0), 1.0)
 
     def tick(self, frame: ControlFrame) -> ActuatorCommand:
