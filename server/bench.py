@@ -114,18 +114,30 @@ def write_markdown(res: dict[str, object], path: Path, sections: list[str] | Non
 
 def engine_sections(engine_seconds: float) -> list[str]:
     """Engine, controller-tick and haptics sections (server/bench_engine.py and friends)."""
-    from server.bench_controllers import bench_controller_tick
+    from server.bench_controllers import (
+        SLIP_REFLEX_MODES,
+        bench_controller_tick,
+        bench_slip_reflex_tick,
+    )
     from server.bench_engine import HEADLESS_SCENES, bench_headless, bench_realtime, markdown
     from server.bench_haptics import bench_haptics_update
 
     today = dt.date.today().isoformat()
     ctl = bench_controller_tick()
+    slip = {m: bench_slip_reflex_tick(m) for m in SLIP_REFLEX_MODES}
     hap = bench_haptics_update()
     extra: dict[str, object] = {
         "controller tick (EMG 2 samples + synergy + impedance + observer) median / p99 "
         f"[<= {ctl['controller_tick_goal_us']} us]": (
             f"{ctl['controller_tick_median_us']:.1f} / {ctl['controller_tick_p99_us']:.1f} us"
         ),
+        **{
+            f"slip-reflex tick, {m} (000; S_w + law + impedance) median / p99 "
+            f"[<= {r['slip_reflex_tick_goal_us']} us]": (
+                f"{r['slip_reflex_tick_median_us']:.1f} / {r['slip_reflex_tick_p99_us']:.1f} us"
+            )
+            for m, r in slip.items()
+        },
         f"haptics update per physics step median / p99 [<= {hap['haptics_goal_us']} us]": (
             f"{hap['haptics_update_median_us']:.1f} / {hap['haptics_update_p99_us']:.1f} us"
         ),

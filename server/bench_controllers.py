@@ -1,7 +1,9 @@
-"""Benchmark of one 1 kHz hand-controller tick (issue 3): EMG processing of 2 raw samples per
-channel + synergy + impedance loop + disturbance feed-forward + observer.
+"""Benchmarks of one 1 kHz hand-controller tick, in [us]; goal <= 30 us median each.
 
-``bench_controller_tick()`` returns median and p99 in [us]; goal <= 30 us median.
+``bench_controller_tick()``: EMG processing of 2 raw samples per channel + synergy +
+impedance loop + disturbance feed-forward + observer (issue 3, 001).
+``bench_slip_reflex_tick(mode)``: the 000 slip reflexes (controllers/slip_reflex.py), armed,
+on a noisy slippage input (issue 15).
 """
 
 from __future__ import annotations
@@ -13,7 +15,12 @@ import numpy as np
 from controllers.disturbance import DisturbanceParams
 from controllers.emg import EmgProcessor, SyntheticEmg
 from controllers.interfaces import ActuatorLimits, ControlFrame
+from controllers.slip_reflex import SlipFrame, SlipReflexController
+from controllers.slippage import TipContact
 from controllers.teleimpedance import TeleimpedanceController
+
+#: Modes of the slip-reflex benchmark (controllers/slip_reflex.py).
+SLIP_REFLEX_MODES = ("baseline", "current", "pose", "impedance")
 
 _LIMITS = ActuatorLimits(np.array([2.0 / 0.924]), np.array([0.924]), np.array([[0.0, 5.5]]))
 _DIST = DisturbanceParams(
@@ -57,5 +64,37 @@ def bench_controller_tick(n: int = 20000, warmup: int = 2000) -> dict[str, float
     }
 
 
+def bench_slip_reflex_tick(
+    mode: str = "impedance", n: int = 20000, warmup: int = 2000
+) -> dict[str, float]:
+    """Per-tick cost of SlipFrame + SlipReflexController.tick in `mode` (armed; thumb slip
+    input |N(2, 1)| N, middle steady), in [us]."""
+    ctl = SlipReflexController(_LIMITS, disturbance=_DIST)
+    ctl.set_mode(mode)
+    rng = np.random.default_rng(0)
+    q = 2.0 + 0.01 * np.sin(np.linspace(0, 20 * np.pi, n + warmup))
+    ft = np.abs(2.0 + rng.standard_normal(n + warmup))
+    current = np.zeros(1)
+    ctl.reset(SlipFrame(0.0, 1e-3, np.array([q[0]]), current))
+    ctl.arm()
+    times = np.empty(n)
+    clock = time.perf_counter_ns
+    for i in range(n + warmup):
+        t0 = clock()
+        contacts = {"thumb": TipContact(4.0, ft[i], 1e-4), "middle": TipContact(4.0, 1.0, 0.0)}
+        ctl.tick(SlipFrame(i * 1e-3, 1e-3, np.array([q[i]]), current, tip_contact=contacts))
+        t1 = clock()
+        if i >= warmup:
+            times[i - warmup] = (t1 - t0) * 1e-3
+    return {
+        "slip_reflex_tick_median_us": float(np.median(times)),
+        "slip_reflex_tick_p99_us": float(np.percentile(times, 99)),
+        "slip_reflex_tick_goal_us": 30.0,
+        "n": n,
+    }
+
+
 if __name__ == "__main__":
     print(bench_controller_tick())
+    for m in SLIP_REFLEX_MODES:
+        print(m, bench_slip_reflex_tick(m))
