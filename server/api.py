@@ -14,9 +14,12 @@ Routes (OpenAPI at ``/docs``)::
     POST /api/reset         = cmd/reset
 
 Mutating routes validate the body with the same schema as the Zenoh commands
-(``server/commands.py``; 422 names the field and its range), send it with an ``id``, and wait
-for the engine's ``accepted``/``rejected`` event (422 if the engine rejects it, 504 if it does
-not answer). With a token configured, mutating routes need ``Authorization: Bearer <token>``.
+(``server/commands.py``; 422 names the field and its range; 413 above ``MAX_COMMAND_BYTES``,
+read no further), send it with an ``id``, and wait for the engine's ``accepted``/``rejected``
+event (422 if the engine rejects it, 504 if it does not answer, 409 if a command with the same
+id is still waiting). With a token configured, mutating routes need
+``Authorization: Bearer <token>``. Every route declares its answers (models below) in
+``/openapi.json``.
 """
 
 from __future__ import annotations
@@ -25,22 +28,124 @@ import secrets
 import threading
 import time
 import uuid
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import Depends, FastAPI, HTTPException, Request
+from fastapi.openapi.utils import get_openapi
 from fastapi.responses import JSONResponse
+from pydantic import BaseModel, ConfigDict, Field
 
 from server.bus import BusClient
 from server.commands import CommandError, command_schema, parse_command
+from server.protocol import MAX_COMMAND_BYTES
 
 #: How long a mutating route waits for the engine's verdict [s].
 ACK_TIMEOUT = 2.0
 #: State older than this [s] counts as "engine down" for /api/health.
 STALE_STATE_S = 0.5
+#: Where the request bodies' nested schemas live in the OpenAPI document.
+REF_TEMPLATE = "#/components/schemas/{model}"
+
+
+# ---------------------------------------------------------------------- answers (OpenAPI)
+class Accepted(BaseModel):
+    """200 of a mutating route: the engine applied the command."""
+
+    accepted: Literal[True]
+    id: str
+    """The command's id (the client's, or one the API chose)."""
+    command: str
+    """Command name (``emg``, ``controller``, ...)."""
+
+
+class ErrorMessage(BaseModel):
+    """401, 409, 413, 503, 504: what went wrong."""
+
+    detail: str
+
+
+class ValidationIssue(BaseModel):
+    """One problem of a request: ``loc`` names the field (``["body", "fds"]``)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    loc: list[str | int]
+    msg: str
+    """What is wrong and the allowed range."""
+    type: str
+    command: str | None = None
+
+
+class ValidationFailed(BaseModel):
+    """422: the body fails validation or the engine rejected the command."""
+
+    detail: list[ValidationIssue]
+
+
+class Health(BaseModel):
+    """``GET /api/health`` (200 and 503 alike)."""
+
+    status: Literal["ok", "engine down"]
+    engine_alive: bool
+    instance: str
+    state_age_s: float | None
+    """Age of the newest state [s], null before the first."""
+    timing: dict[str, Any] | None
+    """The newest state's ``timing`` (docs/protocol.md)."""
+    t: float | None
+    """Simulation time of the newest state [s]."""
+
+
+class State(BaseModel):
+    """``GET /api/state``: the newest ``state`` message; its fields are in docs/protocol.md."""
+
+    model_config = ConfigDict(extra="allow")
+
+    schema_: int = Field(alias="schema")
+    t: float
+    """Simulation time [s]."""
+    seq: int
+
+
+class Info(BaseModel):
+    """``GET /api/info``: the engine's ``info``; its fields are in docs/protocol.md."""
+
+    model_config = ConfigDict(extra="allow")
+
+    schema_: int = Field(alias="schema")
+    instance: str
+    pid: int
+
+
+class Scenarios(BaseModel):
+    """``GET /api/scenarios``."""
+
+    objects: list[str]
+    protocols: dict[str, list[str]]
+    current: dict[str, str | None]
+
+
+def _errors(*codes: int) -> dict[int | str, dict[str, Any]]:
+    what = {
+        401: "missing or wrong bearer token (a token is configured)",
+        409: "a command with this id is still waiting for the engine's verdict",
+        413: f"body larger than {MAX_COMMAND_BYTES} bytes",
+        422: "invalid body or parameter, or the engine rejected the command",
+        503: "engine down",
+        504: "the engine did not answer within 2 s",
+    }
+    return {
+        c: {"model": ValidationFailed if c == 422 else ErrorMessage, "description": what[c]}
+        for c in codes
+    }
 
 
 class Acks:
-    """Waits for ``accepted``/``rejected`` events by command id (fed by the bus callback)."""
+    """Waits for ``accepted``/``rejected`` events by command id (fed by the bus callback).
+
+    One waiter per id: :meth:`expect` refuses an id that is still waiting (the route answers
+    409), so a verdict always reaches the request that sent the command.
+    """
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
@@ -56,22 +161,46 @@ class Acks:
             slot[1].append(event)
             slot[0].set()
 
-    def expect(self, ident: str) -> None:
+    def expect(self, ident: str) -> bool:
+        """Start waiting for `ident`; False if a request already waits for it."""
         with self._lock:
+            if ident in self._waiting:
+                return False
             self._waiting[ident] = (threading.Event(), [])
+            return True
 
     def wait(self, ident: str, timeout: float) -> dict[str, Any] | None:
+        """The verdict for `ident` (after :meth:`expect`), or None after `timeout` [s]."""
         with self._lock:
-            ev, box = self._waiting[ident]
-        ev.wait(timeout)
-        with self._lock:
-            self._waiting.pop(ident, None)
-        return box[0] if box else None
+            slot = self._waiting.get(ident)
+        if slot is None:
+            return None
+        try:
+            slot[0].wait(timeout)
+            return slot[1][0] if slot[1] else None
+        finally:
+            with self._lock:
+                self._waiting.pop(ident, None)
 
 
 def _detail(command: str, field: str, reason: str) -> list[dict[str, Any]]:
     loc = ["body", *field.split(".")] if field else ["body"]
     return [{"loc": loc, "msg": reason, "type": "value_error", "command": command}]
+
+
+async def _read_body(request: Request) -> bytes:
+    """The request body, refused with 413 as soon as it exceeds ``MAX_COMMAND_BYTES`` (by its
+    Content-Length or while it streams in), so a huge body is never read whole."""
+    declared = request.headers.get("content-length", "")
+    if declared.isdigit() and int(declared) > MAX_COMMAND_BYTES:
+        raise HTTPException(413, f"body of {declared} bytes exceeds {MAX_COMMAND_BYTES}")
+    chunks, n = [], 0
+    async for chunk in request.stream():
+        n += len(chunk)
+        if n > MAX_COMMAND_BYTES:
+            raise HTTPException(413, f"body exceeds {MAX_COMMAND_BYTES} bytes")
+        chunks.append(chunk)
+    return b"".join(chunks)
 
 
 def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastAPI:
@@ -81,15 +210,20 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
         version="1",
         description="REST edge of the engine's Zenoh bus (docs/api.md, docs/protocol.md).",
     )
+    expected = None if token is None else f"Bearer {token}".encode()
 
     def authorize(request: Request) -> None:
-        if token is None:
+        if expected is None:
             return
-        got = request.headers.get("authorization", "")
-        if not secrets.compare_digest(got, f"Bearer {token}"):
+        # header values arrive latin-1 decoded: compare bytes (a non-ASCII str would raise)
+        got = request.headers.get("authorization", "").encode("latin-1")
+        if not secrets.compare_digest(got, expected):
             raise HTTPException(401, "missing or wrong bearer token")
 
     def send(command: str, body: bytes) -> JSONResponse:
+        if command != "reset" and not body.strip():
+            detail = _detail(command, "", "a JSON body is required")
+            return JSONResponse({"detail": detail}, 422)
         try:
             data = parse_command(command, body)
         except CommandError as err:
@@ -102,7 +236,8 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
             payload = payload["disturbance"]
             payload.pop("id", None)
         payload["id"] = ident
-        acks.expect(ident)
+        if not acks.expect(ident):
+            raise HTTPException(409, f"command id {ident!r} is still waiting for its verdict")
         client.put(command, payload)
         verdict = acks.wait(ident, ACK_TIMEOUT)
         if verdict is None:
@@ -112,15 +247,35 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
             return JSONResponse({"detail": detail}, 422)
         return JSONResponse({"accepted": True, "id": ident, "command": command})
 
+    # Request bodies are validated by parse_command (one schema for REST and Zenoh), so
+    # their schemas are declared by hand; nested models go to components/schemas.
+    components: dict[str, Any] = {}
+
     def body_schema(command: str) -> dict[str, Any]:
+        schema = command_schema(command, ref_template=REF_TEMPLATE)
+        components.update(schema.pop("$defs", {}))
         return {
             "requestBody": {
                 "required": command != "reset",
-                "content": {"application/json": {"schema": command_schema(command)}},
+                "content": {"application/json": {"schema": schema}},
             }
         }
 
-    @app.get("/api/health")
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            doc = get_openapi(
+                title=app.title,
+                version=app.version,
+                description=app.description,
+                routes=app.routes,
+            )
+            doc.setdefault("components", {}).setdefault("schemas", {}).update(components)
+            app.openapi_schema = doc
+        return app.openapi_schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
+
+    @app.get("/api/health", response_model=Health, responses={503: {"model": Health}})
     def health() -> JSONResponse:
         got = client.latest("state")
         age = None if got is None else time.monotonic() - got[0]
@@ -135,14 +290,14 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
         }
         return JSONResponse(body, 200 if ok else 503)
 
-    @app.get("/api/state")
+    @app.get("/api/state", response_model=State, responses=_errors(503))
     def state() -> JSONResponse:
         got = client.latest("state")
         if got is None:
             raise HTTPException(503, "no state received from the engine yet")
         return JSONResponse(got[1])
 
-    @app.get("/api/info")
+    @app.get("/api/info", response_model=Info, responses=_errors(422, 503))
     def info(xml: bool = False) -> JSONResponse:
         msg = client.info(timeout=ACK_TIMEOUT)
         if msg is None:
@@ -151,7 +306,7 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
             msg.get("model", {}).pop("xml", None)
         return JSONResponse(msg)
 
-    @app.get("/api/scenarios")
+    @app.get("/api/scenarios", response_model=Scenarios, responses=_errors(503))
     def scenarios() -> JSONResponse:
         msg = client.info(timeout=ACK_TIMEOUT)
         if msg is None:
@@ -164,31 +319,32 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
             }
         )
 
-    auth = [Depends(authorize)]
+    def mutating(method: str, path: str, command: str) -> None:
+        async def route(request: Request) -> JSONResponse:
+            body = await _read_body(request)
+            return await _run(send, command, body)
 
-    @app.put("/api/emg", dependencies=auth, openapi_extra=body_schema("emg"))
-    async def put_emg(request: Request) -> JSONResponse:
-        return await _run(send, "emg", await request.body())
+        app.add_api_route(
+            path,
+            route,
+            methods=[method],
+            name=f"{method.lower()}_{command}",
+            summary=f"= cmd/{command}",
+            dependencies=[Depends(authorize)],
+            response_model=Accepted,
+            responses=_errors(401, 409, 413, 422, 503, 504),
+            openapi_extra=body_schema(command),
+        )
 
-    @app.put("/api/controller", dependencies=auth, openapi_extra=body_schema("controller"))
-    async def put_controller(request: Request) -> JSONResponse:
-        return await _run(send, "controller", await request.body())
-
-    @app.post("/api/disturbances", dependencies=auth, openapi_extra=body_schema("disturbance"))
-    async def post_disturbance(request: Request) -> JSONResponse:
-        return await _run(send, "disturbance", await request.body())
-
-    @app.post("/api/scenario", dependencies=auth, openapi_extra=body_schema("scenario"))
-    async def post_scenario(request: Request) -> JSONResponse:
-        return await _run(send, "scenario", await request.body())
-
-    @app.post("/api/arm", dependencies=auth, openapi_extra=body_schema("arm"))
-    async def post_arm(request: Request) -> JSONResponse:
-        return await _run(send, "arm", await request.body())
-
-    @app.post("/api/reset", dependencies=auth, openapi_extra=body_schema("reset"))
-    async def post_reset(request: Request) -> JSONResponse:
-        return await _run(send, "reset", await request.body())
+    for method, path, command in (
+        ("PUT", "/api/emg", "emg"),
+        ("PUT", "/api/controller", "controller"),
+        ("POST", "/api/disturbances", "disturbance"),
+        ("POST", "/api/scenario", "scenario"),
+        ("POST", "/api/arm", "arm"),
+        ("POST", "/api/reset", "reset"),
+    ):
+        mutating(method, path, command)
 
     return app
 

@@ -10,7 +10,9 @@ every array. Only the engine loop applies commands (``Session.apply``).
 from __future__ import annotations
 
 import json
-from typing import Annotated, Any, Literal
+import math
+import re
+from typing import Annotated, Any, Literal, get_args, get_origin
 
 import annotated_types as at
 import pydantic
@@ -29,8 +31,22 @@ MAX_EMG_BLOCK = 400
 #: Sampling rate of raw EMG blocks [Hz].
 EMG_FS = 2000
 
+#: Largest sender stamp [s]: ``time.perf_counter()`` counts from boot on Linux (~31 years).
+MAX_STAMP = 1.0e9
+#: Largest magnitude of a free-form float (controller parameters, direction components): the
+#: engine's own checks (controller ranges, a direction's norm) then never meet an overflow.
+MAX_FLOAT = 1.0e6
+#: Allowed norm of a force direction (it is normalised by the engine).
+DIRECTION_NORM = (1.0e-6, 1.0e6)
+#: Command ids: 1-64 of ``A-Za-z0-9_.:-``.
+ID_PATTERN = r"^[A-Za-z0-9_.:\-]{1,64}$"
+
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
-Id = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:\-]+$")]
+Id = Annotated[str, Field(min_length=1, max_length=64, pattern=ID_PATTERN)]
+Stamp = Annotated[float, Field(ge=0.0, le=MAX_STAMP)]
+"""Sender's ``time.perf_counter()`` [s], finite and in [0, MAX_STAMP]."""
+Bounded = Annotated[float, Field(ge=-MAX_FLOAT, le=MAX_FLOAT)]
+_ID_RE = re.compile(ID_PATTERN)
 
 
 class CommandError(ValueError):
@@ -40,11 +56,14 @@ class CommandError(ValueError):
         command: Command name (``emg``, ``controller``, ...).
         field: Dotted path of the offending field (``""`` for the whole payload).
         reason: What is wrong and what is allowed.
+        ident: The command's ``id`` when the payload carried a well-formed one (so that the
+            ``rejected`` event can carry it), else None.
     """
 
-    def __init__(self, command: str, field: str, reason: str) -> None:
+    def __init__(self, command: str, field: str, reason: str, ident: str | None = None) -> None:
         super().__init__(f"cmd/{command}: {field or 'payload'}: {reason}")
         self.command, self.field, self.reason = command, field, reason
+        self.ident = ident
 
     def as_dict(self) -> dict[str, str]:
         return {"command": self.command, "field": self.field, "reason": self.reason}
@@ -71,8 +90,9 @@ class EmgActivations(_Command):
     edc: Unit
     """Extensor digitorum communis activation [0-1]."""
     source: Literal["external", "synthetic"] = "external"
-    stamp: float | None = None
-    """Sender's ``time.perf_counter()`` [s] (same host only), for latency statistics."""
+    stamp: Stamp | None = None
+    """Sender's ``time.perf_counter()`` [s] (same host only, [0, 1e9]), for latency
+    statistics."""
 
 
 class EmgBlock(_Command):
@@ -82,8 +102,9 @@ class EmgBlock(_Command):
     """Sampling rate [Hz]; must be 2000."""
     fds: Annotated[list[Annotated[float, Field(ge=-10.0, le=10.0)]], at.Len(1, MAX_EMG_BLOCK)]
     edc: Annotated[list[Annotated[float, Field(ge=-10.0, le=10.0)]], at.Len(1, MAX_EMG_BLOCK)]
-    stamp: float | None = None
-    """Sender's ``time.perf_counter()`` [s] at the newest sample, for latency statistics."""
+    stamp: Stamp | None = None
+    """Sender's ``time.perf_counter()`` [s] at the newest sample ([0, 1e9]), for latency
+    statistics."""
 
     @field_validator("edc")
     @classmethod
@@ -109,10 +130,11 @@ class ControllerCommand(_Command):
     """Controller mode, gains and haptic feedback mode."""
 
     mode: Literal[CONTROLLER_MODES] | None = None  # type: ignore[valid-type]
-    params: dict[Annotated[str, Field(max_length=64)], float] | None = Field(
+    params: dict[Annotated[str, Field(max_length=64)], Bounded] | None = Field(
         default=None, max_length=32
     )
-    """Controller parameters by name (TeleimpedanceController.set_params)."""
+    """Controller parameters by name (TeleimpedanceController.set_params; each value finite
+    and within +-1e6, the controller checks its own range)."""
     haptics: Literal[HAPTICS_MODES] | None = None  # type: ignore[valid-type]
     haptic_gains: HapticGains | None = None
     calibrate_emg: bool | None = None
@@ -125,16 +147,22 @@ class ForceDisturbance(_Command):
     kind: Literal["force"]
     magnitude: Annotated[float, Field(ge=0.0, le=1.0e4)]
     """Force magnitude [N]."""
-    direction: Annotated[list[float], at.Len(3, 3)] = [0.0, 0.0, 1.0]
-    """Direction in world (3,), normalised by the engine; must not be zero."""
+    direction: Annotated[list[Bounded], at.Len(3, 3)] = [0.0, 0.0, 1.0]
+    """Direction in world (3,), components within +-1e6, norm in [1e-6, 1e6]; normalised by
+    the engine."""
     duration: Annotated[float, Field(ge=0.0005, le=10.0)] = 0.05
     """Duration [s]."""
 
     @field_validator("direction")
     @classmethod
-    def _nonzero(cls, v: list[float]) -> list[float]:
-        if sum(x * x for x in v) < 1e-12:
-            raise ValueError("direction must be a non-zero 3-vector")
+    def _usable_norm(cls, v: list[float]) -> list[float]:
+        norm = math.hypot(*v)  # no overflow or underflow of the squares
+        lo, hi = DIRECTION_NORM
+        if not lo <= norm <= hi:
+            raise ValueError(
+                f"direction must be a non-zero 3-vector with a norm in [{lo:g}, {hi:g}], "
+                f"got {norm:g}"
+            )
         return v
 
 
@@ -278,15 +306,37 @@ Command = (
 )
 
 
+def _bounds(metadata: Any, annotation: Any, items: bool) -> tuple[Any, Any]:
+    """(ge, le) from Field constraints in `metadata` or, failing that, inside `annotation`
+    (``Annotated[float, Field(...)] | None``; with `items`, also the bounds of the elements
+    of ``list[...]`` and of the values of ``dict[...]``)."""
+    lo = hi = None
+    for m in metadata:
+        lo = getattr(m, "ge", lo)
+        hi = getattr(m, "le", hi)
+        for inner in getattr(m, "metadata", ()):  # a FieldInfo inside Annotated
+            lo = getattr(inner, "ge", lo)
+            hi = getattr(inner, "le", hi)
+    if lo is not None and hi is not None:
+        return lo, hi
+    origin = get_origin(annotation)
+    if origin is Annotated:
+        return _bounds(annotation.__metadata__, get_args(annotation)[0], items)
+    if origin in (list, dict) and not items:
+        return None, None
+    for arg in get_args(annotation):
+        got = _bounds(getattr(arg, "__metadata__", ()), arg, items)
+        if got != (None, None):
+            return got
+    return None, None
+
+
 def _allowed(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
     """Allowed range of the field at `loc`, from its Field constraints ('' if unknown)."""
     if not loc or not isinstance(loc[0], str) or loc[0] not in model.model_fields:
         return ""
     info = model.model_fields[loc[0]]
-    lo = hi = None
-    for m in info.metadata:
-        lo = getattr(m, "ge", lo)
-        hi = getattr(m, "le", hi)
+    lo, hi = _bounds(info.metadata, info.annotation, items=len(loc) > 1)
     if lo is not None and hi is not None:
         return f" (allowed [{lo}, {hi}])"
     return ""
@@ -323,6 +373,16 @@ def parse_command(command: str, payload: bytes | str | dict[str, Any]) -> Comman
             raise CommandError(command, "", "payload is not valid JSON") from None
     if not isinstance(data, dict):
         raise CommandError(command, "", f"payload must be a JSON object, got {type(data).__name__}")
+    ident = data.get("id")
+    try:
+        return _validate(command, data)
+    except CommandError as err:
+        err.ident = ident if isinstance(ident, str) and _ID_RE.match(ident) else None
+        raise
+
+
+def _validate(command: str, data: dict[str, Any]) -> Command:
+    """Validate a decoded payload against the command's model (see :func:`parse_command`)."""
     if command == "emg":
         model: type[BaseModel] = EmgBlock if "fs" in data else EmgActivations
     elif command == "disturbance":
@@ -364,12 +424,14 @@ def parse_command(command: str, payload: bytes | str | dict[str, Any]) -> Comman
         raise err from None
 
 
-def command_schema(command: str) -> dict[str, Any]:
-    """JSON schema of a command's payload (for OpenAPI and docs)."""
+def command_schema(command: str, ref_template: str = "#/$defs/{model}") -> dict[str, Any]:
+    """JSON schema of a command's payload (for OpenAPI and docs); nested models are in its
+    ``$defs`` and referenced with `ref_template` (OpenAPI: ``#/components/schemas/{model}``,
+    with the ``$defs`` moved there)."""
     if command == "emg":
-        return {
-            "oneOf": [EmgActivations.model_json_schema(), EmgBlock.model_json_schema()],
-        }
+        return pydantic.TypeAdapter(EmgActivations | EmgBlock).json_schema(
+            ref_template=ref_template
+        )
     if command == "disturbance":
-        return pydantic.TypeAdapter(Disturbance).json_schema()
-    return _MODELS[command].model_json_schema()
+        return pydantic.TypeAdapter(Disturbance).json_schema(ref_template=ref_template)
+    return _MODELS[command].model_json_schema(ref_template=ref_template)

@@ -49,7 +49,10 @@ class ObjectDisturbances:
         for `duration` [s] from now."""
         self._need_object("force")
         u = np.asarray(direction, dtype=float)
-        self._force = magnitude * u / np.linalg.norm(u)
+        norm = math.hypot(*u)  # overflow-safe; the schema bounds it to [1e-6, 1e6]
+        if not (norm > 0.0 and math.isfinite(norm)):
+            raise ConfigError(f"disturbance force: direction norm {norm} is not finite and > 0")
+        self._force = magnitude * u / norm
         self._force_until = self.plant.time + duration
 
     def add_mass(self, kg: float) -> None:

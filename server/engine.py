@@ -228,7 +228,7 @@ class Engine:
             ident = cmd.id
             self.session.apply(cmd)
         except CommandError as err:
-            self._reject(r, err, ident)
+            self._reject(r, err, ident or err.ident)
             return
         except Exception as exc:  # noqa: BLE001 - the loop must survive anything
             self._reject(r, CommandError(r.command, "", f"internal error: {exc!r}"), ident)

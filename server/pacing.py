@@ -45,8 +45,15 @@ class Histogram:
         self.n = 0
 
     def add(self, x: float) -> None:
-        k = int(x / HIST_BIN)
-        self.counts[k if 0 <= k < HIST_BINS else (HIST_BINS - 1 if k > 0 else 0)] += 1
+        """Count `x` [s]: negative or NaN in the first bin, beyond the range (inf too) in the
+        last; compared as floats first, so no value overflows the bin index."""
+        if x >= HIST_BINS * HIST_BIN:
+            k = HIST_BINS - 1
+        elif x > 0.0:
+            k = min(int(x / HIST_BIN), HIST_BINS - 1)
+        else:
+            k = 0
+        self.counts[k] += 1
         self.n += 1
 
     def percentile(self, q: float) -> float:

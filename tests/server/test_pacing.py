@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -69,3 +70,14 @@ def test_pacer_rejects_bad_settings() -> None:
         Pacer(0.0)
     with pytest.raises(ValueError, match="spin"):
         Pacer(0.001, spin=0.01)
+
+
+def test_histogram_takes_any_float_without_overflow() -> None:
+    """Issue 13: a latency of -1e308 s or inf (a sender's absurd stamp) once overflowed the
+    bin index; now out-of-range values land in the end bins."""
+    h = Histogram()
+    for x in (1e308, -1e308, math.inf, -math.inf, math.nan, 5e-6, 0.5):
+        h.add(x)
+    assert h.n == 7
+    assert h.counts[0] == 4  # -1e308, -inf, nan, 5 us
+    assert h.counts[-1] == 3  # 1e308, inf, and 0.5 s (beyond the 100 ms range)
