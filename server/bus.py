@@ -1,7 +1,8 @@
 """Zenoh sessions of the engine and of its clients (console, REST API, tests, tools).
 
 Defaults (feasibility §3.1): peer mode, multicast and gossip scouting off, the engine listens
-on ``tcp/127.0.0.1:7447`` and clients connect there; nothing else is opened. ``--listen``,
+on ``tcp/127.0.0.1:7447`` and clients connect there, retrying every 100-200 ms while it is
+gone (:data:`CONNECT_RETRY`); nothing else is opened. ``--listen``,
 ``--connect`` and ``--zenoh-config FILE`` (JSON5) override, in that order of precedence.
 
 The engine's output publishers use congestion control DROP: a slow subscriber never blocks
@@ -35,6 +36,10 @@ CONTROL_QUEUE = 256
 #: Largest number of EMG messages / other commands handled per tick (bounds a flood's cost).
 EMG_PER_TICK = 8
 CONTROL_PER_TICK = 4
+#: Reconnect schedule of the ``connect`` endpoints [ms]: first retry after 100 ms, then every
+#: 150-200 ms (Zenoh's default starts at 1 s and backs off to 4 s, so connected clients saw a
+#: restarted engine only ~3 s after a kill).
+CONNECT_RETRY = {"period_init_ms": 100, "period_max_ms": 200, "period_increase_factor": 1.5}
 
 
 @dataclass(frozen=True)
@@ -79,6 +84,7 @@ def zenoh_config(cfg: BusConfig, role: str) -> zenoh.Config:
         default_connect = [] if role == "engine" else [DEFAULT_ENDPOINT]
         conf.insert_json5("listen/endpoints", json.dumps(default_listen))
         conf.insert_json5("connect/endpoints", json.dumps(default_connect))
+        conf.insert_json5("connect/retry", json.dumps(CONNECT_RETRY))
     if cfg.listen is not None:
         conf.insert_json5("listen/endpoints", json.dumps(list(cfg.listen)))
     if cfg.connect is not None:

@@ -41,7 +41,7 @@ class WatchdogConfig:
             controller to that mode while stale).
     """
 
-    timeout: float = 0.1
+    timeout: float = 0.05
     ramp: float = 0.05
     action: str = "min_stiffness"
 

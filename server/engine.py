@@ -414,7 +414,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--record", help="record every stream and command to FILE.mcap")
     parser.add_argument("--duration", type=float, help="stop after this many seconds")
-    parser.add_argument("--watchdog-timeout", type=float, default=0.1, help="EMG stale after [s]")
+    parser.add_argument("--watchdog-timeout", type=float, default=0.05, help="EMG stale after [s]")
     parser.add_argument(
         "--watchdog-action", default="min_stiffness", choices=WATCHDOG_ACTIONS,
         help="safe state when the external EMG goes stale",

@@ -1,11 +1,12 @@
 """``teleimpedance serve``: the engine as a supervised child process plus the console.
 
-The supervisor starts ``teleimpedance engine`` as a child, restarts it when it dies (after a
-short back-off; the console reports "engine down" meanwhile, from the engine's liveliness
-token), runs the console (REST API, viser unless ``--headless``) in this process, prints the
-URLs, and on Ctrl-C / SIGTERM stops the console and then the engine (SIGTERM, then SIGKILL
-after ``STOP_TIMEOUT``). A restarted engine records into ``FILE-r<n>.mcap`` so an earlier
-recording is never overwritten.
+The supervisor starts ``teleimpedance engine`` as a child, restarts it when it dies (after
+0.2 s, doubling up to 8 s while engines keep dying within 5 s of starting their loop; the console
+reports "engine down" meanwhile, from the engine's liveliness token), runs the console (REST
+API, viser unless ``--headless``) in this process, prints the URLs, and on Ctrl-C / SIGTERM
+stops the console and then the engine (SIGTERM, then SIGKILL after ``STOP_TIMEOUT``). A
+restarted engine records into ``FILE-r<n>.mcap`` so an earlier recording is never
+overwritten.
 """
 
 from __future__ import annotations
@@ -25,10 +26,27 @@ from server.console import is_loopback, run_console
 from server.engine import add_bus_args, bus_config
 from server.protocol import DEFAULT_ENDPOINT
 
-#: Seconds between an engine's death and its restart (doubles up to 8 s on repeated crashes).
-RESTART_DELAY = 0.5
+#: Seconds between an engine's death and its restart; doubles (up to ``MAX_RESTART_DELAY``)
+#: while engines keep dying within ``BACKOFF_RESET_S`` of their start.
+RESTART_DELAY = 0.2
+MAX_RESTART_DELAY = 8.0
+#: An engine that ran at least this long [s] before it died restarts after RESTART_DELAY again.
+BACKOFF_RESET_S = 5.0
+#: What an engine prints on stdout when its loop starts (server/engine.py main).
+READY_LINE = b"teleimpedance engine: instance "
+#: After a clean exit (code 0), how long [s] to wait for our own stop before restarting.
+CLEAN_EXIT_GRACE = 0.5
 #: Seconds an engine gets to stop after SIGTERM before SIGKILL.
 STOP_TIMEOUT = 5.0
+
+
+def restart_delay(previous: float | None, ran: float) -> float:
+    """Delay [s] before restarting an engine that died after running `ran` [s]: the short
+    ``RESTART_DELAY`` after a first death or one that ran ``BACKOFF_RESET_S`` or more,
+    otherwise twice the `previous` delay (at most ``MAX_RESTART_DELAY``)."""
+    if previous is None or ran >= BACKOFF_RESET_S:
+        return RESTART_DELAY
+    return min(MAX_RESTART_DELAY, 2.0 * previous)
 
 
 def _die_with_parent() -> None:
@@ -53,6 +71,8 @@ class Supervisor:
         self.record = record
         self.restarts = 0
         self.proc: subprocess.Popen[bytes] | None = None
+        #: When self.proc said it runs (its READY_LINE), None before.
+        self._running_since: float | None = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._watch, name="supervisor", daemon=True)
 
@@ -66,33 +86,52 @@ class Supervisor:
         return argv
 
     def _spawn(self) -> subprocess.Popen[bytes]:
-        return subprocess.Popen(self._argv(), preexec_fn=_die_with_parent)
+        self._running_since = None
+        proc = subprocess.Popen(self._argv(), preexec_fn=_die_with_parent, stdout=subprocess.PIPE)
+        threading.Thread(
+            target=self._forward, args=(proc,), name="engine-stdout", daemon=True
+        ).start()
+        return proc
+
+    def _forward(self, proc: subprocess.Popen[bytes]) -> None:
+        """Copy the engine's stdout to ours, noting when it says it runs (its loop starts)."""
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if line.startswith(READY_LINE) and self._running_since is None:
+                self._running_since = time.monotonic()
+            try:
+                sys.stdout.buffer.write(line)
+                sys.stdout.flush()
+            except (OSError, ValueError):  # our stdout is gone: keep draining the pipe
+                pass
 
     def start(self) -> None:
         self.proc = self._spawn()
         self._thread.start()
 
     def _watch(self) -> None:
-        delay = RESTART_DELAY
+        delay: float | None = None
         while not self._stop.is_set():
             proc = self.proc
             if proc is not None and proc.poll() is not None:
-                started = time.monotonic()
+                # how long it ran [s] (noticed within the 0.1 s poll); dying before its loop
+                # started (imports, plant build) counts as no run at all
+                since = self._running_since
+                ran = 0.0 if since is None else time.monotonic() - since
+                delay = restart_delay(delay, ran)
                 # a clean exit usually means the whole process group got Ctrl-C / SIGTERM:
                 # give our own stop a moment to arrive before announcing a restart
-                if proc.returncode == 0 and self._stop.wait(RESTART_DELAY):
+                if proc.returncode == 0 and self._stop.wait(CLEAN_EXIT_GRACE):
                     return
                 print(
-                    f"teleimpedance serve: engine exited with code {proc.returncode}; "
-                    f"restarting in {delay:.1f} s",
+                    f"teleimpedance serve: engine exited with code {proc.returncode} after "
+                    f"{ran:.1f} s; restarting in {delay:.1f} s",
                     flush=True,
                 )
                 if self._stop.wait(delay):
                     return
                 self.restarts += 1
                 self.proc = self._spawn()
-                # back off when it keeps dying quickly
-                delay = min(8.0, delay * 2) if time.monotonic() - started < 5.0 else RESTART_DELAY
             self._stop.wait(0.1)
 
     def stop(self) -> None:
@@ -130,7 +169,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--object", default="mug", help="engine: initial object")
     parser.add_argument("--seed", type=int, default=0, help="engine: random seed")
     parser.add_argument("--record", help="engine: record to FILE.mcap")
-    parser.add_argument("--watchdog-timeout", type=float, default=0.1, help="engine: EMG stale [s]")
+    parser.add_argument(
+        "--watchdog-timeout", type=float, default=0.05, help="engine: EMG stale [s]"
+    )
     parser.add_argument("--watchdog-action", default="min_stiffness", help="engine: safe state")
     parser.add_argument(
         "--rt-priority", type=int, default=0,

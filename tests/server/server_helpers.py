@@ -112,11 +112,15 @@ def wait_http(url: str, timeout: float = START_TIMEOUT, status: int = 200) -> ht
     pytest.fail(f"{url} did not answer {status} within {timeout} s (last: {last})")
 
 
-def start_serve(*args: str) -> ConsoleProc:
-    """``teleimpedance serve --headless`` on a free port with extra `args`."""
+def start_serve(*args: str, stdout: Path | None = None) -> ConsoleProc:
+    """``teleimpedance serve --headless`` on a free port with extra `args` (`stdout`: a file
+    for its messages and its engines')."""
     port = free_port()
     argv = [sys.executable, "-m", "server.supervisor", "--headless", "--port", str(port), *args]
-    proc = subprocess.Popen(argv, cwd=ROOT)
+    out = None if stdout is None else open(stdout, "wb")  # noqa: SIM115 - the child owns it
+    proc = subprocess.Popen(argv, cwd=ROOT, stdout=out)
+    if out is not None:
+        out.close()
     return ConsoleProc(proc, f"http://127.0.0.1:{port}")
 
 

@@ -4,11 +4,14 @@ health route reports it, and SIGTERM stops everything cleanly."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import time
 
 import httpx
 from server_helpers import free_port, start_serve, stop_proc, wait_http
+
+from server.supervisor import BACKOFF_RESET_S, RESTART_DELAY
 
 
 def test_engine_restarted_after_kill_and_clean_stop(tmp_path) -> None:
@@ -39,3 +42,50 @@ def test_engine_restarted_after_kill_and_clean_stop(tmp_path) -> None:
     except ProcessLookupError:
         alive = False
     assert not alive, "engine child survived the supervisor's SIGTERM"
+
+
+def _kill_engine_and_read_delay(url: str, log, n: int) -> tuple[int, float]:
+    """SIGKILL the engine behind `url`; (its PID, the restart delay [s] the supervisor
+    announced for this, the `n`-th, death)."""
+    pid = httpx.get(url + "/api/info").json()["pid"]
+    os.kill(pid, signal.SIGKILL)
+    t_end = time.monotonic() + 10
+    while time.monotonic() < t_end:
+        found = re.findall(r"restarting in ([0-9.]+) s", log.read_text())
+        if len(found) >= n:
+            return pid, float(found[n - 1])
+        time.sleep(0.05)
+    raise AssertionError(f"no restart announced for death {n}: {log.read_text()}")
+
+
+def _wait_uptime(url: str, seconds: float) -> None:
+    wait_http(url + "/api/health", timeout=40)
+    t_end = time.monotonic() + 60
+    while time.monotonic() < t_end:
+        timing = httpx.get(url + "/api/health").json().get("timing") or {}
+        if timing.get("uptime_s", 0.0) >= seconds:
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"engine did not reach {seconds} s of uptime")
+
+
+def test_back_off_resets_after_an_engine_ran_five_seconds(tmp_path) -> None:
+    """Issue 13 defect 6: the back-off doubled on every crash however long the engine had run.
+    Now: killed after >= 5 s of run -> the short delay; killed again right after its restart
+    -> doubled; then after >= 5 s of run -> the short delay again."""
+    zport = free_port()
+    log = tmp_path / "serve.log"
+    c = start_serve("--listen", f"tcp/127.0.0.1:{zport}", "--instance", f"bo{zport}", stdout=log)
+    try:
+        _wait_uptime(c.url, BACKOFF_RESET_S + 0.3)
+        _, d1 = _kill_engine_and_read_delay(c.url, log, 1)
+        assert d1 == RESTART_DELAY
+        wait_http(c.url + "/api/health", timeout=40)  # restarted, ran well under 5 s
+        _, d2 = _kill_engine_and_read_delay(c.url, log, 2)
+        assert d2 == 2 * RESTART_DELAY
+        _wait_uptime(c.url, BACKOFF_RESET_S + 0.3)
+        _, d3 = _kill_engine_and_read_delay(c.url, log, 3)
+        assert d3 == RESTART_DELAY
+        wait_http(c.url + "/api/health", timeout=40)
+    finally:
+        assert stop_proc(c.proc) == 0
