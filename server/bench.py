@@ -178,6 +178,26 @@ def console_section(seconds: float) -> list[str]:
     ]
 
 
+def faults_section(kills: int) -> list[str]:
+    """Restart section (server/bench_faults.py): kill -9 -> first state at connected clients."""
+    from server.bench_faults import bench_restart, markdown_restart
+
+    res = bench_restart(kills)
+    print("restart:", res)
+    return [
+        f"## Restart ({dt.date.today().isoformat()})",
+        "",
+        f"`teleimpedance serve --headless`, {res['kills']} rounds: the engine runs >= 5.5 s "
+        "(back-off at its short delay), SIGKILL, then the time until a Zenoh client connected "
+        "before the kill receives the new engine's first state, and until the console's "
+        f"`/api/health` answers 200 (server/bench_faults.py). Load average at the end: "
+        f"{res['loadavg']} on {os.cpu_count()} cores.",
+        "",
+        *markdown_restart(res),
+        "",
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="teleimpedance bench", description=__doc__.splitlines()[0]
@@ -190,6 +210,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--console-seconds", type=float, default=8.0, help="console phase length [s] (0: skip)"
     )
+    parser.add_argument(
+        "--kills", type=int, default=5, help="engine kills of the restart benchmark (0: skip)"
+    )
     args = parser.parse_args(argv)
     res = run(args.steps)
     for k, v in res.items():
@@ -197,6 +220,8 @@ def main(argv: list[str] | None = None) -> int:
     sections = engine_sections(args.engine_seconds)
     if args.console_seconds > 0:
         sections += console_section(args.console_seconds)
+    if args.kills > 0:
+        sections += faults_section(args.kills)
     write_markdown(res, Path(args.out), sections)
     print(f"wrote {args.out}")
     return 0
