@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import json
 import os
 import signal
 import sys
@@ -434,7 +435,18 @@ def main(argv: list[str] | None = None) -> int:
         help="pin the control loop to this CPU and the engine's other threads to the rest "
         "(Linux; -1: the last CPU)",
     )  # fmt: skip
+    parser.add_argument(
+        "--standby", action="store_true",
+        help="warm spare of `serve`: wait for one line on stdin (a JSON list of extra "
+        "arguments, e.g. --record) before building the session",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.standby:  # the imports are done: wait for the supervisor's go
+        line = sys.stdin.readline()
+        if not line.strip():
+            return 0
+        given = sys.argv[1:] if argv is None else argv
+        args = parser.parse_args([a for a in given if a != "--standby"] + json.loads(line))
     try:
         pinned = loop_cpu(args.cpu)
         if not 0 <= args.rt_priority <= 99:

@@ -6,13 +6,15 @@ reports "engine down" meanwhile, from the engine's liveliness token), runs the c
 API, viser unless ``--headless``) in this process, prints the URLs, and on Ctrl-C / SIGTERM
 stops the console and then the engine (SIGTERM, then SIGKILL after ``STOP_TIMEOUT``). A
 restarted engine records into ``FILE-r<n>.mcap`` so an earlier recording is never
-overwritten.
+overwritten. A warm spare engine (imports done, waiting on stdin: ``--standby``) is kept
+once the engine runs, so that a restart skips the seconds of imports.
 """
 
 from __future__ import annotations
 
 import argparse
 import ctypes
+import json
 import secrets
 import signal
 import subprocess
@@ -71,34 +73,59 @@ class Supervisor:
         self.record = record
         self.restarts = 0
         self.proc: subprocess.Popen[bytes] | None = None
-        #: When self.proc said it runs (its READY_LINE), None before.
-        self._running_since: float | None = None
+        #: A warm spare: an engine process that has done its imports (seconds of CPU) and waits
+        #: on stdin for its go (``--standby``); it replaces a dead engine within ~0.1 s.
+        self.spare: subprocess.Popen[bytes] | None = None
+        #: When each engine (by PID) said it runs (its READY_LINE).
+        self._running_since: dict[int, float] = {}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._watch, name="supervisor", daemon=True)
 
-    def _argv(self) -> list[str]:
-        argv = [sys.executable, "-m", "server.engine", *self.engine_args]
-        if self.record:
-            path = Path(self.record)
-            if self.restarts:
-                path = path.with_name(f"{path.stem}-r{self.restarts}{path.suffix}")
-            argv += ["--record", str(path)]
-        return argv
+    def _record_args(self) -> list[str]:
+        if not self.record:
+            return []
+        path = Path(self.record)
+        if self.restarts:
+            path = path.with_name(f"{path.stem}-r{self.restarts}{path.suffix}")
+        return ["--record", str(path)]
 
-    def _spawn(self) -> subprocess.Popen[bytes]:
-        self._running_since = None
-        proc = subprocess.Popen(self._argv(), preexec_fn=_die_with_parent, stdout=subprocess.PIPE)
+    def _argv(self) -> list[str]:
+        return [sys.executable, "-m", "server.engine", *self.engine_args, *self._record_args()]
+
+    def _popen(self, argv: list[str], **kw: object) -> subprocess.Popen[bytes]:
+        proc = subprocess.Popen(
+            argv,
+            preexec_fn=_die_with_parent,
+            stdout=subprocess.PIPE,
+            **kw,  # type: ignore[call-overload]
+        )
         threading.Thread(
             target=self._forward, args=(proc,), name="engine-stdout", daemon=True
         ).start()
         return proc
 
+    def _spawn(self) -> subprocess.Popen[bytes]:
+        """The next engine: the warm spare if it is still waiting, else a cold start."""
+        spare, self.spare = self.spare, None
+        if spare is not None and spare.poll() is None and spare.stdin is not None:
+            try:
+                spare.stdin.write(json.dumps(self._record_args()).encode() + b"\n")
+                spare.stdin.close()
+                return spare
+            except OSError:
+                spare.kill()
+        return self._popen(self._argv())
+
+    def _spawn_spare(self) -> None:
+        argv = [sys.executable, "-m", "server.engine", *self.engine_args, "--standby"]
+        self.spare = self._popen(argv, stdin=subprocess.PIPE)
+
     def _forward(self, proc: subprocess.Popen[bytes]) -> None:
         """Copy the engine's stdout to ours, noting when it says it runs (its loop starts)."""
         assert proc.stdout is not None
         for line in proc.stdout:
-            if line.startswith(READY_LINE) and self._running_since is None:
-                self._running_since = time.monotonic()
+            if line.startswith(READY_LINE):
+                self._running_since.setdefault(proc.pid, time.monotonic())
             try:
                 sys.stdout.buffer.write(line)
                 sys.stdout.flush()
@@ -116,7 +143,7 @@ class Supervisor:
             if proc is not None and proc.poll() is not None:
                 # how long it ran [s] (noticed within the 0.1 s poll); dying before its loop
                 # started (imports, plant build) counts as no run at all
-                since = self._running_since
+                since = self._running_since.pop(proc.pid, None)
                 ran = 0.0 if since is None else time.monotonic() - since
                 delay = restart_delay(delay, ran)
                 # a clean exit usually means the whole process group got Ctrl-C / SIGTERM:
@@ -132,6 +159,8 @@ class Supervisor:
                     return
                 self.restarts += 1
                 self.proc = self._spawn()
+            elif proc is not None and proc.pid in self._running_since and self.spare is None:
+                self._spawn_spare()  # once the engine runs, so that they do not compete
             self._stop.wait(0.1)
 
     def stop(self) -> None:
@@ -139,6 +168,10 @@ class Supervisor:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=2.0)
+        spare, self.spare = self.spare, None
+        if spare is not None and spare.poll() is None:
+            spare.kill()  # it only imported modules
+            spare.wait()
         proc = self.proc
         if proc is None or proc.poll() is not None:
             return
