@@ -280,6 +280,9 @@ class Engine:
         st["accepted"] = self.accepted
         st["scheduling"] = {**self.scheduling, "spin_us": round(self.pacer.spin * 1e6, 1)}
         if self.recorder is not None:
+            gap = self.recorder.take_gap()
+            if gap is not None:  # this engine continues a session a dead one recorded
+                self._publish_event({"type": "recording_gap", **gap})
             st["recording"] = {
                 "path": str(self.recorder.path),
                 "written": self.recorder.written,

@@ -9,7 +9,10 @@ simulation time [ns].
 The loop thread only appends to a bounded in-memory queue; a writer thread encodes and writes
 and calls :meth:`mcap.writer.Writer.flush` (which closes the open chunk) every
 ``FLUSH_PERIOD`` so that a killed engine loses at most that much. Files from a killed engine
-have no summary; :func:`read_messages` reads them sequentially up to the last complete chunk.
+have no summary; :func:`read_messages` reads them sequentially up to the last complete chunk,
+and :func:`server.recording_session.recover` finalises them (done for the earlier parts when
+a restarted engine starts its part, and by ``teleimpedance export``). One session is one part
+per engine life tied by an index (server/recording_session.py); ``export`` reads them all.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from mcap.reader import NonSeekingReader
 from mcap.writer import CompressionType, Writer
 
 from server.protocol import SCHEMA
+from server.recording_session import begin_part, part_of, recover_session
 
 #: Writer flush period [s] (the issue requires at least once a second).
 FLUSH_PERIOD = 0.5
@@ -50,7 +54,11 @@ class Recorder:
         self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         self._writer = Writer(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library="teleimpedance-console")
-        self._writer.add_metadata("session", {"schema": str(SCHEMA), **(metadata or {})})
+        first, life = part_of(self.path)
+        self._writer.add_metadata(
+            "session",
+            {"schema": str(SCHEMA), "session": first.stem, "life": str(life), **(metadata or {})},
+        )
         self._schema = self._writer.register_schema(
             name="teleimpedance", encoding="jsonschema", data=b'{"type": "object"}'
         )
@@ -60,8 +68,16 @@ class Recorder:
         self.written = 0
         self._stop = threading.Event()
         self._lock = threading.Lock()
+        #: The gap since the session's previous part (set by the writer thread once it has
+        #: recovered the earlier parts; server/recording_session.py), until taken.
+        self._gap: dict[str, Any] | None = None
         self._thread = threading.Thread(target=self._run, name="mcap-writer", daemon=True)
         self._thread.start()
+
+    def take_gap(self) -> dict[str, Any] | None:
+        """The gap since the previous part of the session, once (None: none or not yet)."""
+        gap, self._gap = self._gap, None
+        return gap
 
     def record(self, topic: str, payload: bytes, sim_time: float) -> None:
         """Queue one message on channel `topic` (never blocks; drops the oldest when full)."""
@@ -108,6 +124,10 @@ class Recorder:
             self._writer.flush()
 
     def _run(self) -> None:
+        try:  # off the loop thread: a big killed part takes a while to rewrite
+            self._gap = begin_part(self.path)
+        except OSError as exc:
+            print(f"recording: could not index the session: {exc}", file=sys.stderr)
         while not self._stop.wait(FLUSH_PERIOD):
             self._drain()
 
@@ -153,7 +173,9 @@ def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
 
 def export_csv(path: str | Path, out_dir: str | Path) -> dict[str, int]:
     """Write one CSV per channel (``state.csv``, ``haptics_cuff.csv``, ``cmd_emg.csv`` ...)
-    with columns ``log_time_ns``, ``sim_time_s`` and the flattened JSON fields.
+    of the whole session of `path` (every part, in order; parts of killed engines are
+    recovered first), with columns ``part`` (engine life: 0, 1, ...; the simulation time
+    restarts with each), ``log_time_ns``, ``sim_time_s`` and the flattened JSON fields.
 
     Returns:
         Rows written per channel.
@@ -161,10 +183,12 @@ def export_csv(path: str | Path, out_dir: str | Path) -> dict[str, int]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[dict[str, Any]]] = collections.defaultdict(list)
-    for topic, log_ns, pub_ns, msg in read_messages(path):
-        flat: dict[str, Any] = {"log_time_ns": log_ns, "sim_time_s": pub_ns / 1e9}
-        _flatten("", msg, flat)
-        rows[topic].append(flat)
+    for part in recover_session(path) or [Path(path)]:
+        life = part_of(part)[1]
+        for topic, log_ns, pub_ns, msg in read_messages(part):
+            flat: dict[str, Any] = {"part": life, "log_time_ns": log_ns, "sim_time_s": pub_ns / 1e9}
+            _flatten("", msg, flat)
+            rows[topic].append(flat)
     counts = {}
     for topic, items in rows.items():
         columns: dict[str, None] = {}
@@ -186,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="teleimpedance export", description="Export a recorded session to CSV files."
     )
-    parser.add_argument("file", help="recorded session (.mcap)")
+    parser.add_argument("file", help="recorded session (.mcap; any part: all are exported)")
     parser.add_argument("--csv", required=True, metavar="DIR", help="output directory")
     args = parser.parse_args(argv)
     if not Path(args.file).is_file():

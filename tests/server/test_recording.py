@@ -1,18 +1,31 @@
 """MCAP recording: the shared engine's live file reads back with state, haptics, events and
-command channels (flushed while running); export to CSV; a killed engine loses < 1 s."""
+command channels (flushed while running); export to CSV; a killed engine loses < 1 s, its part
+is recovered (default reader) and a restarted engine continues the session."""
 
 from __future__ import annotations
 
 import csv
+import json
+import os
 import signal
 import subprocess
 import sys
 import time
 
+import httpx
 from mcap.reader import make_reader
-from server_helpers import ROOT, EngineProc, start_engine
+from server_helpers import (
+    ROOT,
+    EngineProc,
+    free_port,
+    start_engine,
+    start_serve,
+    stop_proc,
+    wait_http,
+)
 
 from server.recording import FLUSH_PERIOD, export_csv, read_messages
+from server.recording_session import LIVE_S, finalised
 
 
 def _topics(path) -> dict[str, list]:
@@ -82,3 +95,71 @@ def test_clean_stop_writes_a_summary(tmp_path) -> None:
     topics = {ch.topic for ch in summary.channels.values()}
     assert {"state", "haptics/cuff", "haptics/vibro", "events"} <= topics, topics
     assert summary.statistics.message_count > 50, summary.statistics
+
+
+def _default_reader_messages(path) -> int:
+    """Messages the ``mcap`` package's default reader yields (it needs the summary)."""
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_summary() is not None
+        return sum(1 for _ in reader.iter_messages())
+
+
+def test_killed_part_is_recovered_by_export(tmp_path) -> None:
+    """Issue 13: what a killed engine leaves opens with the default reader after
+    ``teleimpedance export`` (which finalises it, keeping every complete record)."""
+    e = start_engine(tmp_path)
+    try:
+        time.sleep(1.5)
+        e.proc.send_signal(signal.SIGKILL)
+        e.proc.wait(timeout=10)
+    finally:
+        e.client.close()
+    n_before = len(_topics(e.record)["state"])
+    assert not finalised(e.record), "a killed recorder writes no summary"
+    time.sleep(LIVE_S + 0.2)  # export leaves parts alone that may still be written
+    r = subprocess.run(
+        [sys.executable, "-m", "server.cli", "export", str(e.record), "--csv", str(tmp_path / "csv")],
+        cwd=ROOT, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert finalised(e.record)
+    assert _default_reader_messages(e.record) > 100
+    assert len(_topics(e.record)["state"]) == n_before  # nothing complete was lost
+    with open(tmp_path / "csv" / "state.csv") as f:
+        assert sum(1 for _ in csv.DictReader(f)) == n_before
+
+
+def test_restarted_engine_continues_the_session(tmp_path) -> None:
+    """kill -9 under ``serve --record``: the restarted engine recovers the killed part,
+    records the gap as an event, and the index ties the parts; export reads them all."""
+    zport = free_port()
+    rec = tmp_path / "rec.mcap"
+    c = start_serve("--listen", f"tcp/127.0.0.1:{zport}", "--instance", f"rec{zport}",
+                    "--record", str(rec))  # fmt: skip
+    try:
+        wait_http(c.url + "/api/health")
+        time.sleep(1.0)
+        pid = httpx.get(c.url + "/api/info").json()["pid"]
+        os.kill(pid, signal.SIGKILL)
+        wait_http(c.url + "/api/health", timeout=10, status=503)
+        wait_http(c.url + "/api/health", timeout=40)
+        assert httpx.get(c.url + "/api/info").json()["pid"] != pid
+        time.sleep(2 * FLUSH_PERIOD + 1.5)  # the gap event: first timing update after recovery
+    finally:
+        assert stop_proc(c.proc) == 0
+    part1 = tmp_path / "rec-r1.mcap"
+    assert finalised(rec), "the restarted engine finalises the killed part"
+    assert finalised(part1)
+    index = json.loads((tmp_path / "rec.session.json").read_text())
+    assert [p["file"] for p in index["parts"]] == ["rec.mcap", "rec-r1.mcap"]
+    assert index["parts"][0]["recovered"] and index["parts"][0]["messages"] > 50
+    (gap,) = index["gaps"]
+    assert gap["after"] == "rec.mcap" and gap["before"] == "rec-r1.mcap" and gap["gap_s"] > 0
+    events = _topics(part1)["events"]
+    ev = [e for e in events if e["type"] == "recording_gap"]
+    assert ev and ev[0]["gap_s"] == gap["gap_s"]
+    counts = export_csv(rec, tmp_path / "csv")
+    with open(tmp_path / "csv" / "state.csv") as f:
+        parts = {row["part"] for row in csv.DictReader(f)}
+    assert parts == {"0", "1"} and counts["state"] > 100
