@@ -198,6 +198,24 @@ def faults_section(kills: int) -> list[str]:
     ]
 
 
+def load_section(seconds: float) -> list[str]:
+    """Under-load section (server/bench_load.py): RTF and lateness during floods."""
+    from server.bench_load import bench_under_load, markdown_load
+
+    rows = bench_under_load(seconds)
+    print("under load:", rows)
+    return [
+        f"## Under load ({dt.date.today().isoformat()})",
+        "",
+        f"Engine + console process, {seconds:g} s per load from this process "
+        "(server/bench_load.py); RTF over the phase and the engine's 2 s windows sampled every "
+        f"second. Load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores.",
+        "",
+        *markdown_load(rows),
+        "",
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="teleimpedance bench", description=__doc__.splitlines()[0]
@@ -213,6 +231,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--kills", type=int, default=5, help="engine kills of the restart benchmark (0: skip)"
     )
+    parser.add_argument(
+        "--load-seconds", type=float, default=10.0, help="under-load phase length [s] (0: skip)"
+    )
     args = parser.parse_args(argv)
     res = run(args.steps)
     for k, v in res.items():
@@ -220,6 +241,8 @@ def main(argv: list[str] | None = None) -> int:
     sections = engine_sections(args.engine_seconds)
     if args.console_seconds > 0:
         sections += console_section(args.console_seconds)
+    if args.load_seconds > 0:
+        sections += load_section(args.load_seconds)
     if args.kills > 0:
         sections += faults_section(args.kills)
     write_markdown(res, Path(args.out), sections)

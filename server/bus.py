@@ -36,6 +36,10 @@ CONTROL_QUEUE = 256
 #: Largest number of EMG messages / other commands handled per tick (bounds a flood's cost).
 EMG_PER_TICK = 8
 CONTROL_PER_TICK = 4
+#: ``cmd/emg`` bytes per tick: the message that passes this is the tick's last (a 400-sample
+#: raw block is ~10 kB of JSON, parsed and filtered in ~0.1 ms, so one per tick), so that large
+#: blocks sent faster than real time cannot take the tick's budget (the ring drops the oldest).
+EMG_BYTES_PER_TICK = 8_000
 #: Reconnect schedule of the ``connect`` endpoints [ms]: first retry after 100 ms, then every
 #: 150-200 ms (Zenoh's default starts at 1 s and backs off to 4 s, so connected clients saw a
 #: restarted engine only ~3 s after a kill).
@@ -152,14 +156,20 @@ class EngineBus:
         self._pubs[name].put(payload)
 
     def drain(self) -> list[Received]:
-        """Commands received since the last call: up to ``EMG_PER_TICK`` EMG messages, then up
-        to ``CONTROL_PER_TICK`` other commands in arrival order."""
+        """Commands received since the last call: up to ``EMG_PER_TICK`` EMG messages (fewer once
+        they reach ``EMG_BYTES_PER_TICK``), then up to ``CONTROL_PER_TICK`` other commands in
+        arrival order."""
         out: list[Received] = []
+        budget = EMG_BYTES_PER_TICK
         for _ in range(EMG_PER_TICK):
             sample = self._emg.try_recv()
             if sample is None:
                 break
-            out.append(Received("emg", sample.payload.to_bytes()))
+            payload = sample.payload.to_bytes()
+            out.append(Received("emg", payload))
+            budget -= len(payload)
+            if budget <= 0:  # the rest waits for the next tick
+                break
         queue = self._control
         for _ in range(CONTROL_PER_TICK):
             if not queue:

@@ -35,3 +35,19 @@ def test_markdown_has_one_column_per_scene(headless: list[dict]) -> None:
 def test_unknown_scene_is_refused() -> None:
     with pytest.raises(ValueError, match="scene must be one of"):
         bench_headless(sim_seconds=0.1, scene="juggling")
+
+
+def test_fault_and_load_tables_have_their_rows() -> None:
+    from server.bench_faults import markdown_restart
+    from server.bench_load import markdown_load
+
+    rows = markdown_restart(
+        {"state_p50_s": 0.7, "state_max_s": 1.1, "health_p50_s": 0.9, "health_max_s": 1.3}
+    )
+    assert rows[2].startswith("| kill -9 -> first state at a connected Zenoh client [<= 2 s]")
+    load = markdown_load(
+        [{"phase": "idle", "sent_per_s": 0.0, "rtf": 1.0, "rtf_window_min": 0.9999,
+          "lateness_p99_max_ms": 0.2}]
+    )  # fmt: skip
+    assert load[2] == "| idle | 0.0 | 1.0 | 0.9999 | 0.2 ms |"
+    assert all(r.count("|") == 6 for r in load)

@@ -4,12 +4,21 @@ multicast scouting off, overrides by flag and by JSON5 file; protocols use valid
 from __future__ import annotations
 
 import json
+import time
 
 import pytest
+from server_helpers import free_port
 
-from server.bus import BusConfig, zenoh_config
+from server.bus import (
+    CONNECT_RETRY,
+    EMG_BYTES_PER_TICK,
+    BusClient,
+    BusConfig,
+    EngineBus,
+    zenoh_config,
+)
 from server.commands import PROTOCOLS, parse_command
-from server.protocol import DEFAULT_ENDPOINT
+from server.protocol import DEFAULT_ENDPOINT, encode
 
 
 def _get(conf, key: str):
@@ -55,3 +64,36 @@ def test_loopback_pair_and_instance_keys() -> None:
 def test_every_protocol_step_is_a_valid_arm_command(name: str) -> None:
     for segment, params in PROTOCOLS[name]:
         parse_command("arm", {"segment": segment, "params": params})
+
+
+def test_clients_and_engine_retry_connecting_every_100_to_200_ms() -> None:
+    for role in ("engine", "client"):
+        assert _get(zenoh_config(BusConfig(), role), "connect/retry") == CONNECT_RETRY
+    assert CONNECT_RETRY["period_init_ms"] == 100 and CONNECT_RETRY["period_max_ms"] == 200
+
+
+def test_emg_intake_per_tick_is_bounded_in_bytes(tmp_path) -> None:
+    """Three 400-sample blocks queued: one tick takes one (EMG_BYTES_PER_TICK), the next
+    ticks the rest, in order (a real EngineBus and client on a loopback port)."""
+    port = free_port()
+    eng_cfg, cli_cfg = BusConfig.loopback(port, f"bytes{port}")
+    bus = EngineBus(eng_cfg, lambda: {})
+    client = BusClient(cli_cfg)
+    try:
+        assert client.wait_state(lambda s: True, timeout=0.5) is None  # no engine loop here
+        block = {"fs": 2000, "fds": [0.0123456789] * 400, "edc": [0.0123456789] * 400}
+        for i in range(3):
+            client.put("emg", {**block, "id": f"b{i}"})
+        got: list[list[str]] = []
+        t_end = time.monotonic() + 5
+        while sum(map(len, got)) < 3 and time.monotonic() < t_end:
+            batch = [json.loads(r.payload)["id"] for r in bus.drain() if r.command == "emg"]
+            if batch:
+                got.append(batch)
+            time.sleep(0.05)
+        assert [i for b in got for i in b] == ["b0", "b1", "b2"]
+        assert all(len(b) == 1 for b in got), got
+        assert len(encode(block)) > EMG_BYTES_PER_TICK
+    finally:
+        client.close()
+        bus.close()
