@@ -445,6 +445,7 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     args = parser.parse_args(argv)
     if args.standby:  # the imports are done: wait for the supervisor's go
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for `serve`, which kills us
         line = sys.stdin.readline()
         if not line.strip():
             return 0
