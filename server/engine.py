@@ -64,7 +64,8 @@ from sim.objects import object_names
 from sim.scene import build_xml
 from sim.segments import SEGMENT_PARAMS
 
-#: Most ``rejected`` events published per second (the rest are counted as suppressed).
+#: Most ``rejected`` events without an id published per second (the rest are counted as
+#: suppressed); a rejection with an id is always published.
 REJECTED_PER_S = 50
 #: Timing statistics are recomputed every this many ticks.
 STATS_EVERY = 100
@@ -204,7 +205,9 @@ class Engine:
         t0, n = self._rejected_window
         if now - t0 >= 1.0:
             t0, n = now, 0
-        if n >= REJECTED_PER_S:
+        # a rejection with an id is always published: someone waits for it (the REST API
+        # answers 504 otherwise); the intake per tick bounds how many there can be
+        if n >= REJECTED_PER_S and ident is None:
             self.suppressed += 1
             self._rejected_window = (t0, n)
             return

@@ -309,3 +309,19 @@ def test_schemathesis_finds_no_server_error_and_no_schema_violation(
     # the fuzzed commands leave the shared engine in some state: hand it back
     assert httpx.post(api.url + "/api/scenario", json={"object": "mug"}).status_code == 200
     assert httpx.post(api.url + "/api/reset").status_code == 200
+
+
+def test_engine_side_rejection_during_a_flood_is_422_not_504(
+    api: ConsoleProc, fresh: EngineProc
+) -> None:
+    """Rejections beyond 50/s were all suppressed, also the one a REST request waited for
+    (504). Anonymous ones still are; one with an id is always published."""
+    c = fresh.client
+    for _ in range(400):
+        c.put("controller", b'{"mode": "warp"}')
+    r = httpx.put(api.url + "/api/controller", json={"params": {"warp_factor": 9.0}})
+    assert r.status_code == 422, r.text
+    assert "warp_factor" in r.json()["detail"][0]["msg"]
+    ev = wait_event(c, lambda e: e["type"] == "rejected" and e["suppressed"] > 0, timeout=5)
+    assert ev is not None, "anonymous rejections beyond 50/s are suppressed"
+    _same_engine_ticking(fresh)
