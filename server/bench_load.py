@@ -12,8 +12,8 @@ in this process one load generator per phase, each for ``seconds``:
 
 The engine's 2 s windows (``state.timing``: RTF and lateness p99 of the last 2000 ticks) are
 sampled every second of each phase (the first 2 s of a phase are left out so that every
-window lies inside it); reported: the phase's RTF (simulation over wall time), the lowest
-window RTF and the highest window lateness p99.
+window lies inside it; phases under 3 s have none: n/a); reported: the phase's RTF
+(simulation over wall time), the lowest window RTF and the highest window lateness p99.
 """
 
 from __future__ import annotations
@@ -192,8 +192,7 @@ def markdown_load(rows: list[dict[str, Any]]) -> list[str]:
         "|---|---|---|---|---|",
     ]
     for r in rows:
-        out.append(
-            f"| {r['phase']} | {r['sent_per_s']} | {r['rtf']} | {r['rtf_window_min']} | "
-            f"{r['lateness_p99_max_ms']} ms |"
-        )
+        win = "n/a" if r["rtf_window_min"] is None else r["rtf_window_min"]
+        late = "n/a" if r["lateness_p99_max_ms"] is None else f"{r['lateness_p99_max_ms']} ms"
+        out.append(f"| {r['phase']} | {r['sent_per_s']} | {r['rtf']} | {win} | {late} |")
     return out

@@ -11,7 +11,7 @@ import time
 import httpx
 from server_helpers import free_port, start_serve, stop_proc, wait_http
 
-from server.supervisor import BACKOFF_RESET_S, RESTART_DELAY
+from server.supervisor import BACKOFF_RESET_S, MAX_RESTART_DELAY, RESTART_DELAY, restart_delay
 
 
 def test_engine_restarted_after_kill_and_clean_stop(tmp_path) -> None:
@@ -89,3 +89,11 @@ def test_back_off_resets_after_an_engine_ran_five_seconds(tmp_path) -> None:
         wait_http(c.url + "/api/health", timeout=40)
     finally:
         assert stop_proc(c.proc) == 0
+
+
+def test_restart_delay_doubles_only_while_engines_die_young() -> None:
+    assert restart_delay(None, 0.0) == RESTART_DELAY  # first death
+    assert restart_delay(RESTART_DELAY, 1.0) == 2 * RESTART_DELAY
+    assert restart_delay(4.0, 1.0) == MAX_RESTART_DELAY
+    assert restart_delay(MAX_RESTART_DELAY, 0.0) == MAX_RESTART_DELAY
+    assert restart_delay(MAX_RESTART_DELAY, BACKOFF_RESET_S) == RESTART_DELAY
