@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import json
 import os
 import signal
 import sys
@@ -63,7 +64,8 @@ from sim.objects import object_names
 from sim.scene import build_xml
 from sim.segments import SEGMENT_PARAMS
 
-#: Most ``rejected`` events published per second (the rest are counted as suppressed).
+#: Most ``rejected`` events without an id published per second (the rest are counted as
+#: suppressed); a rejection with an id is always published.
 REJECTED_PER_S = 50
 #: Timing statistics are recomputed every this many ticks.
 STATS_EVERY = 100
@@ -203,7 +205,9 @@ class Engine:
         t0, n = self._rejected_window
         if now - t0 >= 1.0:
             t0, n = now, 0
-        if n >= REJECTED_PER_S:
+        # a rejection with an id is always published: someone waits for it (the REST API
+        # answers 504 otherwise); the intake per tick bounds how many there can be
+        if n >= REJECTED_PER_S and ident is None:
             self.suppressed += 1
             self._rejected_window = (t0, n)
             return
@@ -228,7 +232,7 @@ class Engine:
             ident = cmd.id
             self.session.apply(cmd)
         except CommandError as err:
-            self._reject(r, err, ident)
+            self._reject(r, err, ident or err.ident)
             return
         except Exception as exc:  # noqa: BLE001 - the loop must survive anything
             self._reject(r, CommandError(r.command, "", f"internal error: {exc!r}"), ident)
@@ -279,6 +283,9 @@ class Engine:
         st["accepted"] = self.accepted
         st["scheduling"] = {**self.scheduling, "spin_us": round(self.pacer.spin * 1e6, 1)}
         if self.recorder is not None:
+            gap = self.recorder.take_gap()
+            if gap is not None:  # this engine continues a session a dead one recorded
+                self._publish_event({"type": "recording_gap", **gap})
             st["recording"] = {
                 "path": str(self.recorder.path),
                 "written": self.recorder.written,
@@ -414,7 +421,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--record", help="record every stream and command to FILE.mcap")
     parser.add_argument("--duration", type=float, help="stop after this many seconds")
-    parser.add_argument("--watchdog-timeout", type=float, default=0.1, help="EMG stale after [s]")
+    parser.add_argument("--watchdog-timeout", type=float, default=0.05, help="EMG stale after [s]")
     parser.add_argument(
         "--watchdog-action", default="min_stiffness", choices=WATCHDOG_ACTIONS,
         help="safe state when the external EMG goes stale",
@@ -434,7 +441,19 @@ def main(argv: list[str] | None = None) -> int:
         help="pin the control loop to this CPU and the engine's other threads to the rest "
         "(Linux; -1: the last CPU)",
     )  # fmt: skip
+    parser.add_argument(
+        "--standby", action="store_true",
+        help="warm spare of `serve`: wait for one line on stdin (a JSON list of extra "
+        "arguments, e.g. --record) before building the session",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.standby:  # the imports are done: wait for the supervisor's go
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for `serve`, which kills us
+        line = sys.stdin.readline()
+        if not line.strip():
+            return 0
+        given = sys.argv[1:] if argv is None else argv
+        args = parser.parse_args([a for a in given if a != "--standby"] + json.loads(line))
     try:
         pinned = loop_cpu(args.cpu)
         if not 0 <= args.rt_priority <= 99:
