@@ -37,8 +37,9 @@ class WatchdogConfig:
         timeout: Age of the newest external sample after which the stream is stale [s].
         ramp: Time in which the controller reaches its safe state once stale [s] (a
             bumpless ramp of the stiffness to k_min and, for hold/open, of the reference).
-        action: ``min_stiffness`` (ramp only), ``hold`` or ``open`` (also switch the
-            controller to that mode while stale).
+        action: ``min_stiffness`` (K to k_min: a ``stiff``/``compliant`` controller runs as
+            ``teleimpedance`` while stale, its K following the zero activations), ``hold`` or
+            ``open`` (switch the controller to that safety state while stale). In every mode.
     """
 
     timeout: float = 0.1

@@ -142,6 +142,7 @@ class Session:
         self._mode = DEFAULT_MODE
         self._safe_mode_active = False
         self._safe_reached = False
+        self._safe_ref: float | None = None
         self._slipping = False
         self._saved_rates: dict[str, float] = {}
         self._segment: str | None = None
@@ -342,15 +343,25 @@ class Session:
             self._leave_safe()
             self.event("emg_fresh")
         elif stale and not self._safe_reached:
+            # safe: K at k_min and, for hold/open, the reference at its target (it stopped)
             k_min = self.controller.params.synergy.k_min
-            if self._telemetry.get("stiffness", math.inf) <= k_min + 1e-6:
+            ref = self._telemetry.get("motor_ref")
+            settled = self.watchdog.action == "min_stiffness" or ref == self._safe_ref
+            self._safe_ref = ref
+            if settled and self._telemetry.get("stiffness", math.inf) <= k_min + 1e-6:
                 self._safe_reached = True
                 age = self.emg.sample_age(self.plant.time)
                 self.event("emg_safe", since_last_sample_s=_f(age), stiffness=_f(k_min))
 
     def _enter_safe(self) -> None:
         """Make the controller reach its safe state within ``watchdog.ramp``: its stiffness
-        rate limit and safe time are raised for the ramp (restored on fresh data)."""
+        rate limit and safe time are raised for the ramp (restored on fresh data).
+
+        ``hold``/``open`` switch to that safety state. ``min_stiffness`` switches a
+        fixed-stiffness mode (``stiff``, ``compliant``) to ``teleimpedance``, whose stiffness
+        follows the (now zero) activations down to k_min (001 eq 5 at FDS + EDC = 0); the
+        posture keeps following the synergy as in every mode. The requested mode comes back
+        on fresh data."""
         c = self.controller
         p = c.params
         self._saved_rates = {"k_rate": p.k_rate, "safe_time": p.safe_time}
@@ -359,6 +370,8 @@ class Session:
         c.set_params(None, k_rate=max(p.k_rate, span / ramp), safe_time=min(p.safe_time, ramp))
         if self.watchdog.action in ("hold", "open"):
             c.set_safe(self.watchdog.action)
+        elif c.mode in ("stiff", "compliant"):
+            c.set_mode("teleimpedance")
 
     def _leave_safe(self) -> None:
         c = self.controller

@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from controllers.synergy import stiffness_command
 from server.commands import CommandError, parse_command
 from server.emg_input import WatchdogConfig
 from server.session import Session
@@ -64,14 +65,64 @@ def test_watchdog_trips_after_timeout_and_reaches_k_min_within_ramp() -> None:
     assert s.controller.params.k_rate == k_rate  # the watchdog's ramp rate is undone
 
 
-def test_watchdog_hold_action_switches_mode_and_back() -> None:
-    s = Session("mug", watchdog=WatchdogConfig(action="hold"))
-    s.apply(cmd("emg", fds=0.4, edc=0.1))
-    ticks(s, 150)
-    assert s.snapshot()["controller"]["mode"] == "hold"
-    s.apply(cmd("emg", fds=0.4, edc=0.1))
-    s.tick()
-    assert s.snapshot()["controller"]["mode"] == "teleimpedance"
+MODE_K = {"stiff": 40.0, "compliant": 10.0}
+
+
+@pytest.mark.parametrize("action", ["min_stiffness", "hold", "open"])
+@pytest.mark.parametrize("mode", ["stiff", "compliant", "teleimpedance"])
+def test_watchdog_safe_action_in_every_mode(mode: str, action: str) -> None:
+    """Stale EMG in any mode: K ramps to k_min within the watchdog ramp (``emg_safe`` with
+    it), ``hold`` keeps the angle at entry, ``open`` drives the reference to q_open and the
+    hand opens; fresh EMG ramps K back at the controller's k_rate to the mode's K."""
+    wd = WatchdogConfig(timeout=0.1, ramp=0.05, action=action)
+    s = Session("mug", watchdog=wd)
+    p = s.controller.params
+    k_min, dt = p.synergy.k_min, s.control_dt
+    s.apply(cmd("controller", mode=mode))
+    for _ in range(400):  # a 1 kHz stream that closes the hand part-way
+        s.apply(cmd("emg", fds=0.7, edc=0.4))
+        s.tick()
+    k_mode = MODE_K.get(mode, stiffness_command(0.7, 0.4, p.synergy))
+    assert s.snapshot()["controller"]["stiffness"] == pytest.approx(k_mode)
+    s.pop_events()
+    n = 0
+    while not s.events and n < 200:  # until the watchdog trips; the held angle is the last read
+        q_entry = s.snapshot()["controller"]["telemetry"]["motor_q"]
+        s.tick()
+        n += 1
+    assert n == pytest.approx(wd.timeout / dt, abs=1)
+    assert [e["type"] for e in s.pop_events()] == ["emg_stale"]
+    ticks(s, round(wd.ramp / dt) + 2)  # + the tick that sees the reference stopped
+    c = s.snapshot()["controller"]
+    assert c["stiffness"] == pytest.approx(k_min, abs=1e-9)
+    safe = [e for e in s.pop_events() if e["type"] == "emg_safe"]
+    assert len(safe) == 1 and safe[0]["stiffness"] == k_min
+    assert c["mode"] == {"min_stiffness": "teleimpedance"}.get(action, action)
+    assert c["requested_mode"] == mode
+    refs, qs = [], []
+    for _ in range(300):
+        s.tick()
+        tel = s.snapshot()["controller"]["telemetry"]
+        refs.append(tel["motor_ref"])
+        qs.append(tel["motor_q"])
+        assert s.snapshot()["controller"]["stiffness"] == pytest.approx(k_min, abs=1e-9)
+    if action == "hold":
+        assert np.ptp(refs) == 0.0 and refs[0] == pytest.approx(q_entry, abs=1e-6)
+        assert abs(qs[-1] - q_entry) < 0.1  # K = 5 holds the angle against the hand's spring
+    elif action == "open":
+        assert refs[0] == p.q_open and refs[-1] == p.q_open
+        assert qs[-1] < p.q_open + 0.05 < q_entry - 2.0  # the hand opened
+    # recovery: fresh samples, K back to the mode's at the (restored) k_rate
+    ks = []
+    for _ in range(200):
+        s.apply(cmd("emg", fds=0.7, edc=0.4))
+        s.tick()
+        ks.append(s.snapshot()["controller"]["stiffness"])
+    assert "emg_fresh" in kinds(s)
+    assert s.snapshot()["controller"]["mode"] == mode
+    assert s.controller.params.k_rate == p.k_rate
+    assert np.max(np.diff([k_min, *ks])) <= p.k_rate * dt + 1e-9  # bumpless
+    assert ks[-1] == pytest.approx(k_mode)
 
 
 def test_synthetic_slider_takes_control_back() -> None:
