@@ -79,6 +79,16 @@ def _fl(xs: Any, nd: int = 6) -> list[float | None]:
     return [_f(x, nd) for x in np.ravel(xs)]
 
 
+def sensed_grasp_force(frame: Any) -> float:
+    """Grasp force the hand's sensors measure [N]: the force magnitudes of the fingertip F/T
+    sensors (the SoftHand's thumb and middle), summed; what drives the electrotactile channel
+    (a real device has no ground truth)."""
+    total = 0.0
+    for f in frame.tip_force.values():
+        total += math.sqrt(float(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]))
+    return total
+
+
 class Session:
     """Plant, operator input, controller and haptics of one console session.
 
@@ -382,8 +392,7 @@ class Session:
 
     def _haptics_step(self, frame: Any) -> None:
         tau_int = float(self._telemetry.get("tau_int", 0.0) or 0.0)
-        grasp = float(self.plant.monitor.grip_force)
-        self.haptics.update(tau_int, grasp, frame.accel[:4, :, 0])
+        self.haptics.update(tau_int, sensed_grasp_force(frame), frame.accel[:4, :, 0])
         self._haptics_out = self.haptics.outputs()
 
     def _protocol_step(self) -> None:
@@ -464,7 +473,11 @@ class Session:
                 "current": _f(h.cuff_current),
             }
             vibro = _fl(h.vibro_rms)
-            electro = {"frequency": _f(h.electro_frequency), "grade": h.electro_grade}
+            electro = {
+                "frequency": _f(h.electro_frequency),
+                "grade": h.electro_grade,
+                "current": _f(h.electro_current * 1e3, 3),
+            }
         mode = tel.get("mode") if tel else None
         return {
             "schema": SCHEMA,

@@ -1,5 +1,6 @@
 """The haptic feedback chain: observer torque -> cuff, fingertip accelerations -> vibration
-motors, grasp force -> electrotactile channel; one :meth:`HapticsChain.update` per control tick.
+motors, sensed grasp force -> electrotactile channel; one :meth:`HapticsChain.update` per
+control tick.
 
 Feedback modes (001 §7.2): ``off`` (nothing driven), ``mech`` (cuff only), ``half`` (cuff +
 thumb and index vibration motors), ``full`` (cuff + digits 1-4, thumb to ring, 001 §5.2 fn 3).
@@ -81,6 +82,7 @@ class HapticsOutputs:
         vibro_rms: Running RMS drive voltage (4,) [V].
         electro_frequency: Electrotactile pulse frequency [Hz], in [0, 100].
         electro_grade: Electrotactile grade, 0 (off) ... 8.
+        electro_current: Electrotactile stimulus current [A], <= 10 mA.
         motor: Vibration motor model (maps ``vibro_rms`` to frequency and amplitude).
     """
 
@@ -94,6 +96,7 @@ class HapticsOutputs:
     vibro_rms: np.ndarray
     electro_frequency: float
     electro_grade: int
+    electro_current: float
     motor: ErmMotor = field(repr=False, compare=False)
 
     @cached_property
@@ -201,7 +204,8 @@ class HapticsChain:
 
         Args:
             tau_int: Observed interaction torque tau_int_hat [Nm] (001 eq 11).
-            grasp_force: Grasp force for the electrotactile channel [N].
+            grasp_force: Sensed grasp force for the electrotactile channel [N] (the session
+                passes the fingertip F/T force magnitudes, summed).
             accel_x: Distal-phalanx x accelerations of digits 1-4 over the tick,
                 (4, n_substeps) [m/s^2], oldest first (``VIBRO_FINGERS`` order).
         """
@@ -254,6 +258,7 @@ class HapticsChain:
             rms,  # vibro_rms
             self.electro.frequency,  # electro_frequency
             self.electro.grade,  # electro_grade
+            self.electro.current,  # electro_current
             self.motor,  # motor
         )
 
@@ -274,5 +279,6 @@ class HapticsChain:
             "vibro_amplitude_g": amp.tolist(),
             "electro_frequency_hz": self.electro.frequency,
             "electro_grade": self.electro.grade,
+            "electro_current_a": self.electro.current,
             "nan_inputs": self.nan_inputs,
         }

@@ -42,3 +42,11 @@ def test_band_limited_accel_ratio_at_least_2(trials):
 def test_output_rms_ratio_like_001(trials):
     s, m = trials["sandpaper"].rms_voltage, trials["smooth"].rms_voltage
     assert s > m and 1.6 <= s / m <= 3.2
+
+
+def test_sandpaper_drive_rms_is_001s_0_884_v(trials):
+    """Absolute calibration with the default gains (A = 2, k_amp = 3): the sandpaper drag's
+    drive RMS is 001 §5.3's 0.884 V within 10 % (the ratio test alone does not move with A
+    or k_amp: the chain is linear below its clamp)."""
+    assert trials["sandpaper"].rms_voltage == pytest.approx(0.884, rel=0.10)
+    assert trials["smooth"].rms_voltage == pytest.approx(0.386, rel=0.10)

@@ -138,7 +138,9 @@ def test_outputs_are_the_device_states():
     assert (out.cuff_force, out.cuff_pressure) == (c.force, c.pressure_kpa)
     assert (out.cuff_current, out.cuff_dx_load) == (c.current, c.dx_load)
     assert 0.0 < out.cuff_pressure < out.cuff_force and 0.0 < out.cuff_dx_load < 0.1
-    assert (out.electro_frequency, out.electro_grade) == (e.frequency, e.grade) == (37.5, 3)
+    # 6 N sensed: grade ceil(8 (6 - 0.5) / (30 - 0.5)) = 2, 25 Hz, 10 mA (current-limited)
+    assert (out.electro_frequency, out.electro_grade) == (e.frequency, e.grade) == (25.0, 2)
+    assert out.electro_current == e.current == pytest.approx(0.010)
     assert np.array_equal(out.vibro_voltage, chain.vibro.voltage)
     assert np.array_equal(out.vibro_rms, chain.vibro.rms)
     freq = chain.motor.frequency(chain.vibro.rms, np.empty(4))

@@ -26,6 +26,25 @@ def test_frequency_monotonic_with_eight_grades():
     assert np.allclose(freq, grades * 12.5)
 
 
+def test_current_limit_is_10_ma_for_any_voltage_and_electrode():
+    """003 §III-B: <= 10 mA. A 20 V source into 1 kOhm would drive 20 mA: limited to 10 mA;
+    into 100 kOhm it drives V / Z = 0.2 mA; no current while not stimulating."""
+    e = Electrotactile(ElectrotactileParams())
+    assert e.update(0.0) == 0.0 and e.current == 0.0
+    e.update(10.0)
+    assert e.grade > 0 and e.current == pytest.approx(0.010)
+    e.update(10.0, enabled=False)
+    assert e.current == 0.0
+    for v in (0.0, 5.0, 20.0):
+        for z in (100.0, 1e3, 1e5, 1e6):
+            e = Electrotactile(ElectrotactileParams(voltage=v, impedance=z))
+            e.update(10.0)
+            assert 0.0 <= e.current <= 0.010 + 1e-15
+            assert e.current == pytest.approx(min(v / z, 0.010))
+    with pytest.raises(ParameterError, match="current_limit"):
+        ElectrotactileParams(current_limit=0.02).validate()
+
+
 def test_configurable_force_range():
     p = ElectrotactileParams(force_min=1.0, force_max=5.0)
     e = Electrotactile(p)
@@ -39,7 +58,7 @@ def test_configurable_force_range():
 @pytest.mark.parametrize(
     ("kw", "fragment"),
     [
-        ({"force_max": 0.1}, "force_max"),
+        ({"force_max": 0.4}, "force_max"),
         ({"freq_max": 150.0}, "[0.0, 100.0] Hz"),
         ({"n_grades": 0}, "[1, 64]"),
         ({"force_min": float("nan")}, "force_min"),
