@@ -136,6 +136,22 @@ class SyntheticEmg:
         # settle the noise filters so the first samples are stationary
         self._filt(np.ascontiguousarray(self.rng.standard_normal((4, int(self.fs // 10)))))
 
+    def envelope_at_full_activation(self, processing: EmgProcessingParams) -> float:
+        """Mean envelope [mV] that an :class:`EmgProcessor` with `processing` makes of this
+        source at activation 1 (noise floor excluded): the scale that maps a slider value to
+        the same processed activation (what a 5 s calibration would estimate, without its
+        ripple). The band-passed source is Gaussian with RMS
+        ``A sqrt(mean |H_src H_bp|^2 / mean |H_src|^2)``; full-wave rectification gives a mean
+        of sqrt(2/pi) times the RMS, and the envelope low-pass has unit DC gain."""
+        src = bandpass_sos(self.fs, self.params.band, 4)
+        bp = bandpass_sos(self.fs, processing.band, processing.band_order)
+        _, h_src = signal.sosfreqz(src, worN=8192)
+        _, h_bp = signal.sosfreqz(bp, worN=8192)
+        p_src = np.abs(h_src) ** 2
+        rms = self.params.amplitude * math.sqrt(float(np.mean(p_src * np.abs(h_bp) ** 2)))
+        rms /= math.sqrt(float(np.mean(p_src)))
+        return math.sqrt(2.0 / math.pi) * rms
+
     @property
     def activation(self) -> tuple[float, float]:
         """Current activations (fds, edc) in [0, 1]."""

@@ -122,6 +122,9 @@ class EmgInput:
         self._synth = SyntheticEmg(fs=self.fs, seed=self.seed)
         self._synth.set_activation(0.0, 0.0)
         self._synth_proc = EmgProcessor(fs=self.fs)
+        # calibrated at start-up: a slider value is the processed activation (docs/protocol.md)
+        scale = self._synth.envelope_at_full_activation(self._synth_proc.params)
+        self._synth_proc.set_calibration((scale, scale))
         self._ext_proc = EmgProcessor(fs=self.fs)
         self._ext: np.ndarray | None = None  # newest external activations (2,)
         self._ext_t = -math.inf  # sim time of the newest external sample [s]

@@ -15,8 +15,8 @@ with no network and no viewer. One run::
 The operator's activations reach the controller as processed envelopes, one
 :class:`~server.commands.EmgActivations` sample per 1 ms tick (``emg_source="envelope"``:
 what a Zenoh EMG client streams), or as the session's synthetic raw EMG through the causal
-processing chain (``emg_source="raw"``; uncalibrated, the processed level is ~0.76 x the
-slider). For a given configuration and seed a run is deterministic.
+processing chain (``emg_source="raw"``; calibrated at start-up, the processed level
+averages the slider value). For a given configuration and seed a run is deterministic.
 
 Units: torques are the output-shaft interaction torques of docs/model.md [Nm] (observer
 estimate ``tau_int`` and the plant's ground truth ``tau_int_true``), stiffness K is the paper's

@@ -85,6 +85,22 @@ def test_calibration_ends_after_five_seconds_and_sets_the_scale() -> None:
     assert np.all((out > 0.88) & (out <= 1.0))
 
 
+def test_envelope_at_full_activation_matches_the_processed_signal() -> None:
+    """The analytic start-up scale (sqrt(2/pi) x the RMS after both band-passes) equals the
+    mean envelope a processor makes of the source at activation 1 (20 s, both channels: the
+    sample mean of the 3 Hz envelope is within ~1 %)."""
+    gen = SyntheticEmg(seed=4, params=SyntheticEmgParams(noise_floor=0.0, wander_amplitude=0.0))
+    proc = EmgProcessor()
+    scale = gen.envelope_at_full_activation(proc.params)
+    assert scale == pytest.approx(0.762, abs=0.005)  # the "~0.76" of the calibration above
+    gen.set_activation(1.0, 1.0)
+    env = []
+    for _ in range(200):  # 20 s in 0.1 s blocks
+        proc.process(gen.generate(200))
+        env.append(proc.envelope)
+    assert np.mean(env[10:]) == pytest.approx(scale, rel=0.02)
+
+
 def test_drift_removal_cancels_a_drifting_noise_floor() -> None:
     """The channel's lower bound drifts (noise floor 0.01 -> 0.16 mV over 30 s, ~15 % of the
     calibrated range); with drift removal the rest output stays near 0, without it it grows."""

@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from controllers.emg import SyntheticEmg
 from controllers.synergy import stiffness_command
 from server.commands import CommandError, parse_command
 from server.emg_input import WatchdogConfig
@@ -213,6 +214,56 @@ def test_commands_never_drive_the_motor_past_its_limit() -> None:
         seen.append(s.snapshot()["motor"]["current_cmd"])
     assert max(abs(x) for x in seen) <= limit + 1e-12
     assert max(abs(x) for x in seen) > 0.9 * limit, "the test must push against the limit"
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_slider_value_is_the_processed_activation(seed: int) -> None:
+    """The synthetic source is calibrated at start-up: slider 0.8 gives a processed activation
+    of 0.8 +- 0.02 (mean over 4 s; the 3 Hz envelope ripples by ~0.05 around it, and drift
+    removal takes off the 0.01 noise floor) and the eq 5 stiffness of it (K = 40.5 at
+    FDS = EDC = 0.8; slope ~22 per unit FDS + EDC, so +-1)."""
+    s = Session("mug", seed=seed)
+    ticks(s, 1000)
+    s.apply(cmd("emg", fds=0.8, edc=0.8, source="synthetic"))
+    ticks(s, 1000)  # the envelope settles (~0.3 s)
+    act, ks = [], []
+    for _ in range(4000):
+        s.tick()
+        act.append((s.emg.last.fds, s.emg.last.edc))
+        ks.append(s.controller.stiffness)
+    mean = np.mean(act, axis=0)
+    assert mean == pytest.approx([0.8, 0.8], abs=0.02)
+    syn = s.controller.params.synergy
+    assert np.mean(ks) == pytest.approx(stiffness_command(0.8, 0.8, syn), abs=1.0)
+    assert np.mean(ks) == pytest.approx(stiffness_command(*mean, syn), abs=0.5)
+
+
+def test_external_raw_stream_calibrates_on_command_only() -> None:
+    """A raw external stream is not calibrated at start-up (1 mV = activation 1 until the
+    operator's 5 s co-contraction): the same synthetic signal at 0.8 reads ~0.61 (0.76 mV of
+    envelope per unit); after ``calibrate_emg`` on it, its level is the new maximum (~1)."""
+    s = Session("mug")
+    src = SyntheticEmg(fs=2000.0, seed=5)
+    src.set_activation(0.8, 0.8)
+
+    def stream(blocks: int) -> list[float]:
+        """10 ms raw blocks (a 100 Hz client), one per 10 ticks; processed fds per tick."""
+        out = []
+        for _ in range(blocks):
+            raw = src.generate(20)
+            s.apply(cmd("emg", fs=2000, fds=raw[0].tolist(), edc=raw[1].tolist()))
+            for _ in range(10):
+                s.tick()
+                out.append(s.emg.last.fds)
+        return out
+
+    before = float(np.mean(stream(150)[500:]))
+    assert before == pytest.approx(0.8 * 0.762, abs=0.05)
+    s.apply(cmd("controller", calibrate_emg=True))
+    assert "emg_calibration" in kinds(s)
+    stream(510)  # 5 s of the same level: it becomes the maximum
+    after = float(np.mean(stream(100)))
+    assert after == pytest.approx(1.0, abs=0.12) and after > before + 0.25
 
 
 def test_emg_calibration_rescales_the_synthetic_activation() -> None:
