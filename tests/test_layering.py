@@ -1,9 +1,15 @@
-"""Architecture rules: the layers may only depend downwards.
+"""Architecture rules: the layers may only depend downwards, as allow-lists per package.
 
-- ``controllers/`` is the pure-math layer (numpy/scipy): it must not import the
-  simulator, the bus, the web stack, or any other project package.
-- ``sim/`` (the MuJoCo plant) must not import the server, the console or the
-  web/bus libraries.
+Every absolute import of a package must be the standard library or on the package's list
+(a new dependency is a decision: add it here, with its reason):
+
+- ``controllers/``: pure math, numpy/scipy only (no simulator, bus, web stack, other project
+  packages; not even pydantic or mcap).
+- ``sim/``: the MuJoCo plant; may use controllers' data types; matplotlib for its experiment
+  figures; never the server, console or bus.
+- ``server/``: engine, bus, REST API, recording, experiments; starts the console (web_ui).
+- ``web_ui/``: the viser console, a bus client; never the simulator, except the standalone
+  ``plant_demo.py`` (owns its own plant, no engine).
 
 Imports are found statically with :mod:`ast`, so nothing here is imported.
 """
@@ -11,26 +17,56 @@ Imports are found statically with :mod:`ast`, so nothing here is imported.
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+STDLIB = frozenset(sys.stdlib_module_names)
 
+ALLOWED: dict[str, frozenset[str]] = {
+    "controllers": frozenset({"controllers", "numpy", "scipy"}),
+    "sim": frozenset({"sim", "controllers", "numpy", "scipy", "mujoco", "matplotlib"}),
+    "server": frozenset(
+        {
+            "server",
+            "controllers",
+            "sim",
+            "web_ui",
+            "numpy",
+            "mujoco",
+            "zenoh",
+            "fastapi",
+            "starlette",
+            "uvicorn",
+            "pydantic",
+            "annotated_types",
+            "mcap",
+            "matplotlib",
+        }
+    ),  # fmt: skip
+    "web_ui": frozenset(
+        {
+            "web_ui",
+            "server",
+            "numpy",
+            "mujoco",
+            "viser",
+            "trimesh",
+            "zenoh",
+            "httpx",
+            "playwright",
+            "websockets",
+        }
+    ),  # fmt: skip
+}
+#: Files allowed one more module than their package (path relative to the root -> modules).
+EXCEPTIONS: dict[str, frozenset[str]] = {"web_ui/plant_demo.py": frozenset({"sim"})}
+#: Kept for the checker's own tests: what controllers/ must never import.
 CONTROLLERS_FORBIDDEN = frozenset(
-    {
-        "mujoco",
-        "zenoh",
-        "fastapi",
-        "viser",
-        "uvicorn",
-        "starlette",
-        "server",
-        "web_ui",
-        "sim",
-    }
+    {"mujoco", "zenoh", "fastapi", "viser", "uvicorn", "starlette", "server", "web_ui", "sim"}
 )
-SIM_FORBIDDEN = frozenset({"server", "web_ui", "fastapi", "viser", "zenoh"})
 
 _DYNAMIC_IMPORTERS = {"import_module", "__import__"}
 
@@ -71,13 +107,15 @@ def imported_modules(source: str, filename: str = "<string>") -> list[tuple[int,
     return found
 
 
-def violations(package: str, forbidden: frozenset[str]) -> list[str]:
-    """List ``path:line imports module`` for every forbidden import under ``package``."""
+def violations(package: str) -> list[str]:
+    """``path:line imports module`` for every import under ``package`` that is neither the
+    standard library nor on its allow-list (or its file's exception)."""
     bad: list[str] = []
-    for path in sorted((ROOT / package).rglob("*.py")):
+    for path in _py_files(package):
         rel = path.relative_to(ROOT)
+        allowed = ALLOWED[package] | EXCEPTIONS.get(rel.as_posix(), frozenset())
         for line, module in imported_modules(path.read_text(encoding="utf-8"), str(rel)):
-            if module in forbidden:
+            if module not in STDLIB and module not in allowed:
                 bad.append(f"{rel}:{line} imports {module!r}")
     return bad
 
@@ -86,21 +124,23 @@ def _py_files(package: str) -> list[Path]:
     return sorted((ROOT / package).rglob("*.py"))
 
 
-def test_controllers_package_exists() -> None:
-    assert (ROOT / "controllers").is_dir(), "controllers/ directory is missing"
-    assert _py_files("controllers"), "controllers/ has no .py files to check"
+@pytest.mark.parametrize("package", sorted(ALLOWED))
+def test_package_imports_only_its_allow_list(package: str) -> None:
+    files = _py_files(package)
+    assert files, f"{package}/ has no .py files to check"
+    bad = violations(package)
+    assert not bad, f"{package}/ imports outside its allow-list:\n" + "\n".join(bad)
 
 
-def test_controllers_are_pure_math() -> None:
-    bad = violations("controllers", CONTROLLERS_FORBIDDEN)
-    assert not bad, "controllers/ must stay pure numpy/scipy:\n" + "\n".join(bad)
+def test_every_package_is_covered() -> None:
+    packages = {p.parent.name for p in ROOT.glob("*/__init__.py")}
+    assert packages - {"tests", "examples"} <= set(ALLOWED)
 
 
-def test_sim_does_not_import_upper_layers() -> None:
-    if not (ROOT / "sim").is_dir():
-        pytest.skip("sim/ does not exist yet")
-    bad = violations("sim", SIM_FORBIDDEN)
-    assert not bad, "sim/ must not depend on the server, console or bus:\n" + "\n".join(bad)
+@pytest.mark.parametrize("module", ["pydantic", "mcap", "mujoco", "zenoh", "viser", "sim"])
+def test_allow_list_rejects_what_the_old_forbidden_list_let_through(module: str) -> None:
+    """pydantic or mcap in controllers/ passed the old forbidden list."""
+    assert module not in STDLIB and module not in ALLOWED["controllers"]
 
 
 @pytest.mark.parametrize(

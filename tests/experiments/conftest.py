@@ -33,7 +33,8 @@ EXPERIMENTS = ("teleimpedance-grasp", "texture", "observer", "identification", "
 
 
 class Jobs:
-    """Futures of the quick experiments (by name) and of the runs (``run_a``, ``run_b``)."""
+    """Futures of the quick experiments (by name) and of the runs (``run_a``, ``run_b`` with
+    seed 3, ``run_c`` with seed 4)."""
 
     def __init__(self, out: Path) -> None:
         ctx = multiprocessing.get_context("spawn")
@@ -54,6 +55,7 @@ class Jobs:
             self.futures[name] = self.pool.submit(cli, argv)
         self.futures["run_a"] = self.pool.submit(cli, [*RUN_ARGS, "--seed", "3"])
         self.futures["run_b"] = self.pool.submit(cli, [*RUN_ARGS, "--seed", "3"])
+        self.futures["run_c"] = self.pool.submit(cli, [*RUN_ARGS, "--seed", "4"])
 
     def result(self, name: str) -> dict[str, Any]:
         code, out, _ = self.futures[name].result(timeout=280)

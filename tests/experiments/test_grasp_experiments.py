@@ -78,3 +78,18 @@ def test_run_is_deterministic_for_a_seed_and_reports_its_fields(jobs) -> None:
     assert set(a["object_status"]) >= {"lifted", "dropped", "damaged", "height_m"}
     assert a["stiffness"]["min"] == a["stiffness"]["max"] == 40.0  # stiff mode: K fixed
     assert not a["object_status"]["lifted"]
+
+
+def test_another_seed_changes_the_noise_not_the_outcome(jobs) -> None:
+    """Seed 4 vs 3: the sensor noise (and so the observer's estimate) differs, the physics
+    outcome of the stiff mug grasp does not."""
+    a, c = jobs.result("run_a"), jobs.result("run_c")
+    assert c["seed"] == 4 and a["seed"] == 3
+    assert c["tau_int_nm"]["estimated"] != a["tau_int_nm"]["estimated"]
+    assert c["tau_int_nm"]["true"]["peak"] == pytest.approx(
+        a["tau_int_nm"]["true"]["peak"], rel=0.1
+    )
+    assert c["tau_int_nm"]["true"]["peak"] > 0.3
+    assert [p["name"] for p in c["phases"]] == ["approach", "grasp"]
+    assert c["stiffness"]["min"] == c["stiffness"]["max"] == 40.0
+    assert c["object_status"]["damaged"] == a["object_status"]["damaged"] is False

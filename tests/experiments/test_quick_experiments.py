@@ -17,7 +17,12 @@ def test_observer_four_closures(jobs) -> None:
     assert min(c[2]["true_peak_nm"], c[3]["true_peak_nm"]) > 0.1
     assert c[2]["peak_grip_n"] > 1.0 and c[1]["peak_grip_n"] == 0.0 == c[4]["peak_grip_n"]
     assert 0.0 <= s["lag_est_vs_true_s"] <= 2.0 * s["observer_time_constant_s"]
-    assert all(v is True for v in s["claims"].values()), s["claims"]
+    assert s["claims"] == {
+        "free_near_zero": True,
+        "ball_clearly_positive": True,
+        "truth_same_pattern": True,
+        "means_pattern": True,
+    }
     assert Path(s["outputs"][0]).is_file()
 
 
@@ -25,8 +30,10 @@ def test_identification_feedforward_cuts_mae(jobs) -> None:
     s = jobs.result("identification")
     (m,) = s["sine_checks"]
     assert m["mae_with_rad"] < m["mae_without_rad"]
-    assert m["reduction"] >= 0.35  # 001 §4: 35 % on the real hand
-    assert all(v is True for v in s["claims"].values()), s["claims"]
+    # 001 §4 reports 35 % on the real hand; this plant follows the model: docs/controllers.md
+    # reports -90 % at 0.5 Hz (and the quick run's sine is that one)
+    assert m["reduction"] >= 0.85
+    assert s["claims"] == {"feedforward_reduces_mae": True, "reduction_at_least_paper": True}
 
 
 def test_texture_ratio(jobs) -> None:
@@ -36,6 +43,8 @@ def test_texture_ratio(jobs) -> None:
     assert 1.6 <= s["ratio"] <= 3.2
     assert s["ratio"] == pytest.approx(v["sandpaper"] / v["smooth"], rel=1e-3)
     assert {Path(p).name for p in s["outputs"]} == {"texture.png", "README.md"}
+    assert v["sandpaper"] == pytest.approx(0.884, rel=0.10)  # 001 §5.3, absolute
+    assert s["claims"] == {"sandpaper_above_smooth": True, "ratio_in_range": True}
 
 
 def test_cuff_follows_tau_int_within_range(jobs) -> None:
@@ -46,4 +55,9 @@ def test_cuff_follows_tau_int_within_range(jobs) -> None:
     assert s["force_max_n"] > 3.0  # it did press: the grasp is ~1 Nm -> ~7 N
     assert 0.02 <= s["lag_s"] <= 0.12
     assert s["hold_ratio"] == pytest.approx(s["documented"]["steady_ratio"], rel=0.05)
-    assert all(v is True for v in s["claims"].values()), s["claims"]
+    assert s["claims"] == {
+        "within_0_14_n": True,
+        "lag_in_range": True,
+        "hold_ratio_matches": True,
+        "mug_held": True,
+    }
