@@ -1,5 +1,6 @@
 """MCAP recording: the shared engine's live file reads back with state, haptics, events and
-command channels (flushed while running); export to CSV; a killed engine loses < 1 s."""
+command channels (flushed while running); export to CSV; a killed engine loses at most the
+flush period (0.5 s, docs/protocol.md)."""
 
 from __future__ import annotations
 
@@ -26,10 +27,17 @@ def test_live_recording_has_every_stream_and_commands(engine: EngineProc) -> Non
     c = engine.client
     c.put("emg", {"fds": 0.1, "edc": 0.1, "source": "synthetic"})
     c.put("controller", {"mode": "nope"})
-    time.sleep(2 * FLUSH_PERIOD + 0.3)
+    wanted = ("state", "haptics/cuff", "haptics/vibro", "viz", "events", "cmd/emg",
+              "cmd/controller")  # fmt: skip
+    t_end = time.monotonic() + 4 * FLUSH_PERIOD + 2.0  # flushed while running
     topics = _topics(engine.record)
-    for t in ("state", "haptics/cuff", "haptics/vibro", "viz", "events", "cmd/emg",
-              "cmd/controller"):  # fmt: skip
+    while time.monotonic() < t_end and not (
+        all(topics.get(t) for t in wanted)
+        and any(m["status"] == "rejected" for m in topics["cmd/controller"])
+    ):
+        time.sleep(0.05)
+        topics = _topics(engine.record)
+    for t in wanted:
         assert topics.get(t), f"no {t} messages in the recording"
     statuses = {m["status"] for m in topics["cmd/controller"]}
     assert "rejected" in statuses
@@ -55,10 +63,10 @@ def test_export_csv(engine: EngineProc, tmp_path) -> None:
     assert (tmp_path / "cli" / "haptics_cuff.csv").exists()
 
 
-def test_killed_engine_loses_at_most_a_second(tmp_path) -> None:
+def test_killed_engine_loses_at_most_the_flush_period(tmp_path) -> None:
     e = start_engine(tmp_path)
     try:
-        time.sleep(1.5)
+        assert e.client.wait_state(lambda s: s["t"] > 1.5, timeout=10.0) is not None
         t_kill = e.client.state()["t"]
         e.proc.send_signal(signal.SIGKILL)
         e.proc.wait(timeout=10)
@@ -66,7 +74,8 @@ def test_killed_engine_loses_at_most_a_second(tmp_path) -> None:
         e.client.close()
     states = _topics(e.record)["state"]
     assert states, "nothing recorded before the kill"
-    assert states[-1]["t"] > t_kill - 1.0
+    # at most one flush period of simulation (at RTF <= 1), plus one 10 ms state period
+    assert states[-1]["t"] > t_kill - FLUSH_PERIOD - 0.01
 
 
 def test_clean_stop_writes_a_summary(tmp_path) -> None:

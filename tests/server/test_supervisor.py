@@ -32,10 +32,23 @@ def test_engine_restarted_after_kill_and_clean_stop(tmp_path) -> None:
     finally:
         code = stop_proc(c.proc)
     assert code == 0
-    time.sleep(0.5)
-    try:
-        os.kill(new_pid, 0)
-        alive = True
-    except ProcessLookupError:
-        alive = False
-    assert not alive, "engine child survived the supervisor's SIGTERM"
+    assert not _alive_after(new_pid, 5.0), "engine child survived the supervisor's SIGTERM"
+
+
+def _alive_after(pid: int, timeout: float) -> bool:
+    """Whether process `pid` still exists `timeout` [s] from now (returns as soon as it is
+    gone; a reaped child or a zombie of another parent both count as gone)."""
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        try:
+            state = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            return False
+        if state == "Z":
+            return False
+        time.sleep(0.02)
+    return True

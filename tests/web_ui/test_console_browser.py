@@ -8,7 +8,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 
 import httpx
@@ -124,8 +123,17 @@ def test_page_loads_with_a_rendered_scene_and_no_errors(page: Page):
     page.page.get_by_text("engine up").first.wait_for(timeout=2 * PAGE_TIMEOUT_MS)
     canvas = page.page.locator("canvas").first
     canvas.wait_for()
-    time.sleep(2.0)  # let SwiftShader draw a few frames
-    img = page.png(canvas)
+
+    def drawn():  # SwiftShader has drawn shaded meshes (not a blank canvas or a fill)
+        img = page.png(canvas)
+        return (
+            img
+            if img.std() > 10.0 and len(np.unique(img.reshape(-1, 3)[::97], axis=0)) > 50
+            else None
+        )
+
+    img = wait_for(drawn, timeout=10.0, every=0.25)
+    assert img is not None, "the 3D canvas stayed blank"
     assert img.shape[0] > 200 and img.shape[1] > 200
     assert img.std() > 10.0, "the 3D canvas is blank"
     assert len(np.unique(img.reshape(-1, 3)[::97], axis=0)) > 50  # shaded meshes, not a fill
@@ -178,7 +186,7 @@ def test_plots_receive_data(page: Page):
     plot = page.page.locator(".uplot").nth(1)  # vibrotactile channels (sensor noise moves)
     plot.wait_for()
     a = page.png(plot)
-    time.sleep(1.5)
-    b = page.png(plot)
     assert a.std() > 5.0, "plot is blank"
-    assert np.abs(a - b).mean() > 0.05, "plot did not change in 1.5 s"
+    b = wait_for(lambda: (lambda b: b if np.abs(a - b).mean() > 0.05 else None)(page.png(plot)),
+                 timeout=5.0, every=0.25)  # fmt: skip
+    assert b is not None, "plot did not change in 5 s"

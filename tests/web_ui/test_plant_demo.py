@@ -38,12 +38,17 @@ def test_slider_commands_the_motor(demo):
 
 
 def test_physics_thread_tracks_real_time(demo):
+    """Until 1 s of simulation has run: not faster than real time (paced), and within 2 s of
+    wall time (at least half real time)."""
     demo.start()
     t0, w0 = demo.plant.time, time.perf_counter()
-    time.sleep(1.2)
+    t_end = w0 + 2.0
+    while demo.plant.time - t0 < 1.0 and time.perf_counter() < t_end:
+        time.sleep(0.01)
     sim, wall = demo.plant.time - t0, time.perf_counter() - w0
     demo.stop()
-    assert 0.5 * wall < sim < 1.1 * wall
+    assert sim >= 1.0, f"only {sim:.2f} s simulated in {wall:.2f} s"
+    assert sim < 1.1 * wall
 
 
 def test_switch_object_and_reset(demo):
