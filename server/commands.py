@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 
 from server.protocol import COMMANDS, MAX_COMMAND_BYTES
 from sim.objects import object_names
+from sim.plant import MAX_ADDED_MASS
 from sim.segments import SEGMENT_NAMES, SEGMENT_PARAMS
 
 #: Controller modes the engine accepts (TeleimpedanceController.set_mode).
@@ -142,8 +143,8 @@ class MassDisturbance(_Command):
     """Add mass to the object (until reset)."""
 
     kind: Literal["mass"]
-    add: Annotated[float, Field(ge=0.0, le=5.0)]
-    """Added mass [kg]."""
+    add: Annotated[float, Field(ge=0.0, le=MAX_ADDED_MASS)]
+    """Added mass [kg] (the plant keeps the total added since reset within the same bound)."""
 
 
 class FrictionDisturbance(_Command):

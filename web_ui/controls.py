@@ -260,8 +260,8 @@ class Controls:
             b = gui.add_button("Pull (force held 1 s)")
             b.on_click(_void(lambda: self.push(1.0)))
             self.mass = Bounded(
-                num("added mass [kg]", 0.1, min=0.0, max=5.0, step=0.01),
-                0.0, 5.0, None, refuse, gate, "added mass",
+                num("added mass [kg]", 0.1, min=0.0, max=2.0, step=0.01),
+                0.0, 2.0, None, refuse, gate, "added mass",  # sim.plant.MAX_ADDED_MASS
             )  # fmt: skip
             b = gui.add_button("Add mass (rice in the cup)")
             b.on_click(_void(lambda: self.add_mass()))

@@ -1,13 +1,24 @@
 """Zenoh configuration of the engine and its clients (server/bus.py): loopback defaults,
-multicast scouting off, overrides by flag and by JSON5 file; protocols use valid segments."""
+multicast scouting off, overrides by flag and by JSON5 file; protocols use valid segments;
+the engine bus's bounded drain on a real loopback pair."""
 
 from __future__ import annotations
 
 import json
+import time
 
 import pytest
+from server_helpers import free_port
 
-from server.bus import BusConfig, zenoh_config
+from server.bus import (
+    CONTROL_PER_TICK,
+    EMG_PER_TICK,
+    EMG_RING,
+    BusClient,
+    BusConfig,
+    EngineBus,
+    zenoh_config,
+)
 from server.commands import PROTOCOLS, parse_command
 from server.protocol import DEFAULT_ENDPOINT
 
@@ -55,3 +66,44 @@ def test_loopback_pair_and_instance_keys() -> None:
 def test_every_protocol_step_is_a_valid_arm_command(name: str) -> None:
     for segment, params in PROTOCOLS[name]:
         parse_command("arm", {"segment": segment, "params": params})
+
+
+def _wait(pred, timeout: float = 10.0) -> bool:
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        if pred():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def test_engine_bus_drains_at_most_8_emg_and_4_other_commands_per_tick() -> None:
+    """docs/protocol.md: per tick at most 8 ``cmd/emg`` (a ring of 256, oldest dropped) and 4
+    other commands (one queue in arrival order), on a real Zenoh loopback pair."""
+    eng_cfg, cli_cfg = BusConfig.loopback(free_port(), "drain")
+    bus = EngineBus(eng_cfg, lambda: {})
+    client = BusClient(cli_cfg, streams=())
+    try:
+        assert _wait(lambda: client.put("reset", {"id": "probe"}) or bus._control)  # linked
+        while bus.drain():
+            pass
+        for i in range(EMG_RING + 44):
+            client.put("emg", {"fds": 0.0, "edc": 0.0, "stamp": float(i)})
+        for i in range(10):
+            client.put("reset", {"id": f"r{i}"})
+        ids = lambda: [json.loads(r.payload)["id"] for r in list(bus._control)]  # noqa: E731
+        assert _wait(lambda: sum(i != "probe" for i in ids()) == 10), "commands did not arrive"
+        sizes, emg, control = [], [], []
+        while batch := bus.drain():
+            kinds = [r.command for r in batch]
+            sizes.append((kinds.count("emg"), len(kinds) - kinds.count("emg")))
+            emg += [json.loads(r.payload)["stamp"] for r in batch if r.command == "emg"]
+            control += [json.loads(r.payload)["id"] for r in batch if r.command != "emg"]
+        assert all(e <= EMG_PER_TICK and c <= CONTROL_PER_TICK for e, c in sizes)
+        assert sizes[0] == (EMG_PER_TICK, CONTROL_PER_TICK)
+        assert [c for c in control if c != "probe"] == [f"r{i}" for i in range(10)]  # in order
+        assert len(emg) == EMG_RING and emg == sorted(emg)  # the newest 256, oldest dropped
+        assert emg[-1] == EMG_RING + 43
+    finally:
+        client.close()
+        bus.close()

@@ -57,7 +57,7 @@ def test_valid_payloads_parse_to_their_models() -> None:
         ("disturbance", b'{"kind": "force", "magnitude": 1, "direction": [1, 0]}',
          "direction", ["at least 3"]),
         ("disturbance", b'{"kind": "quake"}', "kind", ["force", "emg_dropout"]),
-        ("disturbance", b'{"kind": "mass", "add": 9}', "add", ["[0.0, 5.0]"]),
+        ("disturbance", b'{"kind": "mass", "add": 9}', "add", ["[0.0, 2.0]"]),
         ("disturbance", b'{"kind": "friction", "mu": 0.5, "x": 1}', "x", ["unknown field"]),
         ("scenario", b'{"object": "cake"}', "object", ["unknown object", "mug"]),
         ("scenario", b'{"protocol": "dance"}', "protocol", ["pick_and_place"]),

@@ -28,7 +28,7 @@ class Trace:
     plant: Plant
     load: np.ndarray  # hand load during the lift, every 10 ms [N]
     grip: np.ndarray  # total grip force during the lift [N]
-    current: np.ndarray  # commanded motor current during the lift [A]
+    current: np.ndarray  # actual motor current during the lift [A] (ground truth)
 
 
 def pick(name: str, amps: float, hold: float = 0.5) -> Trace:
@@ -45,7 +45,7 @@ def pick(name: str, amps: float, hold: float = 0.5) -> Trace:
         t = plant.truth()
         load.append(t.object_load)
         grip.append(t.object_grip_force)
-        current.append(plant.data.ctrl[plant.motor.act])
+        current.append(float(t.motor_current[0]))  # the motor's actual current
     return Trace(plant, np.array(load), np.array(grip), np.array(current))
 
 
@@ -56,7 +56,8 @@ def test_rigid_object_held_through_lift(name: str) -> None:
     weight = tr.plant.monitor.spec.mass * G
     assert st.lifted and not st.dropped and not st.damaged
     assert LIFT - weight / K_TRANS - 0.01 < st.height < LIFT + 0.02
-    assert np.all(tr.current == 1.5)  # one constant grasp current throughout
+    # the current loop holds the commanded 1.5 A against the grasp (its actual current)
+    assert np.mean(tr.current) == pytest.approx(1.5, rel=0.01) and np.ptp(tr.current) < 0.1
     assert np.all(tr.grip[-50:] > weight)  # still squeezing while held
     # in the hold phase the hand carries the object's weight
     assert np.mean(tr.load[-30:]) == pytest.approx(weight, rel=0.1)

@@ -32,6 +32,20 @@ def test_mode_half_drives_only_thumb_and_index():
     assert out.cuff_force > 1.0  # half = mech + partial vibration (001 §7.2)
 
 
+@pytest.mark.parametrize("mode", ["mech", "half", "full"])
+def test_electro_enabled_gates_the_electrotactile_channel(mode: str):
+    """``electro_enabled`` drives the channel in every mode but ``off``: 8 N sensed -> grade
+    ceil(8 x 7.5 / 29.5) = 3, 37.5 Hz, 10 mA; disabled (or mode off) -> nothing, the other
+    devices unchanged."""
+    on = drive(HapticsChain(HapticsParams(mode=mode)))
+    off = drive(HapticsChain(HapticsParams(mode=mode, electro_enabled=False)))
+    assert (on.electro_grade, on.electro_frequency, on.electro_current) == (3, 37.5, 0.010)
+    assert (off.electro_grade, off.electro_frequency, off.electro_current) == (0, 0.0, 0.0)
+    assert off.cuff_force == on.cuff_force and np.array_equal(off.vibro_rms, on.vibro_rms)
+    none = drive(HapticsChain(HapticsParams(mode="off", electro_enabled=True)))
+    assert none.electro_grade == 0 and none.cuff_force == 0.0
+
+
 def test_mode_full_drives_four_and_mech_none():
     full = drive(HapticsChain(HapticsParams(mode="full")))
     assert np.all(full.vibro_rms > 0.3)
