@@ -77,7 +77,7 @@ class EmgActivations(_Command):
 
 
 class EmgBlock(_Command):
-    """A raw 2 kHz block of both channels [arbitrary units, e.g. V], oldest sample first."""
+    """A raw 2 kHz block of both channels [mV] (each sample in [-10, 10]), oldest first."""
 
     fs: Literal[2000]
     """Sampling rate [Hz]; must be 2000."""

@@ -22,7 +22,8 @@ from pathlib import Path
 
 from server.bus import BusConfig
 from server.console import is_loopback, run_console
-from server.engine import add_bus_args, bus_config
+from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
+from server.engine import add_bus_args, bus_config, loop_cpu
 from server.protocol import DEFAULT_ENDPOINT
 
 #: Seconds between an engine's death and its restart (doubles up to 8 s on repeated crashes).
@@ -111,6 +112,24 @@ class Supervisor:
             proc.wait()
 
 
+def check_engine_options(args: argparse.Namespace) -> None:
+    """The engine's own option checks, run before any engine starts: a bad option makes the
+    engine exit at once, and the supervisor would restart it forever. Raises ValueError
+    naming the option and its range."""
+    from sim.objects import object_names
+
+    if args.object not in ("none", *object_names()):
+        raise ValueError(
+            f"--object {args.object!r} unknown; choose one of {['none', *object_names()]}"
+        )
+    WatchdogConfig(timeout=args.watchdog_timeout, action=args.watchdog_action).validate()
+    if not 0 <= args.rt_priority <= 99:
+        raise ValueError(f"--rt-priority must be in [0, 99], got {args.rt_priority}")
+    if args.spin_us is not None and not 0.0 <= args.spin_us <= 1e3:
+        raise ValueError(f"--spin-us must be in [0, 1000] us, got {args.spin_us:g}")
+    loop_cpu(args.cpu)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="teleimpedance serve", description="Engine (supervised) + REST API + console."
@@ -131,7 +150,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="engine: random seed")
     parser.add_argument("--record", help="engine: record to FILE.mcap")
     parser.add_argument("--watchdog-timeout", type=float, default=0.1, help="engine: EMG stale [s]")
-    parser.add_argument("--watchdog-action", default="min_stiffness", help="engine: safe state")
+    parser.add_argument(
+        "--watchdog-action", default="min_stiffness", choices=WATCHDOG_ACTIONS,
+        help="engine: safe state",
+    )  # fmt: skip
     parser.add_argument(
         "--rt-priority", type=int, default=0,
         help="engine: SCHED_FIFO priority of the loop, if permitted (docs/engine.md)",
@@ -162,6 +184,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     sup = None
     if not args.no_engine:
+        try:
+            check_engine_options(args)
+        except ValueError as exc:
+            print(f"teleimpedance serve: {exc}", file=sys.stderr)
+            return 2
         engine_args = ["--instance", args.instance, "--listen", endpoint]
         if args.zenoh_config:
             engine_args += ["--zenoh-config", args.zenoh_config]

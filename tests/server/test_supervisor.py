@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
 import time
 
 import httpx
-from server_helpers import free_port, start_serve, stop_proc, wait_http
+import pytest
+from server_helpers import ROOT, free_port, start_serve, stop_proc, wait_http
 
 
 def test_engine_restarted_after_kill_and_clean_stop(tmp_path) -> None:
@@ -52,3 +55,26 @@ def _alive_after(pid: int, timeout: float) -> bool:
             return False
         time.sleep(0.02)
     return True
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--watchdog-action", "warp"], "--watchdog-action: invalid choice"),
+        (["--watchdog-timeout", "99"], "watchdog timeout must be in [0.005, 10] s"),
+        (["--object", "anvil"], "--object 'anvil' unknown"),
+        (["--rt-priority", "100"], "--rt-priority must be in [0, 99]"),
+        (["--spin-us", "5000"], "--spin-us must be in [0, 1000] us"),
+    ],
+)
+def test_serve_refuses_bad_engine_options_before_starting(args, message) -> None:
+    """Exit code 2 naming the option, at once (no engine is started, so none is restarted
+    forever)."""
+    out = subprocess.run(
+        [sys.executable, "-m", "server.supervisor", "--headless", "--port", str(free_port()),
+         *args],
+        cwd=ROOT, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 2, out.stderr
+    assert message in out.stderr
+    assert "engine" not in out.stdout  # nothing started
