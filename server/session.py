@@ -147,6 +147,9 @@ class Session:
         return load_disturbance(path)
 
     def _reset_runtime(self) -> None:
+        saved = getattr(self, "_saved_rates", None)
+        if saved:  # a reset while the watchdog was safe: give the controller its rates back
+            self.controller.set_params(None, **saved)
         self._protocol: list[tuple[str, dict[str, float]]] = []
         self.protocol_name = "none"
         self._mode = DEFAULT_MODE

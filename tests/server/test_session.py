@@ -126,6 +126,21 @@ def test_watchdog_safe_action_in_every_mode(mode: str, action: str) -> None:
     assert ks[-1] == pytest.approx(k_mode)
 
 
+def test_reset_while_safe_restores_the_controllers_rates() -> None:
+    """A reset during a stale episode must not leave the watchdog's fast ramp (k_rate 900 /s,
+    safe_time = ramp) in the controller: K would then jump at 900 /s ever after."""
+    s = Session("mug", watchdog=WatchdogConfig(timeout=0.1, ramp=0.05))
+    p0 = s.controller.params
+    s.apply(cmd("emg", fds=0.9, edc=0.9))
+    ticks(s, 150)
+    assert s.snapshot()["emg"]["stale"] and s.controller.params.k_rate > p0.k_rate
+    s.apply(cmd("reset"))
+    assert (s.controller.params.k_rate, s.controller.params.safe_time) == (
+        p0.k_rate,
+        p0.safe_time,
+    )
+
+
 def test_synthetic_slider_takes_control_back() -> None:
     s = Session("mug")
     s.apply(cmd("emg", fds=0.4, edc=0.1))

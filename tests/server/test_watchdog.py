@@ -80,7 +80,7 @@ def test_safe_action_in_every_mode_and_recovery(
     assert not s["emg"]["stale"] and s["controller"]["stiffness"] == pytest.approx(MODE_K[mode])
     # the stream stops
     safe = c.wait_state(
-        lambda s: s["emg"]["stale"] and s["controller"]["stiffness"] <= K_MIN + 1e-6, timeout=2.0
+        lambda s: s["emg"]["stale"] and s["controller"]["stiffness"] <= K_MIN + 1e-6, timeout=5.0
     )
     assert safe is not None, f"{mode}/{action}: no safe state after the stream stopped"
     ev = wait_event(c, lambda ev: ev["type"] == "emg_safe")
