@@ -126,14 +126,12 @@ def test_page_loads_with_a_rendered_scene_and_no_errors(page: Page):
 
     def drawn():  # SwiftShader has drawn shaded meshes (not a blank canvas or a fill)
         img = page.png(canvas)
-        return (
-            img
-            if img.std() > 10.0 and len(np.unique(img.reshape(-1, 3)[::97], axis=0)) > 50
-            else None
-        )
+        shaded = img.std() > 10.0 and len(np.unique(img.reshape(-1, 3)[::97], axis=0)) > 50
+        return (img,) if shaded else None  # wait_for needs a truthy value, not an array
 
-    img = wait_for(drawn, timeout=10.0, every=0.25)
-    assert img is not None, "the 3D canvas stayed blank"
+    got = wait_for(drawn, timeout=10.0, every=0.25)
+    assert got is not None, "the 3D canvas stayed blank"
+    (img,) = got
     assert img.shape[0] > 200 and img.shape[1] > 200
     assert img.std() > 10.0, "the 3D canvas is blank"
     assert len(np.unique(img.reshape(-1, 3)[::97], axis=0)) > 50  # shaded meshes, not a fill
@@ -187,6 +185,9 @@ def test_plots_receive_data(page: Page):
     plot.wait_for()
     a = page.png(plot)
     assert a.std() > 5.0, "plot is blank"
-    b = wait_for(lambda: (lambda b: b if np.abs(a - b).mean() > 0.05 else None)(page.png(plot)),
-                 timeout=5.0, every=0.25)  # fmt: skip
+    b = wait_for(
+        lambda: (lambda b: (b,) if np.abs(a - b).mean() > 0.05 else None)(page.png(plot)),
+        timeout=5.0,
+        every=0.25,
+    )  # fmt: skip  (a tuple: wait_for needs a truthy value)
     assert b is not None, "plot did not change in 5 s"
