@@ -178,3 +178,21 @@ def test_haptics_off_relaxes_the_cuff() -> None:
     assert h["cuff"]["force"] < 0.05 and h["cuff"]["current"] == 0.0
     assert h["vibro"]["volts"] == [0.0] * 4 or max(h["vibro"]["volts"]) < 1e-3
     assert h["electro"]["grade"] == 0 and h["electro"]["current"] == 0.0
+
+
+def test_object_damaged_event_when_the_egg_is_crushed() -> None:
+    """Stiff (K = 50) full flexion on the egg: the grip exceeds its fragility, the session
+    sends ``object_damaged`` once (the flag is sticky until reset)."""
+    s = Session("egg")
+    s.apply(cmd("controller", mode="stiff", params={"k_stiff": 50.0}))
+    s.apply(cmd("arm", segment="approach", params={"duration": 0.8}))
+    rest, crush = cmd("emg", fds=0.0, edc=0.0), cmd("emg", fds=1.0, edc=0.0)
+    events = []
+    for i in range(2600):
+        s.apply(rest if i < 900 else crush)
+        s.tick()
+        events += s.pop_events()
+    damaged = [e for e in events if e["type"] == "object_damaged"]
+    assert len(damaged) == 1 and damaged[0]["object"] == "egg"
+    st = s.plant.object_status()
+    assert st.damaged and st.peak_grip_force > s.plant.monitor.spec.fragility
