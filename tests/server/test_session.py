@@ -311,6 +311,14 @@ def test_haptic_gains_change_the_chain_and_show_in_the_state() -> None:
     assert h["mode"] == "half"
     assert h["gains"] == {"vibro_gain": 3.5, "vibro_amplification": 3.0, "cuff_gain": 2.0}
     assert s.haptics.params.vibro.gain == 3.5 and s.haptics.params.cuff.a_cuff == 2.0
+    # the session's chain acts on them: 1 Nm held for 2 s -> a_cuff k_t / (k_t + K_el) N
+    chain = s.haptics
+    chain.reset()
+    chain.update(0.0, 0.0, np.zeros((4, chain.n_substeps)))
+    for _ in range(2000):
+        chain.update(1.0, 0.0, np.zeros((4, chain.n_substeps)))
+    ratio = chain.params.cuff.steady_state_ratio
+    assert chain.outputs().cuff_force == pytest.approx(2.0 * ratio, rel=0.005)
     with pytest.raises(CommandError, match=r"vibro_gain"):
         cmd("controller", haptic_gains={"vibro_gain": 4.5})
     with pytest.raises(CommandError, match=r"haptic_gains"):
