@@ -98,6 +98,8 @@ def test_watchdog_safe_action_in_every_mode(mode: str, action: str) -> None:
     assert c["stiffness"] == pytest.approx(k_min, abs=1e-9)
     safe = [e for e in s.pop_events() if e["type"] == "emg_safe"]
     assert len(safe) == 1 and safe[0]["stiffness"] == k_min
+    # reached within timeout + ramp of the last sample (+ the detection ticks), sim clock
+    assert safe[0]["since_last_sample_s"] <= wd.timeout + wd.ramp + 3 * dt
     assert c["mode"] == {"min_stiffness": "teleimpedance"}.get(action, action)
     assert c["requested_mode"] == mode
     refs, qs = [], []
