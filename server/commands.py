@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 
 from server.protocol import COMMANDS, MAX_COMMAND_BYTES
 from sim.objects import object_names
+from sim.plant import MAX_ADDED_MASS
 from sim.segments import SEGMENT_NAMES, SEGMENT_PARAMS
 
 #: Controller modes the engine accepts (TeleimpedanceController.set_mode).
@@ -97,7 +98,7 @@ class EmgActivations(_Command):
 
 
 class EmgBlock(_Command):
-    """A raw 2 kHz block of both channels [arbitrary units, e.g. V], oldest sample first."""
+    """A raw 2 kHz block of both channels [mV] (each sample in [-10, 10]), oldest first."""
 
     fs: Literal[2000]
     """Sampling rate [Hz]; must be 2000."""
@@ -171,8 +172,8 @@ class MassDisturbance(_Command):
     """Add mass to the object (until reset)."""
 
     kind: Literal["mass"]
-    add: Annotated[float, Field(ge=0.0, le=5.0)]
-    """Added mass [kg]."""
+    add: Annotated[float, Field(ge=0.0, le=MAX_ADDED_MASS)]
+    """Added mass [kg] (the plant keeps the total added since reset within the same bound)."""
 
 
 class FrictionDisturbance(_Command):

@@ -37,8 +37,9 @@ class WatchdogConfig:
         timeout: Age of the newest external sample after which the stream is stale [s].
         ramp: Time in which the controller reaches its safe state once stale [s] (a
             bumpless ramp of the stiffness to k_min and, for hold/open, of the reference).
-        action: ``min_stiffness`` (ramp only), ``hold`` or ``open`` (also switch the
-            controller to that mode while stale).
+        action: ``min_stiffness`` (K to k_min: a ``stiff``/``compliant`` controller runs as
+            ``teleimpedance`` while stale, its K following the zero activations), ``hold`` or
+            ``open`` (switch the controller to that safety state while stale). In every mode.
     """
 
     timeout: float = 0.05
@@ -121,6 +122,9 @@ class EmgInput:
         self._synth = SyntheticEmg(fs=self.fs, seed=self.seed)
         self._synth.set_activation(0.0, 0.0)
         self._synth_proc = EmgProcessor(fs=self.fs)
+        # calibrated at start-up: a slider value is the processed activation (docs/protocol.md)
+        scale = self._synth.envelope_at_full_activation(self._synth_proc.params)
+        self._synth_proc.set_calibration((scale, scale))
         self._ext_proc = EmgProcessor(fs=self.fs)
         self._ext: np.ndarray | None = None  # newest external activations (2,)
         self._ext_t = -math.inf  # sim time of the newest external sample [s]

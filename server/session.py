@@ -79,6 +79,16 @@ def _fl(xs: Any, nd: int = 6) -> list[float | None]:
     return [_f(x, nd) for x in np.ravel(xs)]
 
 
+def sensed_grasp_force(frame: Any) -> float:
+    """Grasp force the hand's sensors measure [N]: the force magnitudes of the fingertip F/T
+    sensors (the SoftHand's thumb and middle), summed; what drives the electrotactile channel
+    (a real device has no ground truth)."""
+    total = 0.0
+    for f in frame.tip_force.values():
+        total += math.sqrt(float(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]))
+    return total
+
+
 class Session:
     """Plant, operator input, controller and haptics of one console session.
 
@@ -137,11 +147,15 @@ class Session:
         return load_disturbance(path)
 
     def _reset_runtime(self) -> None:
+        saved = getattr(self, "_saved_rates", None)
+        if saved:  # a reset while the watchdog was safe: give the controller its rates back
+            self.controller.set_params(None, **saved)
         self._protocol: list[tuple[str, dict[str, float]]] = []
         self.protocol_name = "none"
         self._mode = DEFAULT_MODE
         self._safe_mode_active = False
         self._safe_reached = False
+        self._safe_ref: float | None = None
         self._slipping = False
         self._saved_rates: dict[str, float] = {}
         self._segment: str | None = None
@@ -342,15 +356,25 @@ class Session:
             self._leave_safe()
             self.event("emg_fresh")
         elif stale and not self._safe_reached:
+            # safe: K at k_min and, for hold/open, the reference at its target (it stopped)
             k_min = self.controller.params.synergy.k_min
-            if self._telemetry.get("stiffness", math.inf) <= k_min + 1e-6:
+            ref = self._telemetry.get("motor_ref")
+            settled = self.watchdog.action == "min_stiffness" or ref == self._safe_ref
+            self._safe_ref = ref
+            if settled and self._telemetry.get("stiffness", math.inf) <= k_min + 1e-6:
                 self._safe_reached = True
                 age = self.emg.sample_age(self.plant.time)
                 self.event("emg_safe", since_last_sample_s=_f(age), stiffness=_f(k_min))
 
     def _enter_safe(self) -> None:
         """Make the controller reach its safe state within ``watchdog.ramp``: its stiffness
-        rate limit and safe time are raised for the ramp (restored on fresh data)."""
+        rate limit and safe time are raised for the ramp (restored on fresh data).
+
+        ``hold``/``open`` switch to that safety state. ``min_stiffness`` switches a
+        fixed-stiffness mode (``stiff``, ``compliant``) to ``teleimpedance``, whose stiffness
+        follows the (now zero) activations down to k_min (001 eq 5 at FDS + EDC = 0); the
+        posture keeps following the synergy as in every mode. The requested mode comes back
+        on fresh data."""
         c = self.controller
         p = c.params
         self._saved_rates = {"k_rate": p.k_rate, "safe_time": p.safe_time}
@@ -359,6 +383,8 @@ class Session:
         c.set_params(None, k_rate=max(p.k_rate, span / ramp), safe_time=min(p.safe_time, ramp))
         if self.watchdog.action in ("hold", "open"):
             c.set_safe(self.watchdog.action)
+        elif c.mode in ("stiff", "compliant"):
+            c.set_mode("teleimpedance")
 
     def _leave_safe(self) -> None:
         c = self.controller
@@ -369,8 +395,7 @@ class Session:
 
     def _haptics_step(self, frame: Any) -> None:
         tau_int = float(self._telemetry.get("tau_int", 0.0) or 0.0)
-        grasp = float(self.plant.monitor.grip_force)
-        self.haptics.update(tau_int, grasp, frame.accel[:4, :, 0])
+        self.haptics.update(tau_int, sensed_grasp_force(frame), frame.accel[:4, :, 0])
         self._haptics_out = self.haptics.outputs()
 
     def _protocol_step(self) -> None:
@@ -451,7 +476,11 @@ class Session:
                 "current": _f(h.cuff_current),
             }
             vibro = _fl(h.vibro_rms)
-            electro = {"frequency": _f(h.electro_frequency), "grade": h.electro_grade}
+            electro = {
+                "frequency": _f(h.electro_frequency),
+                "grade": h.electro_grade,
+                "current": _f(h.electro_current * 1e3, 3),
+            }
         mode = tel.get("mode") if tel else None
         return {
             "schema": SCHEMA,

@@ -6,10 +6,13 @@ from __future__ import annotations
 import os
 import re
 import signal
+import subprocess
+import sys
 import time
 
 import httpx
-from server_helpers import free_port, start_serve, stop_proc, wait_http
+import pytest
+from server_helpers import ROOT, free_port, start_serve, stop_proc, wait_http
 
 from server.supervisor import BACKOFF_RESET_S, MAX_RESTART_DELAY, RESTART_DELAY, restart_delay
 
@@ -35,13 +38,7 @@ def test_engine_restarted_after_kill_and_clean_stop(tmp_path) -> None:
     finally:
         code = stop_proc(c.proc)
     assert code == 0
-    time.sleep(0.5)
-    try:
-        os.kill(new_pid, 0)
-        alive = True
-    except ProcessLookupError:
-        alive = False
-    assert not alive, "engine child survived the supervisor's SIGTERM"
+    assert not _alive_after(new_pid, 5.0), "engine child survived the supervisor's SIGTERM"
 
 
 def _kill_engine_and_read_delay(url: str, log, n: int) -> tuple[int, float]:
@@ -97,3 +94,45 @@ def test_restart_delay_doubles_only_while_engines_die_young() -> None:
     assert restart_delay(4.0, 1.0) == MAX_RESTART_DELAY
     assert restart_delay(MAX_RESTART_DELAY, 0.0) == MAX_RESTART_DELAY
     assert restart_delay(MAX_RESTART_DELAY, BACKOFF_RESET_S) == RESTART_DELAY
+
+
+def _alive_after(pid: int, timeout: float) -> bool:
+    """Whether process `pid` still exists `timeout` [s] from now (returns as soon as it is
+    gone; a reaped child or a zombie of another parent both count as gone)."""
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        try:
+            state = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            return False
+        if state == "Z":
+            return False
+        time.sleep(0.02)
+    return True
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--watchdog-action", "warp"], "--watchdog-action: invalid choice"),
+        (["--watchdog-timeout", "99"], "watchdog timeout must be in [0.005, 10] s"),
+        (["--object", "anvil"], "--object 'anvil' unknown"),
+        (["--rt-priority", "100"], "--rt-priority must be in [0, 99]"),
+        (["--spin-us", "5000"], "--spin-us must be in [0, 1000] us"),
+    ],
+)
+def test_serve_refuses_bad_engine_options_before_starting(args, message) -> None:
+    """Exit code 2 naming the option, at once (no engine is started, so none is restarted
+    forever)."""
+    out = subprocess.run(
+        [sys.executable, "-m", "server.supervisor", "--headless", "--port", str(free_port()),
+         *args],
+        cwd=ROOT, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 2, out.stderr
+    assert message in out.stderr
+    assert "engine" not in out.stdout  # nothing started
