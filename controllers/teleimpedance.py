@@ -162,6 +162,7 @@ class TeleimpedanceController:
         self._q = 0.0
         self._tau_model = 0.0
         self._cmd = np.zeros(limits.n_motors)
+        self._watchdog_saved: dict[str, float] | None = None
 
     def _build(self) -> None:
         p = self.params
@@ -179,7 +180,21 @@ class TeleimpedanceController:
     def set_params(self, params: TeleimpedanceParams | None = None, **changes: Any) -> None:
         """Swap the parameters: a whole `params`, or flat-named changes (e.g. ``k_stiff=45``,
         ``observer_cutoff=30``, ``damping_ratio=0.8``, ``b_k=0.6``). Validated first: on
-        ParameterError nothing changes. Filter and synergy states are kept."""
+        ParameterError nothing changes. Filter and synergy states are kept. While the
+        watchdog holds its raised rates, ``k_rate``/``safe_time`` changes are kept for
+        :meth:`watchdog_leave`."""
+        saved = self._watchdog_saved
+        if saved is not None and params is None:
+            changes = dict(changes)
+            pending = {k: changes.pop(k) for k in list(changes) if k in saved}
+            if pending:
+                _replace(self.params, pending).validate()
+                saved.update(pending)
+            if not changes:
+                return
+        self._set_params(params, changes)
+
+    def _set_params(self, params: TeleimpedanceParams | None, changes: dict[str, Any]) -> None:
         new = _replace(params or self.params, changes)
         new.validate()
         self.params = new
@@ -219,13 +234,43 @@ class TeleimpedanceController:
         self._k_rate = max(p.k_rate, abs(self._k - p.synergy.k_min) / p.safe_time)
         self._ref_rate = max(p.ref_rate, abs(self._q_ref - target) / p.safe_time)
 
-    def set_reference(self, q_ref: float | None) -> None:
+    def set_reference(self, q_ref: float | None, motor: int = 0) -> None:
         """Override the synergy reference with motor angle `q_ref` [rad] (within the angle
-        range), or None to follow the EMG synergy again. Applies to the non-safety modes."""
+        range), or None to follow the EMG synergy again. Applies to the non-safety modes.
+        `motor` must be 0 (the one synergy motor)."""
+        if motor != 0:
+            raise ParameterError(f"motor must be in [0, 0] (one synergy motor), got {motor!r}")
         if q_ref is not None:
             _check("q_ref", q_ref, self.q_min, self.q_max)
             q_ref = float(q_ref)
         self._override = q_ref
+
+    # ------------------------------------------------------------------ watchdog
+    def watchdog_enter(self, action: str, ramp: float) -> None:
+        """Stale EMG: reach the safe state within `ramp` [s]. The stiffness rate limit and
+        the safe time are raised for the ramp (restored by :meth:`watchdog_leave`); actions
+        ``hold`` and ``open`` also enter that safety mode (``min_stiffness`` keeps the mode)."""
+        _check("ramp", ramp, 1e-3, 10.0, "s")
+        p = self.params
+        self._watchdog_saved = {"k_rate": p.k_rate, "safe_time": p.safe_time}
+        span = p.synergy.k_max - p.synergy.k_min
+        self._set_params(
+            None, {"k_rate": max(p.k_rate, span / ramp), "safe_time": min(p.safe_time, ramp)}
+        )
+        if action in SAFE_STATES:
+            self.set_safe(action)
+
+    def watchdog_leave(self) -> None:
+        """Fresh EMG: restore the rates :meth:`watchdog_enter` raised (or the values set
+        meanwhile). The caller then sets the operator's mode again."""
+        saved, self._watchdog_saved = self._watchdog_saved, None
+        if saved:
+            self._set_params(None, saved)
+
+    def watchdog_safe(self) -> dict[str, float] | None:
+        """``{"stiffness": k_min}`` once the commanded stiffness is at k_min, else None."""
+        k_min = self.params.synergy.k_min
+        return {"stiffness": k_min} if self._k <= k_min + 1e-6 else None
 
     # ------------------------------------------------------------------ control
     def reset(self, frame: ControlFrame) -> None:

@@ -1,0 +1,212 @@
+"""What a hand controller declares about itself: modes, parameters, inputs, telemetry, safety.
+
+The engine, the wire schema and the console read a controller only through its
+:class:`ControllerSpec` (``controllers/registry.py``): the modes a ``controller {mode}``
+command may choose, the parameters a ``controller {params}`` command may set (each with its
+default, range, unit and a one-line doc), the operator inputs and sensors it reads, the
+telemetry it publishes and what it does when the operator's input goes stale. Commands are
+checked against the declaration of the *live* controller (:meth:`ControllerSpec.check_mode`,
+:meth:`ControllerSpec.check_params`): a bad one raises :class:`ParameterError` naming the field
+and its range, and nothing changes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from controllers.errors import ParameterError
+from controllers.interfaces import ActuatorLimits, HandController
+
+#: Operator inputs a controller may read (``ControlFrame`` fields): processed EMG channels by
+#: name (``emg:<channel>``) and the discrete intent command (``intent``).
+INTENT_INPUT = "intent"
+#: Sensors a controller may read (``ControlFrame`` fields).
+SENSORS = ("motor_angle", "motor_current", "tip_force", "fsr", "accel")
+
+
+class DeclarationError(ParameterError):
+    """A mode or parameter outside a controller's declaration.
+
+    Attributes:
+        field: Dotted field of the command (``mode``, ``params.k_stiff``).
+        reason: What is wrong and what is allowed.
+    """
+
+    def __init__(self, field: str, reason: str) -> None:
+        super().__init__(f"{field}: {reason}")
+        self.field, self.reason = field, reason
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One tunable parameter.
+
+    Attributes:
+        name: Flat name accepted by the controller's ``set_params`` (e.g. ``k_stiff``).
+        default: Value the controller starts with, in `unit`.
+        min: Smallest allowed value, in `unit`.
+        max: Largest allowed value, in `unit`.
+        unit: Unit of the value (``"-"`` for dimensionless).
+        doc: One-line description.
+    """
+
+    name: str
+    default: float
+    min: float
+    max: float
+    unit: str
+    doc: str
+
+    def __post_init__(self) -> None:
+        vals = (self.default, self.min, self.max)
+        if not (all(math.isfinite(v) for v in vals) and self.min <= self.default <= self.max):
+            raise ParameterError(
+                f"parameter {self.name}: need finite min <= default <= max, got {vals}"
+            )
+
+    def check(self, value: Any) -> float:
+        """`value` as a float; DeclarationError naming ``params.<name>`` and the range."""
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        if not (ok and math.isfinite(value) and self.min <= value <= self.max):
+            raise DeclarationError(
+                f"params.{self.name}",
+                f"must be finite and in [{self.min}, {self.max}] {self.unit}, got {value!r}",
+            )
+        return float(value)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "default": self.default,
+            "min": self.min,
+            "max": self.max,
+            "unit": self.unit,
+            "doc": self.doc,
+        }
+
+
+@dataclass(frozen=True)
+class SignalSpec:
+    """One published telemetry value.
+
+    Attributes:
+        name: Key in the controller's ``telemetry()``.
+        unit: Unit (``"-"``: dimensionless, ``""``: not a number, e.g. the mode).
+        doc: One-line description.
+        motors: True if the value is a per-motor list (n_motors,), False for a scalar.
+    """
+
+    name: str
+    unit: str
+    doc: str
+    motors: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "unit": self.unit, "doc": self.doc, "motors": self.motors}
+
+
+#: Builds a controller for one hand: (limits with the hand's motor constants, the hand's
+#: identified disturbance model or None, control period [s]) -> controller.
+Builder = Callable[[ActuatorLimits, Any, float], HandController]
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """The declaration of one hand controller.
+
+    Attributes:
+        name: Registry name (``teleimpedance``, ``position``, ...).
+        description: One line: what it does and which paper it reproduces.
+        modes: Modes accepted by ``set_mode``.
+        default_mode: Mode the session starts in (one of `modes`).
+        params: Tunable parameters (``set_params`` flat names).
+        inputs: Operator inputs read (``emg:<channel>``, ``intent``).
+        sensors: Sensors read (names of :data:`SENSORS`).
+        telemetry: Values of ``telemetry()``.
+        safe_action: What the controller does when the watchdog reports stale operator input
+            (``watchdog_enter``), one sentence.
+        motors: (fewest, most) motors the controller can drive.
+        build: The factory (:data:`Builder`).
+        uses_disturbance_model: The factory uses the hand's identified disturbance model.
+    """
+
+    name: str
+    description: str
+    modes: tuple[str, ...]
+    default_mode: str
+    params: tuple[ParamSpec, ...]
+    inputs: tuple[str, ...]
+    sensors: tuple[str, ...]
+    telemetry: tuple[SignalSpec, ...]
+    safe_action: str
+    motors: tuple[int, int]
+    build: Builder
+    uses_disturbance_model: bool = False
+
+    def __post_init__(self) -> None:
+        if self.default_mode not in self.modes:
+            raise ParameterError(
+                f"controller {self.name}: default_mode {self.default_mode!r} not in {self.modes}"
+            )
+        unknown = sorted(set(self.sensors) - set(SENSORS))
+        if unknown:
+            raise ParameterError(f"controller {self.name}: unknown sensors {unknown}; {SENSORS}")
+        for i in self.inputs:
+            if i != INTENT_INPUT and not i.startswith("emg:"):
+                raise ParameterError(
+                    f"controller {self.name}: input {i!r} must be 'intent' or 'emg:<channel>'"
+                )
+
+    @property
+    def emg_channels(self) -> tuple[str, ...]:
+        """Names of the EMG channels read (from ``inputs``)."""
+        return tuple(i.removeprefix("emg:") for i in self.inputs if i.startswith("emg:"))
+
+    def param(self, name: str) -> ParamSpec:
+        """The declaration of parameter `name`; ParameterError lists the valid names."""
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise DeclarationError(
+            f"params.{name}",
+            f"unknown parameter {name!r} of controller {self.name}; "
+            f"valid: {[p.name for p in self.params]}",
+        )
+
+    def check_mode(self, mode: str) -> str:
+        """`mode` if declared; ParameterError naming ``mode`` and the valid modes."""
+        if mode not in self.modes:
+            raise DeclarationError(
+                "mode", f"must be one of {list(self.modes)} (controller {self.name}), got {mode!r}"
+            )
+        return mode
+
+    def check_params(self, params: Mapping[str, Any]) -> dict[str, float]:
+        """Every (name, value) checked against its declaration; the first bad one raises."""
+        return {k: self.param(k).check(v) for k, v in params.items()}
+
+    def check_motors(self, n_motors: int) -> None:
+        lo, hi = self.motors
+        if not lo <= n_motors <= hi:
+            raise ParameterError(
+                f"controller {self.name} drives [{lo}, {hi}] motors, the hand has {n_motors}"
+            )
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready declaration (the ``controller`` block of ``info``)."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "modes": list(self.modes),
+            "default_mode": self.default_mode,
+            "params": [p.as_dict() for p in self.params],
+            "inputs": list(self.inputs),
+            "emg_channels": list(self.emg_channels),
+            "sensors": list(self.sensors),
+            "telemetry": [s.as_dict() for s in self.telemetry],
+            "safe_action": self.safe_action,
+            "motors": list(self.motors),
+        }
