@@ -7,17 +7,21 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame
+from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Intent
 from sim.plant import Plant
 from sim.sensors import SensorFrame
 
 
 def actuator_limits(plant: Plant) -> ActuatorLimits:
-    """Current limit [A], output torque per ampere N K_t [Nm/A] and travel [rad] per motor."""
+    """Current limit [A], output torque per ampere N K_t [Nm/A], travel [rad], gear ratio [-]
+    and output-side inertia N^2 J_m [kg m^2] per motor, with the motor names."""
     return ActuatorLimits(
         current_limit=np.array([mo.current_limit for mo in plant.motors], dtype=float),
         torque_per_amp=np.array([mo.torque_per_amp for mo in plant.motors], dtype=float),
         angle_range=np.array([mo.spec.range for mo in plant.motors], dtype=float),
+        gear_ratio=np.array([mo.spec.gear_ratio for mo in plant.motors], dtype=float),
+        inertia=np.array([mo.spec.reflected_inertia for mo in plant.motors], dtype=float),
+        names=tuple(mo.group.name for mo in plant.motors),
     )
 
 
@@ -32,9 +36,13 @@ def control_period(plant: Plant) -> float:
 
 
 def control_frame(
-    plant: Plant, frame: SensorFrame, emg: Mapping[str, float] | None = None
+    plant: Plant,
+    frame: SensorFrame,
+    emg: Mapping[str, float] | None = None,
+    intent: Intent | None = None,
 ) -> ControlFrame:
-    """The controller's view of one sensor frame, with the operator's processed EMG."""
+    """The controller's view of one sensor frame, with the operator's processed EMG and
+    newest discrete intent."""
     return ControlFrame(
         t=frame.t,
         dt=control_period(plant),
@@ -45,6 +53,7 @@ def control_frame(
         fsr=dict(frame.fsr),
         accel=frame.accel,
         accel_fingers=frame.accel_fingers,
+        intent=intent,
     )
 
 

@@ -6,12 +6,13 @@ low-passed with a 5 ms time constant so a single-step impact spike does not coun
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
 import numpy as np
 
-from sim.objects import SURFACES, Surface, get_object
+from sim.objects import SURFACES, Grasp, Surface, get_object
 from sim.sensors import ObjectStatus
 
 LIFT_THRESHOLD = 0.02  # [m] above rest height
@@ -29,9 +30,12 @@ class ObjectMonitor:
         data: mujoco.MjData,
         object_name: str | None,
         tip_geoms: dict[str, int],
+        grasp: Grasp | None = None,
     ):
         self.m, self.d = model, data
         self.spec = get_object(object_name) if object_name else None
+        if self.spec is not None and grasp is not None:  # the hand's own grasp of it
+            self.spec = dataclasses.replace(self.spec, grasp=grasp)
         hand_root = model.body("hand_base").id
         in_hand = np.zeros(model.nbody, dtype=bool)
         for b in range(model.nbody):

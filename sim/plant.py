@@ -118,7 +118,9 @@ class Plant:
         self._acc_finger_of_geom = [-1] * m.ngeom
         for i, f in enumerate(self.accel_fingers):
             self._acc_finger_of_geom[self._tip_geom[f]] = i
-        self.monitor = ObjectMonitor(m, self.data, self.config.object_name, self._tip_geom)
+        obj = self.config.object_name
+        grasp = self.config.grasps.get(obj) if obj else None
+        self.monitor = ObjectMonitor(m, self.data, obj, self._tip_geom, grasp)
         self._texture_of_geom = self.monitor.surface_table()
         self._textured_geom = [t is not None for t in self._texture_of_geom]
         self._geom_texture = np.array(

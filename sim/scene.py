@@ -7,6 +7,7 @@ World frame: z up, the robot base at the origin on the table edge, the table top
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import mujoco
@@ -16,7 +17,7 @@ from sim.arm_mjcf import arm_actuator_rows, arm_xml
 from sim.errors import ConfigError
 from sim.hand_mjcf import actuator_rows, hand_body_xml, hand_default_xml, sensor_xml, tendon_xml
 from sim.hand_spec import HandSpec
-from sim.objects import CHAIN_SPACING, ObjectSpec, get_object
+from sim.objects import CHAIN_SPACING, Grasp, ObjectSpec, get_object
 from sim.softhand import softhand_spec
 
 #: Height of the table top above the floor [m].
@@ -52,6 +53,8 @@ class SceneConfig:
             the texture experiment, which a dragged fingertip must not push along.
         blocker: World position [m] of a small fixed box (e.g. in the path of one finger, for
             adaptation tests), or None.
+        grasps: The hand's own grasp poses by object name, overriding the object's
+            (``sim.hands``: per-hand grasp offsets); objects not listed use theirs.
     """
 
     object_name: str | None = "mug"
@@ -63,6 +66,7 @@ class SceneConfig:
     impratio: float = 100.0
     object_fixed: bool = False
     blocker: tuple[float, float, float] | None = None
+    grasps: Mapping[str, Grasp] = field(default_factory=dict)
 
     def validate(self) -> None:
         if self.object_name is not None:

@@ -28,7 +28,8 @@ from controllers.hand_impedance import ImpedanceParams
 from controllers.teleimpedance import TeleimpedanceController, TeleimpedanceParams
 from server.experiments import claims_line
 from server.experiments.progress import Progress
-from sim.adapters import actuator_limits, apply_command, control_frame, motor_inertia
+from sim.adapters import actuator_limits, control_frame, motor_inertia
+from sim.control_loop import control_step
 from sim.experiments.identification import DEFAULT_PARAMS_PATH
 from sim.plant import Plant
 from sim.scene import SceneConfig
@@ -79,15 +80,14 @@ def _loop(
     n = int(round(seconds / (plant.substeps * plant.dt)))
     t0 = plant.time
     for _ in range(n):
-        frame = plant.read_sensors()
-        ctl.set_reference(ref(frame.t - t0))
-        cmd = ctl.tick(control_frame(plant, frame))
-        apply_command(plant, cmd)
+        ctl.set_reference(ref(plant.time - t0))
+        step = control_step(plant, ctl)
+        frame = step.frame
         truth = plant.truth()
         rec["t"].append(frame.t)
         rec["q"].append(float(frame.motor_angle[0]))
         rec["q_ref"].append(ctl.reference)
-        rec["current"].append(float(cmd.motor_current[0]))
+        rec["current"].append(float(step.command[0]))
         rec["tau_int"].append(ctl.tau_int)
         rec["tau_int_true"].append(float(truth.interaction_torque[0]))
         rec["grip"].append(float(truth.object_grip_force))

@@ -32,7 +32,8 @@ from controllers.disturbance import (
 )
 from controllers.hand_impedance import ImpedanceParams
 from controllers.teleimpedance import TeleimpedanceController, TeleimpedanceParams
-from sim.adapters import actuator_limits, apply_command, control_frame, motor_inertia
+from sim.adapters import actuator_limits, control_frame, motor_inertia
+from sim.control_loop import control_step
 from sim.plant import Plant
 from sim.scene import SceneConfig
 
@@ -98,15 +99,14 @@ def track(
     t0 = plant.time
     mo = plant.motor
     for i in range(n):
-        frame = plant.read_sensors()
-        ctl.set_reference(reference(frame.t - t0))
-        cmd = ctl.tick(control_frame(plant, frame))
-        apply_command(plant, cmd)
+        ctl.set_reference(reference(plant.time - t0))
+        step = control_step(plant, ctl)
+        frame = step.frame
         out["t"][i] = frame.t - t0
         out["q"][i] = frame.motor_angle[0]
         out["q_true"][i] = plant.data.qpos[mo.qadr]
         out["q_ref"][i] = ctl.reference
-        out["current"][i] = cmd.motor_current[0]
+        out["current"][i] = step.command[0]
         out["tension"][i] = mo.group.tendon_stiffness * max(plant.data.ten_length[mo.tendon], 0)
         out["tau_int"][i] = ctl.tau_int
         plant.step(plant.substeps)

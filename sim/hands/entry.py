@@ -1,0 +1,126 @@
+"""What a hand module registers: its spec, motor constants, disturbance model, grasps.
+
+One module per hand under ``sim/hands/`` defines ``HAND = HandEntry(...)``; the registry
+(``sim/hands/__init__.py``) maps names to those modules. The engine, the CLI and the console
+read a hand only through its entry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+from sim.errors import ConfigError
+from sim.hand_spec import HandSpec
+from sim.objects import Grasp, object_names
+
+
+@dataclass(frozen=True)
+class MotorConstants:
+    """One motor's constants, as the hand's datasheet or paper gives them.
+
+    Attributes:
+        name: Actuation group (motor) name.
+        gear_ratio: Gearbox reduction N [-].
+        torque_constant: K_t [Nm/A] (motor side).
+        current_limit: Driver current saturation [A].
+        inertia: Inertia at the output shaft, N^2 J_m [kg m^2].
+        angle_range: Output-shaft travel (min, max) [rad].
+        holding_torque: Output torque at the current limit, N K_t I_max [Nm].
+    """
+
+    name: str
+    gear_ratio: float
+    torque_constant: float
+    current_limit: float
+    inertia: float
+    angle_range: tuple[float, float]
+    holding_torque: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "gear_ratio": self.gear_ratio,
+            "torque_constant": self.torque_constant,
+            "current_limit": self.current_limit,
+            "inertia": self.inertia,
+            "angle_range": list(self.angle_range),
+            "holding_torque": self.holding_torque,
+        }
+
+
+@dataclass(frozen=True)
+class HandEntry:
+    """A registered hand.
+
+    Attributes:
+        name: Registry name (``--hand NAME``).
+        description: One line: what hand, which paper.
+        build_spec: Returns the validated :class:`HandSpec`.
+        default_controller: Controller registry name the session hosts by default.
+        disturbance_model: JSON file of the hand's identified disturbance model (001 eq 9),
+            or None when the hand has none.
+        grasps: Per-object grasp poses overriding the object's own (``sim.objects.Grasp``);
+            objects not listed use theirs.
+    """
+
+    name: str
+    description: str
+    build_spec: Callable[[], HandSpec]
+    default_controller: str
+    disturbance_model: Path | None = None
+    grasps: Mapping[str, Grasp] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.grasps) - set(object_names()))
+        if unknown:
+            raise ConfigError(f"hand {self.name}: grasps for unknown objects {unknown}")
+
+    @cached_property
+    def spec(self) -> HandSpec:
+        """The hand's spec (built once)."""
+        spec = self.build_spec()
+        spec.validate()
+        return spec
+
+    @property
+    def motor_names(self) -> tuple[str, ...]:
+        return tuple(g.name for g in self.spec.actuation)
+
+    @property
+    def motors(self) -> tuple[MotorConstants, ...]:
+        """Constants of each motor, in actuation order."""
+        return tuple(
+            MotorConstants(
+                name=g.name,
+                gear_ratio=g.motor.gear_ratio,
+                torque_constant=g.motor.torque_constant,
+                current_limit=g.motor.current_limit,
+                inertia=g.motor.reflected_inertia,
+                angle_range=g.motor.range,
+                holding_torque=g.motor.holding_torque,
+            )
+            for g in self.spec.actuation
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready description (the ``hand`` block of ``info``)."""
+        s = self.spec
+        return {
+            "name": self.name,
+            "description": self.description,
+            "default_controller": self.default_controller,
+            "fingers": list(s.finger_names),
+            "joints": [j.name for j in s.joints],
+            "motors": [m.as_dict() for m in self.motors],
+            "sensors": {
+                "ft": list(s.sensors.ft),
+                "fsr": list(s.sensors.fsr),
+                "accelerometer": list(s.sensors.accelerometer),
+            },
+            "mass": round(s.mass, 4),
+            "disturbance_model": self.disturbance_model and self.disturbance_model.name,
+        }

@@ -1,0 +1,150 @@
+"""The IH2 Azzurra (Prensilia) as data: 11 joints, 5 motors (002 §III-A; REFERENCE G).
+
+Motors (actuation groups, in this order): thumb flexion/extension, index, middle,
+ring + little (one slider for both), thumb ab/adduction. Each long finger has two phalanges
+(MCP and PIP; the distal phalanx is fused to the middle one) flexed by a cable from a slider in
+the palm and extended by torsion springs in the joints. The slider position relates to the
+joint angles through the joint pulley radii (002 eq 7)::
+
+    x = r_mcp (q_mcp - q0_mcp) + r_pip (q_pip - q0_pip)        (q0 = 0)
+
+which is exactly our tension-only tendon ``L = r q_m - sum c_i q_i`` with c = (r_mcp, r_pip)
+and the slider drive as a spool of radius ``SLIDER_RADIUS`` at the gearbox output. The
+ring and little fingers share one cable (adaptive between them). The thumb's ab/adduction
+(the TM joint, driven through a universal joint in the real hand) is modelled the same way,
+a cable on the opposition hinge against its spring: a simplification (our choice).
+
+Sizes: a human-sized hand, 640 g (002 §III-A); palm and finger bases as the SoftHand's so the
+arm's grasp poses carry over. Motor constants are not published in 002: a small DC motor with
+a 0.4 Nm holding torque at the slider drive (our choice, giving ~40 N cable tension and a few
+newtons per fingertip). Sensors: FSRs on thumb and index pads (002: 0-20 N, 0.2 N); the
+dorsal accelerometers of the simulated hands are kept for the vibrotactile feedback (not in
+002).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from sim.hand_spec import (
+    ActuationGroupSpec,
+    FingerSensors,
+    FingerSpec,
+    HandSpec,
+    JointSpec,
+    MotorSpec,
+    PhalanxSpec,
+    TransmissionFriction,
+)
+from sim.hands.entry import HandEntry
+from sim.softhand import _thumb_frame, _yaw_axes
+
+#: Effective radius of the slider drive at the gearbox output [m] (our choice).
+SLIDER_RADIUS = 0.01
+#: Joint pulley radii r_mcp, r_pip [m] (002 eq 7; values our choice).
+R_MCP, R_PIP = 0.008, 0.006
+#: Free-finger cable tension at which the MCP / PIP reach their upper limit [N].
+T_MCP, T_PIP = 8.0, 14.0
+
+
+def _motor(travel: float) -> MotorSpec:
+    """A small DC motor: 0.4 Nm holding torque at the output, `travel` [rad] of slider drive."""
+    return MotorSpec(
+        gear_ratio=64.0,
+        torque_constant=0.0055,
+        current_limit=0.4 / (64.0 * 0.0055),
+        rotor_inertia=5.0e-8,
+        current_bandwidth=200.0,
+        encoder_bits=8,  # 002: 0 open ... 255 closed
+        current_noise=0.005,
+        range=(0.0, travel),
+    )
+
+
+def _flex(name: str, hi: float, c: float, t_limit: float) -> JointSpec:
+    """Flexion hinge whose free equilibrium c T / K reaches `hi` at T = t_limit (springs)."""
+    return JointSpec(name=name, kind="flex", range=(0.0, hi), stiffness=c * t_limit / hi)
+
+
+# (name, base position [m], yaw [rad], proximal / distal lengths [m], radius [m])
+_FINGERS = (
+    ("index", (0.113, 0.0315, 0.0), 0.08, (0.048, 0.050), 0.009),
+    ("middle", (0.115, 0.0105, 0.0), 0.0, (0.052, 0.055), 0.009),
+    ("ring", (0.112, -0.0105, 0.0), -0.06, (0.048, 0.050), 0.0085),
+    ("little", (0.105, -0.0315, 0.0), -0.12, (0.040, 0.040), 0.008),
+)
+_MCP_HI, _PIP_HI = 1.45, 1.6
+
+
+def ih2_spec() -> HandSpec:
+    """The IH2 Azzurra description (right hand), validated."""
+    fingers = []
+    for name, pos, yaw, (l1, l2), r in _FINGERS:
+        mcp = _flex(f"{name}_mcp", _MCP_HI, R_MCP, T_MCP)
+        pip = _flex(f"{name}_pip", _PIP_HI, R_PIP, T_PIP)
+        phalanges = (
+            PhalanxSpec(l1, r, 0.018, (mcp,)),
+            PhalanxSpec(l2, r * 0.95, 0.016, (pip,)),
+        )
+        fingers.append(FingerSpec(name, pos, _yaw_axes(yaw), phalanges))
+    thumb_xyaxes, tm_axis, tm_angle = _thumb_frame()
+    tm = replace(_flex("thumb_tm", tm_angle, 0.006, 6.0), axis=tm_axis)
+    t_mcp = _flex("thumb_mcp", 1.0, R_MCP, T_MCP)
+    t_ip = _flex("thumb_ip", 1.2, R_PIP, T_PIP)
+    thumb = FingerSpec(
+        "thumb",
+        (0.025, 0.035, 0.02),
+        thumb_xyaxes,
+        (
+            PhalanxSpec(0.045, 0.011, 0.025, (tm,)),
+            PhalanxSpec(0.035, 0.010, 0.015, (t_mcp,)),
+            PhalanxSpec(0.030, 0.0095, 0.012, (t_ip,)),
+        ),
+    )
+    travel = (R_MCP * _MCP_HI + R_PIP * _PIP_HI) / SLIDER_RADIUS + 0.6
+
+    def group(name: str, coefficients: dict[str, float], span: float) -> ActuationGroupSpec:
+        return ActuationGroupSpec(
+            name=name,
+            motor=_motor(span),
+            spool_radius=SLIDER_RADIUS,
+            coefficients=coefficients,
+            tendon_stiffness=4000.0,
+            tendon_damping=0.0,
+            friction=TransmissionFriction(),
+        )
+
+    def fe(*names: str) -> dict[str, float]:
+        return {k: v for n in names for k, v in ((f"{n}_mcp", R_MCP), (f"{n}_pip", R_PIP))}
+
+    actuation = (
+        group("thumb_fe", {"thumb_mcp": R_MCP, "thumb_ip": R_PIP}, travel),
+        group("index_fe", fe("index"), travel),
+        group("middle_fe", fe("middle"), travel),
+        group("ring_little_fe", fe("ring", "little"), 2.0 * travel),
+        group("thumb_aa", {"thumb_tm": 0.006}, 0.006 * tm_angle / SLIDER_RADIUS + 0.4),
+    )
+    spec = HandSpec(
+        name="ih2",
+        palm_half_size=(0.0575, 0.045, 0.02),
+        palm_center=(0.0575, 0.0, 0.0),
+        palm_mass=0.45,
+        fingers=(thumb, *fingers),
+        actuation=actuation,
+        sensors=FingerSensors(
+            ft=(),
+            fsr=("thumb", "index"),
+            accelerometer=("thumb", "index", "middle", "ring", "little"),
+        ),
+    )
+    spec.validate()
+    return spec
+
+
+HAND = HandEntry(
+    name="ih2",
+    description="IH2 Azzurra: 11 joints, 5 motors (thumb F/E, index, middle, ring+little, "
+    "thumb A/A), two-phalanx cable fingers, FSR thumb/index (002)",
+    build_spec=ih2_spec,
+    default_controller="position",
+)

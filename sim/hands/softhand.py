@@ -1,0 +1,20 @@
+"""The Pisa/IIT SoftHand (001, 000): one synergy motor, the teleimpedance controller.
+
+The spec is ``sim/softhand.py``; the identified disturbance model (001 eq 9) is
+``sim/experiments/softhand_disturbance.json`` (``teleimpedance identify --save``). The
+objects' own grasp poses (``sim/objects.py``) were tuned on this hand, so it overrides none.
+"""
+
+from __future__ import annotations
+
+from sim.experiments.identification import DEFAULT_PARAMS_PATH
+from sim.hands.entry import HandEntry
+from sim.softhand import softhand_spec
+
+HAND = HandEntry(
+    name="softhand",
+    description="Pisa/IIT SoftHand: 19 joints, one motor and tendon (adaptive synergy), 001/000",
+    build_spec=softhand_spec,
+    default_controller="teleimpedance",
+    disturbance_model=DEFAULT_PARAMS_PATH,
+)

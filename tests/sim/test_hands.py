@@ -1,0 +1,117 @@
+"""The hand registry (sim/hands): entries, motor constants, the IH2's five motors each moving
+only its own fingers on the real plant, and the layering of hand modules."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.errors import ConfigError
+from sim.hands import DEFAULT_HAND, get_hand, hand_names
+from sim.plant import Plant
+from sim.scene import SceneConfig
+from sim.softhand import SOFTHAND_MOTOR
+
+ROOT = Path(__file__).resolve().parents[2]
+#: What a hand module may import: the plant's data types and plain Python/numpy.
+HAND_MODULE_ALLOWED = {
+    "__future__", "collections", "dataclasses", "functools", "importlib", "math", "pathlib",
+    "typing", "numpy", "sim",
+}  # fmt: skip
+#: The controller declaration/registry modules: pure Python/numpy and controllers/ only.
+CONTROLLER_ALLOWED = {
+    "__future__", "collections", "dataclasses", "importlib", "math", "typing", "numpy",
+    "scipy", "controllers",
+}  # fmt: skip
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+def test_registry_lists_the_hands_and_rejects_unknown_names() -> None:
+    assert DEFAULT_HAND == "softhand"
+    assert {"softhand", "ih2"} <= set(hand_names())
+    with pytest.raises(ConfigError, match=r"hand must be one of \['softhand', 'ih2'"):
+        get_hand("kit")
+
+
+def test_softhand_entry_carries_its_motor_constants_and_model() -> None:
+    h = get_hand("softhand")
+    (m,) = h.motors
+    assert m.gear_ratio == SOFTHAND_MOTOR.gear_ratio == 84.0
+    assert m.torque_constant == SOFTHAND_MOTOR.torque_constant
+    assert m.current_limit == SOFTHAND_MOTOR.current_limit
+    assert m.inertia == pytest.approx(84.0**2 * 1.0e-7)
+    assert m.holding_torque == pytest.approx(2.0)  # 001 §2
+    assert h.default_controller == "teleimpedance"
+    assert h.disturbance_model is not None and h.disturbance_model.is_file()
+
+
+def test_ih2_has_five_motors_with_their_own_travel() -> None:
+    h = get_hand("ih2")
+    assert h.motor_names == ("thumb_fe", "index_fe", "middle_fe", "ring_little_fe", "thumb_aa")
+    assert len(h.spec.joints) == 11  # 002 §III-A: 11 DoFs, 5 active
+    assert h.spec.mass == pytest.approx(0.64, abs=0.01)  # 640 g
+    travel = {m.name: m.angle_range[1] for m in h.motors}
+    # one slider drives ring and little: twice the cable travel of a single finger
+    assert travel["ring_little_fe"] == pytest.approx(2 * travel["index_fe"])
+    assert h.default_controller == "position" and h.disturbance_model is None
+    assert h.as_dict()["sensors"]["fsr"] == ["thumb", "index"]  # 002: FSR thumb and index
+
+
+def _hand_q_after(plant: Plant, motor: int | None, ticks: int = 400) -> np.ndarray:
+    """Hand joint angles [rad] after `ticks` control periods from reset with half the
+    current limit on `motor` (None: no current)."""
+    plant.reset()
+    for _ in range(ticks):
+        if motor is not None:
+            plant.set_motor_current(0.5 * plant.motors[motor].current_limit, motor)
+        plant.step(plant.substeps)
+    return plant.truth().hand_q.copy()
+
+
+def test_each_ih2_motor_moves_only_its_own_fingers() -> None:
+    """Half the current limit on one motor at a time, free hand palm down, 0.4 s, against
+    the same 0.4 s without current (the fingers' own sag under gravity): the joints on its
+    cable flex by > 0.15 rad, the other fingers' joints stay within 5 mrad."""
+    h = get_hand("ih2")
+    plant = Plant(SceneConfig(object_name=None, hand=h.spec))
+    names = [j.name for j in h.spec.joints]
+    rest = _hand_q_after(plant, None)
+    for m, group in enumerate(h.spec.actuation):
+        dq = dict(zip(names, np.abs(_hand_q_after(plant, m) - rest), strict=True))
+        own = set(group.coefficients)
+        assert all(dq[j] > 0.15 for j in own), (group.name, {j: dq[j] for j in own})
+        fingers = {j.split("_")[0] for j in own}
+        same = {
+            j: round(v, 4) for j, v in dq.items() if j not in own and j.split("_")[0] in fingers
+        }
+        other = {j: round(v, 4) for j, v in dq.items() if j.split("_")[0] not in fingers}
+        # other fingers: untouched; the same finger's uncabled joint (the thumb's TM under
+        # its flexing phalanges) only feels the shifted weight and reaction
+        assert max(other.values()) < 0.005, (group.name, other)
+        assert not same or max(same.values()) < 0.05, (group.name, same)
+
+
+def test_hand_modules_import_only_plant_data_and_numpy() -> None:
+    files = sorted((ROOT / "sim" / "hands").glob("*.py"))
+    assert len(files) >= 3
+    bad = {f.name: sorted(_imports(f) - HAND_MODULE_ALLOWED) for f in files}
+    assert not any(bad.values()), bad
+
+
+def test_controller_declarations_stay_free_of_engine_and_console() -> None:
+    names = ("declaration.py", "registry.py", "position.py", "teleimpedance_spec.py")
+    bad = {n: sorted(_imports(ROOT / "controllers" / n) - CONTROLLER_ALLOWED) for n in names}
+    assert not any(bad.values()), bad
