@@ -12,6 +12,7 @@ Routes (OpenAPI at ``/docs``)::
     POST /api/scenario      = cmd/scenario
     POST /api/arm           = cmd/arm
     POST /api/reset         = cmd/reset
+    PUT  /api/intent        = cmd/intent
 
 Mutating routes validate the body with the same schema as the Zenoh commands
 (``server/commands.py``; 422 names the field and its range), send it with an ``id``, and wait
@@ -189,6 +190,10 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
     @app.post("/api/reset", dependencies=auth, openapi_extra=body_schema("reset"))
     async def post_reset(request: Request) -> JSONResponse:
         return await _run(send, "reset", await request.body())
+
+    @app.put("/api/intent", dependencies=auth, openapi_extra=body_schema("intent"))
+    async def put_intent(request: Request) -> JSONResponse:
+        return await _run(send, "intent", await request.body())
 
     return app
 

@@ -9,6 +9,7 @@ Commands:
     run         Headless grasp-and-lift, JSON summary (server/experiments/cli.py).
     identify    Identify the hand disturbance model (001 eq 9).
     experiment  Run a reproduction experiment, write figure + table (docs/experiments/).
+    hands       List the registered hands (motors, default controller) and controllers.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ _COMMANDS = {
     "run": "headless grasp-and-lift, JSON summary",
     "identify": "identify the hand disturbance model",
     "experiment": "run a reproduction experiment (docs/experiments/)",
+    "hands": "list the registered hands and controllers",
 }
 
 
@@ -52,6 +54,10 @@ def main(argv: list[str] | None = None) -> int:
         from server.recording import main as export_main
 
         return export_main(rest)
+    if args.command == "hands":
+        from server.hands_cli import main as hands_main
+
+        return hands_main(rest)
     if args.command in ("run", "identify", "experiment"):
         from server.experiments import cli as exp_cli
 

@@ -16,12 +16,24 @@ import annotated_types as at
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
+from controllers.interfaces import INTENT_ACTIONS as _INTENT_ACTIONS
+from controllers.registry import controller_names, get_controller
 from server.protocol import COMMANDS, MAX_COMMAND_BYTES
+from sim.hands import hand_names
 from sim.objects import object_names
 from sim.segments import SEGMENT_NAMES, SEGMENT_PARAMS
 
-#: Controller modes the engine accepts (TeleimpedanceController.set_mode).
+#: Modes of the teleimpedance controller (TeleimpedanceController.set_mode).
 CONTROLLER_MODES = ("stiff", "compliant", "teleimpedance", "open", "hold")
+#: Modes of any registered controller (the schema's check; the engine then checks the mode
+#: against the live controller's declaration, controllers/declaration.py).
+ALL_CONTROLLER_MODES = tuple(
+    dict.fromkeys(m for name in controller_names() for m in get_controller(name).modes)
+)
+#: Intent actions (controllers.interfaces.INTENT_ACTIONS).
+INTENT_ACTIONS = _INTENT_ACTIONS
+#: Most motors a command may address.
+MAX_MOTORS = 32
 #: Haptic feedback modes (HapticsChain.set_mode).
 HAPTICS_MODES = ("off", "mech", "half", "full")
 #: Largest raw EMG block [samples per channel] (200 ms at 2 kHz).
@@ -105,14 +117,29 @@ class HapticGains(_Command):
     """Cuff force per interaction torque a_cuff [N/Nm] (001 eq 12)."""
 
 
-class ControllerCommand(_Command):
-    """Controller mode, gains and haptic feedback mode."""
+class MotorReference(BaseModel):
+    """A reference angle for one motor of the hand (controllers' ``set_reference``)."""
 
-    mode: Literal[CONTROLLER_MODES] | None = None  # type: ignore[valid-type]
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True, frozen=True)
+
+    motor: Annotated[int, Field(ge=0, lt=MAX_MOTORS)]
+    """Motor index (0 .. n_motors - 1 of the live hand; ``info.hand.motors``)."""
+    q: float | None
+    """Reference angle [rad] within the motor's ``angle_range``; None: follow the operator."""
+
+
+class ControllerCommand(_Command):
+    """Controller mode, gains, motor references and haptic feedback mode. Mode, parameter
+    names and ranges, and motor indices are checked against the live controller's
+    declaration and the live hand (``info.controller``, ``info.hand``)."""
+
+    mode: Literal[ALL_CONTROLLER_MODES] | None = None  # type: ignore[valid-type]
     params: dict[Annotated[str, Field(max_length=64)], float] | None = Field(
         default=None, max_length=32
     )
-    """Controller parameters by name (TeleimpedanceController.set_params)."""
+    """Controller parameters by name (``info.controller.params``: name, range, unit)."""
+    references: Annotated[list[MotorReference], at.Len(1, MAX_MOTORS)] | None = None
+    """Per-motor reference overrides (the position controller; teleimpedance: motor 0)."""
     haptics: Literal[HAPTICS_MODES] | None = None  # type: ignore[valid-type]
     haptic_gains: HapticGains | None = None
     calibrate_emg: bool | None = None
@@ -207,10 +234,31 @@ PROTOCOLS: dict[str, tuple[tuple[str, dict[str, float]], ...]] = {
 
 
 class ScenarioCommand(_Command):
-    """Change the object (rebuilds the plant) and/or start a scripted arm protocol."""
+    """Change the hand, its controller or the object (each rebuilds the plant between
+    ticks) and/or start a scripted arm protocol."""
 
+    hand: str | None = None
+    """Registered hand (``sim.hands.hand_names()``); its default controller unless
+    ``controller`` is given."""
+    controller: str | None = None
+    """Registered controller (``controllers.registry.controller_names()``) for the hand."""
     object: str | None = None
     """Library object (``sim.objects.object_names()``) or ``"none"`` for an empty table."""
+
+    @field_validator("hand")
+    @classmethod
+    def _known_hand(cls, v: str | None) -> str | None:
+        if v is not None and v not in hand_names():
+            raise ValueError(f"unknown hand {v!r}; choose one of {list(hand_names())}")
+        return v
+
+    @field_validator("controller")
+    @classmethod
+    def _known_controller(cls, v: str | None) -> str | None:
+        if v is not None and v not in controller_names():
+            raise ValueError(f"unknown controller {v!r}; choose one of {list(controller_names())}")
+        return v
+
     protocol: str | None = None
     """Arm protocol (:data:`PROTOCOLS`)."""
 
@@ -260,11 +308,22 @@ class ResetCommand(_Command):
     """Reset the scenario: plant, controller, haptics, disturbances (object unchanged)."""
 
 
+class IntentCommand(_Command):
+    """A discrete operator intent (a classifier, a button or a script), for controllers that
+    declare the ``intent`` input (``info.controller.inputs``)."""
+
+    action: Literal[INTENT_ACTIONS]  # type: ignore[valid-type]
+    """``open``, ``close``, ``hold`` or ``release``."""
+    grasp: Annotated[str, Field(min_length=1, max_length=32, pattern=r"^[a-z_]+$")] | None = None
+    """Grasp type with ``close`` (e.g. ``power``, ``pinch``); None: the controller's default."""
+
+
 _MODELS: dict[str, type[_Command]] = {
     "controller": ControllerCommand,
     "scenario": ScenarioCommand,
     "arm": ArmCommand,
     "reset": ResetCommand,
+    "intent": IntentCommand,
 }
 
 Command = (
@@ -275,6 +334,7 @@ Command = (
     | ScenarioCommand
     | ArmCommand
     | ResetCommand
+    | IntentCommand
 )
 
 

@@ -37,9 +37,9 @@ from typing import Any
 import numpy as np
 import zenoh
 
+from controllers.registry import controller_names
 from server.bus import BusConfig, EngineBus, Received
 from server.commands import (
-    CONTROLLER_MODES,
     HAPTICS_MODES,
     PROTOCOLS,
     CommandError,
@@ -59,6 +59,7 @@ from server.protocol import (
 )
 from server.recording import Recorder
 from server.session import Session
+from sim.hands import DEFAULT_HAND, hand_names
 from sim.objects import object_names
 from sim.scene import build_xml
 from sim.segments import SEGMENT_PARAMS
@@ -141,13 +142,16 @@ class Engine:
                 "timestep": s.plant.dt,
                 "control_period": s.control_dt,
                 "current_limit": float(s.plant.motor.current_limit),
+                "motors": list(s.hand.motor_names),
                 "xml": build_xml(s.plant.config),
             },
+            "hand": s.hand.as_dict(),
+            "hands": list(hand_names()),
             "controller": {
-                "name": getattr(s.controller, "name", None),
-                "modes": list(CONTROLLER_MODES),
+                **s.controller_spec.as_dict(),
                 "haptics_modes": list(HAPTICS_MODES),
             },
+            "controllers": list(controller_names()),
             "objects": ["none", *object_names()],
             "protocols": {k: [seg for seg, _ in v] for k, v in PROTOCOLS.items()},
             "segments": {
@@ -238,7 +242,9 @@ class Engine:
             self.recorder.record_command(r.command, r.payload, self.session.time, True)
         if ident is not None:
             self._publish_event({"type": "accepted", "command": r.command, "id": ident})
-        if isinstance(cmd, ScenarioCommand) and cmd.object is not None:
+        if isinstance(cmd, ScenarioCommand) and (
+            cmd.object is not None or cmd.hand is not None or cmd.controller is not None
+        ):
             self._info_cache = self._build_info()
             self.pacer.reanchor()  # the plant rebuild is a deliberate pause, not a stall
 
@@ -411,6 +417,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     add_bus_args(parser)
     parser.add_argument("--object", default="mug", help="initial object ('none': empty table)")
+    parser.add_argument("--hand", default=DEFAULT_HAND, help=f"hand, one of {list(hand_names())}")
+    parser.add_argument(
+        "--controller", default=None,
+        help=f"controller, one of {list(controller_names())} (default: the hand's own)",
+    )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--record", help="record every stream and command to FILE.mcap")
     parser.add_argument("--duration", type=float, help="stop after this many seconds")
@@ -448,7 +459,16 @@ def main(argv: list[str] | None = None) -> int:
     try:
         watchdog = WatchdogConfig(timeout=args.watchdog_timeout, action=args.watchdog_action)
         watchdog.validate()
-        session = Session(obj, seed=args.seed, watchdog=watchdog, clock=time.monotonic)
+        if args.hand not in hand_names():
+            raise ValueError(f"--hand: got {args.hand!r}; allowed {list(hand_names())}")
+        session = Session(
+            obj,
+            seed=args.seed,
+            watchdog=watchdog,
+            clock=time.monotonic,
+            hand=args.hand,
+            controller=args.controller,
+        )
     except ValueError as exc:
         print(f"teleimpedance engine: {exc}", file=sys.stderr)
         return 2

@@ -2,9 +2,14 @@
 
 The data flow of one control tick (:meth:`Session.tick`)::
 
-    EMG (synthetic sliders | external stream, watchdog) -> activations
-      -> ControlFrame (sim/adapters.py) -> HandController.tick -> motor current (clipped)
+    EMG (synthetic sliders | external stream, watchdog) -> activations, discrete intent
+      -> sim.control_loop.control_step: ControlFrame -> HandController.tick -> motor
+         currents (each clipped to its motor's limit)
       -> object disturbances -> plant physics (2 x 0.5 ms) -> haptics chain
+
+The hand comes from the hand registry (``sim/hands``) and the controller from the controller
+registry (``controllers/registry.py``, built with that hand's motor constants); mode and
+parameter commands are checked against the live controller's declaration.
 
 Commands are applied between ticks by :meth:`Session.apply` with already-validated command
 objects (``server/commands.py``); runtime failures raise :class:`CommandError`. Both the
@@ -24,10 +29,12 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from controllers.declaration import ControllerSpec, DeclarationError
 from controllers.disturbance import load_disturbance
 from controllers.errors import ParameterError
 from controllers.haptics import HapticsChain
-from controllers.teleimpedance import TeleimpedanceController
+from controllers.interfaces import Intent
+from controllers.registry import get_controller
 from server.commands import (
     PROTOCOLS,
     ArmCommand,
@@ -41,6 +48,7 @@ from server.commands import (
     EmgNoiseDisturbance,
     ForceDisturbance,
     FrictionDisturbance,
+    IntentCommand,
     MassDisturbance,
     ResetCommand,
     ScenarioCommand,
@@ -49,8 +57,9 @@ from server.disturbances import ObjectDisturbances
 from server.emg_input import EmgInput, WatchdogConfig
 from server.protocol import SCHEMA
 from sim.adapters import actuator_limits, control_frame
+from sim.control_loop import control_step
 from sim.errors import ConfigError
-from sim.experiments.identification import DEFAULT_PARAMS_PATH
+from sim.hands import DEFAULT_HAND, HandEntry, get_hand
 from sim.plant import Plant
 from sim.scene import SceneConfig
 
@@ -65,7 +74,7 @@ SLIP_GRIP = 1.0
 #: Kept off the engine's publishing phases (server/engine.py PHASES) to flatten the tick cost.
 FLAGS_PHASE = 3
 WARNINGS_PHASE = 8
-#: Default mode of the hosted controller.
+#: Default mode of the SoftHand's teleimpedance controller (each controller declares its own).
 DEFAULT_MODE = "teleimpedance"
 
 
@@ -89,8 +98,15 @@ class Session:
         clock: Wall clock [s] for the watchdog (real-time engine: ``time.monotonic``); None
             uses the simulation time (unpaced runs).
         disturbance_model: JSON file of the identified hand disturbance model used for the
-            controller's feed-forward and observer (``"default"``: the SoftHand's,
-            sim/experiments/softhand_disturbance.json; None: no model).
+            controller's feed-forward and observer (``"default"``: the hand's own,
+            ``sim/hands``; None: no model).
+        hand: Registered hand (``sim.hands.hand_names()``).
+        controller: Registered controller (``controllers.registry``); None: the hand's
+            default controller.
+
+    Raises:
+        ConfigError: unknown hand; ParameterError: unknown controller or one that cannot
+            drive the hand.
     """
 
     def __init__(
@@ -100,13 +116,14 @@ class Session:
         watchdog: WatchdogConfig | None = None,
         clock: Callable[[], float] | None = None,
         disturbance_model: str | Path | None = "default",
+        hand: str = DEFAULT_HAND,
+        controller: str | None = None,
     ) -> None:
         self.seed = seed
-        if disturbance_model == "default":
-            disturbance_model = DEFAULT_PARAMS_PATH
-        self.disturbance_model = None if disturbance_model is None else Path(disturbance_model)
+        self._disturbance_arg = disturbance_model
         self.watchdog = watchdog or WatchdogConfig()
         self.events: list[dict[str, Any]] = []
+        self._select(hand, controller)
         self._build(object_name)
         self.emg = EmgInput(1.0 / self.plant.dt, self.control_dt, seed, self.watchdog, clock)
         self.seq = 0
@@ -114,15 +131,29 @@ class Session:
         self._reset_runtime()
 
     # ------------------------------------------------------------------ set-up
+    def _select(self, hand: str, controller: str | None) -> None:
+        """Choose hand and controller (validated; nothing is built yet)."""
+        entry: HandEntry = get_hand(hand)
+        spec: ControllerSpec = get_controller(controller or entry.default_controller)
+        spec.check_motors(len(entry.spec.actuation))
+        self.hand, self.controller_spec = entry, spec
+        d = self._disturbance_arg
+        if d == "default":
+            d = entry.disturbance_model
+        self.disturbance_model = None if d is None else Path(d)
+
     def _build(self, object_name: str | None) -> None:
-        self.plant = Plant(SceneConfig(object_name=object_name, seed=self.seed))
+        h = self.hand
+        self.plant = Plant(
+            SceneConfig(object_name=object_name, seed=self.seed, hand=h.spec, grasps=h.grasps)
+        )
         self.control_dt = self.plant.dt * self.plant.substeps
         self.object_name = object_name
         self.disturbances = ObjectDisturbances(self.plant)
         self.limits = actuator_limits(self.plant)
-        self.controller = TeleimpedanceController(
-            self.limits, disturbance=self._disturbance_model(), dt=self.control_dt
-        )
+        spec = self.controller_spec
+        model = self._disturbance_model() if spec.uses_disturbance_model else None
+        self.controller: Any = spec.build(self.limits, model, self.control_dt)
         self.haptics = HapticsChain(physics_dt=self.plant.dt, control_dt=self.control_dt)
         self._warn0 = self._bad_warnings()
         m = self.plant.model
@@ -139,14 +170,16 @@ class Session:
     def _reset_runtime(self) -> None:
         self._protocol: list[tuple[str, dict[str, float]]] = []
         self.protocol_name = "none"
-        self._mode = DEFAULT_MODE
+        self._mode = self.controller_spec.default_mode
+        if getattr(self, "_safe_mode_active", False):
+            self.controller.watchdog_leave()  # restore what the watchdog raised
         self._safe_mode_active = False
         self._safe_reached = False
         self._slipping = False
-        self._saved_rates: dict[str, float] = {}
         self._segment: str | None = None
         self._flags = (False, False, False)
-        self._current_cmd = 0.0
+        self._current_cmd = np.zeros(len(self.plant.motors))
+        self._intent: Intent | None = None
         self._telemetry: dict[str, Any] = {}
         self._haptics_out: Any = None
         self._last_emg_stamp: float | None = None
@@ -209,19 +242,60 @@ class Session:
             self.plant.start_segment(cmd.segment, **cmd.params)
         elif isinstance(cmd, ResetCommand):
             self.reset("command")
+        elif isinstance(cmd, IntentCommand):
+            self._apply_intent(cmd)
         else:  # pragma: no cover - the schema has no other types
             raise CommandError("unknown", "", f"unsupported command {type(cmd).__name__}")
 
+    def _apply_intent(self, cmd: IntentCommand) -> None:
+        spec = self.controller_spec
+        if "intent" not in spec.inputs:
+            raise CommandError(
+                "intent",
+                "action",
+                f"controller {spec.name} reads no intent (inputs {list(spec.inputs)})",
+            )
+        self._intent = Intent(cmd.action, cmd.grasp, self.plant.time)
+        self.event("intent", action=cmd.action, grasp=cmd.grasp)
+
+    def _check_controller(self, cmd: ControllerCommand) -> None:
+        """Mode, parameters and motor references against the live controller and hand;
+        CommandError naming the field and its range (nothing has changed yet)."""
+        spec = self.controller_spec
+        try:
+            if cmd.mode is not None:
+                spec.check_mode(cmd.mode)
+            spec.check_params(cmd.params or {})
+        except DeclarationError as exc:
+            raise CommandError("controller", exc.field, exc.reason) from None
+        n = self.limits.n_motors
+        lo_hi = self.limits.angle_range
+        for i, r in enumerate(cmd.references or ()):
+            if r.motor >= n:
+                raise CommandError(
+                    "controller",
+                    f"references.{i}.motor",
+                    f"must be in [0, {n - 1}] (hand {self.hand.name} has {n} motors), "
+                    f"got {r.motor}",
+                )
+            lo, hi = (float(v) for v in lo_hi[r.motor])
+            if r.q is not None and not lo <= r.q <= hi:
+                raise CommandError(
+                    "controller",
+                    f"references.{i}.q",
+                    f"must be in [{lo}, {hi}] rad (motor {r.motor}), got {r.q}",
+                )
+
     def _apply_controller(self, cmd: ControllerCommand) -> None:
+        self._check_controller(cmd)
         c = self.controller
         if cmd.params:
-            params = dict(cmd.params)
-            if self._safe_mode_active:  # keep the watchdog's rates until fresh data
-                for k in list(params):
-                    if k in self._saved_rates:
-                        self._saved_rates[k] = params.pop(k)
-            if params:
-                c.set_params(None, **params)
+            try:
+                c.set_params(None, **cmd.params)
+            except ParameterError as exc:  # a combination the declaration cannot express
+                raise CommandError("controller", "params", str(exc)) from None
+        for r in cmd.references or ():
+            c.set_reference(r.q, r.motor)
         if cmd.mode is not None:
             self._mode = cmd.mode
             if not self._safe_mode_active:
@@ -274,7 +348,29 @@ class Session:
         self.event("disturbance", **d.model_dump(exclude={"id"}))
 
     def _apply_scenario(self, cmd: ScenarioCommand) -> None:
-        if cmd.object is not None:
+        if cmd.hand is not None or cmd.controller is not None:
+            hand = cmd.hand or self.hand.name
+            controller = cmd.controller or (None if cmd.hand else self.controller_spec.name)
+            old = (self.hand, self.controller_spec, self.disturbance_model)
+            try:
+                self._select(hand, controller)
+            except (ConfigError, ParameterError) as exc:
+                self.hand, self.controller_spec, self.disturbance_model = old
+                raise CommandError("scenario", "controller", str(exc)) from None
+            obj = self.object_name if cmd.object is None else cmd.object
+            name = None if obj in (None, "none") else obj
+            self.event("scenario_loading", object=obj or "none", hand=hand)
+            self._build(name)
+            self.emg.clear_disturbances()
+            self._reset_runtime()
+            self.event(
+                "hand_changed",
+                hand=self.hand.name,
+                controller=self.controller_spec.name,
+                motors=list(self.hand.motor_names),
+            )
+            self.event("scenario_loaded", object=obj or "none")
+        elif cmd.object is not None:
             name = None if cmd.object == "none" else cmd.object
             self.event("scenario_loading", object=cmd.object)
             self._build(name)
@@ -304,7 +400,7 @@ class Session:
     def _frame(self) -> Any:
         emg = self.emg.last
         return control_frame(
-            self.plant, self.plant.read_sensors(), {"fds": emg.fds, "edc": emg.edc}
+            self.plant, self.plant.read_sensors(), {"fds": emg.fds, "edc": emg.edc}, self._intent
         )
 
     def tick(self) -> None:
@@ -314,13 +410,11 @@ class Session:
         if emg.stamp is not None:
             self._last_emg_stamp = emg.stamp
         self._watchdog_mode(emg.stale)
-        frame = control_frame(plant, plant.read_sensors(), {"fds": emg.fds, "edc": emg.edc})
-        cmd = self.controller.tick(frame)
-        amps = float(cmd.motor_current[0])
-        if not math.isfinite(amps):
-            amps = 0.0
-            self.event("controller_fault", reason="non-finite current command")
-        self._current_cmd = plant.set_motor_current(amps)
+        step = control_step(plant, self.controller, {"fds": emg.fds, "edc": emg.edc}, self._intent)
+        frame = step.frame
+        if step.fault is not None:
+            self.event("controller_fault", reason=step.fault)
+        self._current_cmd = step.applied
         self._telemetry = dict(self.controller.telemetry())
         self.disturbances.step()
         plant.step(plant.substeps)
@@ -334,43 +428,30 @@ class Session:
         """Enter/leave the watchdog's safe state on the stale flag's edges."""
         if stale and not self._safe_mode_active:
             self._safe_mode_active = True
-            self._enter_safe()
+            # the controller's declared safe action (controllers/declaration.py safe_action)
+            self.controller.watchdog_enter(self.watchdog.action, self.watchdog.ramp)
             self.event("emg_stale", action=self.watchdog.action)
         elif not stale and self._safe_mode_active:
             self._safe_mode_active = False
             self._safe_reached = False
-            self._leave_safe()
+            self.controller.watchdog_leave()
+            self.controller.set_mode(self._mode)
             self.event("emg_fresh")
         elif stale and not self._safe_reached:
-            k_min = self.controller.params.synergy.k_min
-            if self._telemetry.get("stiffness", math.inf) <= k_min + 1e-6:
+            safe = self.controller.watchdog_safe()
+            if safe is not None:
                 self._safe_reached = True
                 age = self.emg.sample_age(self.plant.time)
-                self.event("emg_safe", since_last_sample_s=_f(age), stiffness=_f(k_min))
-
-    def _enter_safe(self) -> None:
-        """Make the controller reach its safe state within ``watchdog.ramp``: its stiffness
-        rate limit and safe time are raised for the ramp (restored on fresh data)."""
-        c = self.controller
-        p = c.params
-        self._saved_rates = {"k_rate": p.k_rate, "safe_time": p.safe_time}
-        span = p.synergy.k_max - p.synergy.k_min
-        ramp = self.watchdog.ramp
-        c.set_params(None, k_rate=max(p.k_rate, span / ramp), safe_time=min(p.safe_time, ramp))
-        if self.watchdog.action in ("hold", "open"):
-            c.set_safe(self.watchdog.action)
-
-    def _leave_safe(self) -> None:
-        c = self.controller
-        if self._saved_rates:
-            c.set_params(None, **self._saved_rates)
-            self._saved_rates = {}
-        c.set_mode(self._mode)
+                shown = {k: _f(v) for k, v in safe.items()}
+                self.event("emg_safe", since_last_sample_s=_f(age), **shown)
 
     def _haptics_step(self, frame: Any) -> None:
         tau_int = float(self._telemetry.get("tau_int", 0.0) or 0.0)
         grasp = float(self.plant.monitor.grip_force)
-        self.haptics.update(tau_int, grasp, frame.accel[:4, :, 0])
+        acc = frame.accel[:4, :, 0]
+        if acc.shape[0] < 4:  # a hand with fewer accelerometers: silent motors
+            acc = np.vstack([acc, np.zeros((4 - acc.shape[0], acc.shape[1]))])
+        self.haptics.update(tau_int, grasp, acc)
         self._haptics_out = self.haptics.outputs()
 
     def _protocol_step(self) -> None:
@@ -472,11 +553,12 @@ class Session:
                 "stale": emg.stale,
                 "slider": list(self.emg.slider),
             },
+            "hand": self.hand.name,
             "motor": {
-                "q": _f(truth.motor_angle[0]),
-                "current": _f(truth.motor_current[0]),
-                "current_cmd": _f(self._current_cmd),
-                "tendon_tension": _f(truth.tendon_tension[0]),
+                "q": _fl(truth.motor_angle),
+                "current": _fl(truth.motor_current),
+                "current_cmd": _fl(self._current_cmd),
+                "tendon_tension": _fl(truth.tendon_tension),
             },
             "observer": {
                 "tau_int": _f(tel["tau_int"]) if "tau_int" in tel else None,

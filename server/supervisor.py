@@ -20,10 +20,12 @@ import threading
 import time
 from pathlib import Path
 
+from controllers.registry import controller_names
 from server.bus import BusConfig
 from server.console import is_loopback, run_console
 from server.engine import add_bus_args, bus_config
 from server.protocol import DEFAULT_ENDPOINT
+from sim.hands import DEFAULT_HAND, hand_names
 
 #: Seconds between an engine's death and its restart (doubles up to 8 s on repeated crashes).
 RESTART_DELAY = 0.5
@@ -128,6 +130,10 @@ def main(argv: list[str] | None = None) -> int:
         "--no-engine", action="store_true", help="do not start an engine; attach to a running one"
     )
     parser.add_argument("--object", default="mug", help="engine: initial object")
+    parser.add_argument(
+        "--hand", default=DEFAULT_HAND, help=f"engine: hand, one of {list(hand_names())}"
+    )
+    parser.add_argument("--controller", help="engine: controller (default: the hand's own)")
     parser.add_argument("--seed", type=int, default=0, help="engine: random seed")
     parser.add_argument("--record", help="engine: record to FILE.mcap")
     parser.add_argument("--watchdog-timeout", type=float, default=0.1, help="engine: EMG stale [s]")
@@ -141,6 +147,19 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     token = args.token
+    if args.hand not in hand_names():
+        print(
+            f"teleimpedance serve: --hand: got {args.hand!r}; allowed {list(hand_names())}",
+            file=sys.stderr,
+        )
+        return 2
+    if args.controller is not None and args.controller not in controller_names():
+        print(
+            f"teleimpedance serve: --controller: got {args.controller!r}; allowed "
+            f"{list(controller_names())}",
+            file=sys.stderr,
+        )
+        return 2
     if not is_loopback(args.host):
         if not args.allow_remote:
             print(
@@ -166,6 +185,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.zenoh_config:
             engine_args += ["--zenoh-config", args.zenoh_config]
         engine_args += ["--object", args.object, "--seed", str(args.seed)]
+        engine_args += ["--hand", args.hand]
+        if args.controller is not None:
+            engine_args += ["--controller", args.controller]
         engine_args += ["--watchdog-timeout", str(args.watchdog_timeout)]
         engine_args += ["--watchdog-action", args.watchdog_action]
         engine_args += ["--rt-priority", str(args.rt_priority)]

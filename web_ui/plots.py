@@ -102,7 +102,7 @@ PLOTS: tuple[PlotSpec, ...] = (
             Trace(
                 "motor ref [rad]", "#e8590c", "rad", _get("controller", "telemetry", "motor_ref")
             ),
-            Trace("motor measured [rad]", "#1864ab", "rad", _get("motor", "q")),
+            Trace("motor measured [rad]", "#1864ab", "rad", _get("motor", "q", 0)),
         ),
         (("K", "K [Nm/rad]"), ("rad", "motor angle [rad]")),
     ),

@@ -31,6 +31,12 @@ def claims_line(claims: dict[str, Any], fmt: Callable[[Any], str] = str) -> str:
     return "Claims: " + ", ".join(f"`{k}` = {fmt(v)}" for k, v in claims.items()) + "\n"
 
 
+def experiment_hands(name: str) -> tuple[str, ...]:
+    """Hands experiment `name` runs on (its module's ``HANDS``; default: the SoftHand, on
+    which the papers' reproductions are defined)."""
+    return tuple(getattr(get_experiment(name), "HANDS", ("softhand",)))
+
+
 def get_experiment(name: str) -> ModuleType:
     """The module of experiment `name`; ValueError lists the valid names."""
     if name not in EXPERIMENTS:

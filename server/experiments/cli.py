@@ -12,16 +12,18 @@ import math
 import sys
 from typing import Any
 
-from server.experiments import EXPERIMENTS, run_experiment
+from server.experiments import EXPERIMENTS, experiment_hands, run_experiment
 from server.experiments.grasp_and_lift import (
     EMG_SOURCES,
     GRASP_MODES,
     MAX_DURATION,
     RunConfig,
     RunConfigError,
+    default_mode,
     run_grasp,
 )
 from server.experiments.progress import Progress
+from sim.hands import DEFAULT_HAND, hand_names
 
 
 def _json_default(x: Any) -> Any:
@@ -67,7 +69,12 @@ def run_main(argv: list[str]) -> int:
         "unpaced session; prints a JSON summary.",
     )
     p.add_argument("--object", default="mug", help="library object (default mug)")
-    p.add_argument("--mode", default="teleimpedance", help=f"one of {list(GRASP_MODES)}")
+    p.add_argument("--hand", default=DEFAULT_HAND, help=f"one of {list(hand_names())}")
+    p.add_argument(
+        "--mode", default=None,
+        help=f"controller mode (softhand: one of {list(GRASP_MODES)}; default: the hand's "
+        "controller's default mode)",
+    )  # fmt: skip
     p.add_argument("--emg", default="fds=0.6,edc=0.2", help="grasp activations fds=X,edc=Y")
     p.add_argument("--duration", type=float, default=8.0, help="simulated seconds (total)")
     p.add_argument("--seed", type=int, default=0)
@@ -76,9 +83,12 @@ def run_main(argv: list[str]) -> int:
     a = p.parse_args(argv)
     try:
         fds, edc = parse_emg(a.emg)
+        if a.hand not in hand_names():
+            raise RunConfigError("hand", a.hand, f"one of {list(hand_names())}")
         cfg = RunConfig(
             object=a.object,
-            mode=a.mode,
+            hand=a.hand,
+            mode=a.mode if a.mode is not None else default_mode(a.hand),
             fds=fds,
             edc=edc,
             duration=a.duration,
@@ -91,7 +101,9 @@ def run_main(argv: list[str]) -> int:
         p.error(f"--{field}: got {exc.value!r}; allowed {exc.allowed}")
     except ValueError as exc:
         p.error(str(exc))
-    bar = Progress(1, f"run {cfg.object}/{cfg.mode}", enabled=not a.json and sys.stderr.isatty())
+    bar = Progress(
+        1, f"run {cfg.hand}/{cfg.object}/{cfg.mode}", enabled=not a.json and sys.stderr.isatty()
+    )
     res = run_grasp(cfg, bar.sub, trace=False)
     bar.step("done")
     bar.close()
@@ -133,9 +145,18 @@ def experiment_main(argv: list[str]) -> int:
     p.add_argument("--json", action="store_true", help="JSON summary on stdout")
     p.add_argument("--quick", action="store_true", help="shortened configuration (tests)")
     p.add_argument("--workers", type=int, default=2, help="parallel runs, 1-16 (default 2)")
+    p.add_argument(
+        "--hand", default=DEFAULT_HAND,
+        help=f"hand, one of {list(hand_names())} (each experiment lists the hands it supports)",
+    )  # fmt: skip
     a = p.parse_args(argv)
     if a.name not in EXPERIMENTS:
         p.error(f"NAME: unknown experiment {a.name!r}; allowed {list(EXPERIMENTS)}")
+    if a.hand not in hand_names():
+        p.error(f"--hand: got {a.hand!r}; allowed {list(hand_names())}")
+    supported = experiment_hands(a.name)
+    if a.hand not in supported:
+        p.error(f"--hand: experiment {a.name} supports {list(supported)}, got {a.hand!r}")
     if not 1 <= a.workers <= 16:
         p.error(f"--workers: got {a.workers}; allowed [1, 16]")
     bar = Progress(1, a.name)

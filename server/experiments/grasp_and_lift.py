@@ -33,8 +33,10 @@ from typing import Any
 
 import numpy as np
 
+from controllers.registry import get_controller
 from server.commands import ArmCommand, ControllerCommand, EmgActivations
 from server.session import Session
+from sim.hands import DEFAULT_HAND, get_hand, hand_names
 from sim.objects import object_names
 
 #: Hand modes a grasp-and-lift can use.
@@ -86,6 +88,9 @@ class RunConfig:
         emg_source: ``envelope`` (processed activations streamed at 1 kHz) or ``raw``
             (synthetic raw EMG through the session's processing chain).
         haptics: Haptic feedback mode of the session (``off``, ``mech``, ``half``, ``full``).
+        hand: Registered hand (``sim.hands``); it brings its default controller, whose modes
+            a run may use (teleimpedance: :data:`GRASP_MODES`; others: their declared modes
+            except ``open`` and ``hold``).
     """
 
     object: str = "mug"
@@ -101,14 +106,18 @@ class RunConfig:
     lift_height: float = 0.15
     emg_source: str = "envelope"
     haptics: str = "mech"
+    hand: str = DEFAULT_HAND
 
     def validate(self) -> None:
         """Raise :class:`RunConfigError` naming the field and its allowed range."""
         names = object_names()
         if self.object not in names:
             raise RunConfigError("object", self.object, f"one of {list(names)}")
-        if self.mode not in GRASP_MODES:
-            raise RunConfigError("mode", self.mode, f"one of {list(GRASP_MODES)}")
+        if self.hand not in hand_names():
+            raise RunConfigError("hand", self.hand, f"one of {list(hand_names())}")
+        modes = run_modes(self.hand)
+        if self.mode not in modes:
+            raise RunConfigError("mode", self.mode, f"one of {list(modes)}")
         _in("emg.fds", self.fds, 0.0, 1.0)
         _in("emg.edc", self.edc, 0.0, 1.0)
         if not (isinstance(self.duration, int | float) and self.duration > 0):
@@ -172,9 +181,24 @@ class RunResult:
     trace: dict[str, np.ndarray]
 
 
+def run_modes(hand: str) -> tuple[str, ...]:
+    """Modes a grasp-and-lift of `hand` may use (those of its default controller)."""
+    spec = get_controller(get_hand(hand).default_controller)
+    if spec.name == "teleimpedance":
+        return GRASP_MODES
+    return tuple(m for m in spec.modes if m not in ("open", "hold"))
+
+
+def default_mode(hand: str) -> str:
+    """The default mode of `hand`'s controller for a run."""
+    return get_controller(get_hand(hand).default_controller).default_mode
+
+
 def _num(x: Any) -> float:
-    v = float(x) if x is not None else math.nan
-    return v
+    """A float of a state value (NaN for None; motor 0 of a per-motor list)."""
+    if isinstance(x, list | tuple):
+        x = x[0] if x else None
+    return float(x) if x is not None else math.nan
 
 
 def _stats(x: np.ndarray, nd: int = 4) -> dict[str, float | None]:
@@ -198,7 +222,7 @@ def run_grasp(
     """
     cfg.validate()
     wall0 = time.perf_counter()
-    s = Session(cfg.object, seed=cfg.seed)
+    s = Session(cfg.object, seed=cfg.seed, hand=cfg.hand)
     s.apply(ControllerCommand(mode=cfg.mode, haptics=cfg.haptics))  # type: ignore[arg-type]
     dt = s.control_dt
     n = int(round(cfg.duration / dt))
@@ -270,9 +294,9 @@ def _sample(s: Session, tr: RunTrace) -> None:
     tr.tau_int_true.append(_num(snap["observer"]["tau_int_true"]))
     tr.stiffness.append(_num(ctl["stiffness"]))
     tr.synergy_ref.append(_num(ctl["synergy_ref"]))
-    tr.motor_q.append(_num(snap["motor"]["q"]))
+    tr.motor_q.append(_num(snap["motor"]["q"][0]))
     tr.motor_ref.append(_num(tel.get("motor_ref")))
-    tr.current.append(_num(snap["motor"]["current"]))
+    tr.current.append(_num(snap["motor"]["current"][0]))
     tr.fds.append(_num(snap["emg"]["fds"]))
     tr.edc.append(_num(snap["emg"]["edc"]))
     tr.height.append(_num(snap["object"]["height"]))
@@ -297,6 +321,7 @@ def summarise(
     sim_t = float(s.time)
     return {
         "object": cfg.object,
+        "hand": cfg.hand,
         "mode": cfg.mode,
         "emg": {
             "fds": cfg.fds,

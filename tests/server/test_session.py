@@ -159,7 +159,7 @@ def test_commands_never_drive_the_motor_past_its_limit() -> None:
     for _ in range(700):
         s.apply(cmd("emg", fds=1.0, edc=0.0))
         s.tick()
-        seen.append(s.snapshot()["motor"]["current_cmd"])
+        seen.append(s.snapshot()["motor"]["current_cmd"][0])
     assert max(abs(x) for x in seen) <= limit + 1e-12
     assert max(abs(x) for x in seen) > 0.9 * limit, "the test must push against the limit"
 
