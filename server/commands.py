@@ -87,6 +87,24 @@ class EmgActivations(_Command):
     """Sender's ``time.perf_counter()`` [s] (same host only), for latency statistics."""
 
 
+#: Most named EMG channels in one sample.
+MAX_EMG_CHANNELS = 16
+Channel = Annotated[str, Field(min_length=1, max_length=32, pattern=r"^[a-z][a-z0-9_]*$")]
+
+
+class EmgChannels(_Command):
+    """Processed activations of any named channels, each in [0, 1] (e.g. the six of a
+    003-like classifier); the names must be channels the live controller reads
+    (``info.controller.emg_channels``). ``fds``/``edc`` missing from a sample read 0.
+    ``source`` as in :class:`EmgActivations` (synthetic: slider values)."""
+
+    channels: Annotated[dict[Channel, Unit], at.Len(1, MAX_EMG_CHANNELS)]
+    """Activation by channel name [0-1]."""
+    source: Literal["external", "synthetic"] = "external"
+    stamp: float | None = None
+    """Sender's ``time.perf_counter()`` [s] (same host only), for latency statistics."""
+
+
 class EmgBlock(_Command):
     """A raw 2 kHz block of both channels [arbitrary units, e.g. V], oldest sample first."""
 
@@ -328,6 +346,7 @@ _MODELS: dict[str, type[_Command]] = {
 
 Command = (
     EmgActivations
+    | EmgChannels
     | EmgBlock
     | ControllerCommand
     | DisturbanceCommand
@@ -384,7 +403,9 @@ def parse_command(command: str, payload: bytes | str | dict[str, Any]) -> Comman
     if not isinstance(data, dict):
         raise CommandError(command, "", f"payload must be a JSON object, got {type(data).__name__}")
     if command == "emg":
-        model: type[BaseModel] = EmgBlock if "fs" in data else EmgActivations
+        model: type[BaseModel] = (
+            EmgBlock if "fs" in data else EmgChannels if "channels" in data else EmgActivations
+        )
     elif command == "disturbance":
         model = DisturbanceCommand
         ident = data.get("id")
@@ -428,7 +449,11 @@ def command_schema(command: str) -> dict[str, Any]:
     """JSON schema of a command's payload (for OpenAPI and docs)."""
     if command == "emg":
         return {
-            "oneOf": [EmgActivations.model_json_schema(), EmgBlock.model_json_schema()],
+            "oneOf": [
+                EmgActivations.model_json_schema(),
+                EmgChannels.model_json_schema(),
+                EmgBlock.model_json_schema(),
+            ],
         }
     if command == "disturbance":
         return pydantic.TypeAdapter(Disturbance).json_schema()

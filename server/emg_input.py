@@ -8,6 +8,11 @@ Sources, in order of precedence:
 * **synthetic** — :class:`SyntheticEmg` driven by the slider activations, processed by its
   own :class:`EmgProcessor` every tick.
 
+Channels: ``fds`` and ``edc`` are the two of the 001 synergy chain (raw blocks and the
+synthetic generator exist for them); any other named channel (e.g. the six of a 003-like
+classifier) arrives as processed activations (:meth:`EmgInput.external_channels`) or as a
+synthetic slider value, and shares the watchdog, dropout and noise of the stream.
+
 Watchdog: once an external stream has been seen, if no sample arrives for ``timeout`` [s] the
 input is flagged ``stale`` and the activations drop to 0 (zero co-contraction = the
 controller's minimum stiffness). The session makes the controller reach its safe state within
@@ -18,8 +23,8 @@ external data resumes it; moving a synthetic slider hands control back to the sl
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -67,6 +72,7 @@ class EmgReading:
         stale: External stream stopped (watchdog tripped).
         stamp: Sender stamp (``perf_counter`` [s]) of the newest external sample applied
             this tick, or None.
+        extra: Activations [0-1] of the channels other than fds/edc, by name.
     """
 
     fds: float
@@ -74,6 +80,12 @@ class EmgReading:
     source: str
     stale: bool
     stamp: float | None = None
+    extra: Mapping[str, float] = field(default_factory=dict)
+
+    @property
+    def channels(self) -> dict[str, float]:
+        """Every channel's activation [0-1] by name (``fds``, ``edc`` first)."""
+        return {"fds": self.fds, "edc": self.edc, **self.extra}
 
 
 #: The synthetic (slider) EMG is generated and processed in blocks of this many control ticks
@@ -123,6 +135,9 @@ class EmgInput:
         self._synth_proc = EmgProcessor(fs=self.fs)
         self._ext_proc = EmgProcessor(fs=self.fs)
         self._ext: np.ndarray | None = None  # newest external activations (2,)
+        self._ext_extra: dict[str, float] = {}  # newest external other channels
+        self._synth_extra: dict[str, float] = {}  # synthetic other channels (sliders)
+        self._rng_extra = np.random.default_rng(self.seed + 2)
         self._ext_t = -math.inf  # sim time of the newest external sample [s]
         self._stamp: float | None = None
         self._stale_from: float | None = None
@@ -130,12 +145,27 @@ class EmgInput:
         self.last = EmgReading(0.0, 0.0, "synthetic", False)
 
     # ------------------------------------------------------------------ inputs
-    def set_slider(self, fds: float, edc: float) -> None:
-        """Synthetic source activations [0-1]; takes control back from an external stream."""
+    def set_slider(self, fds: float, edc: float, extra: Mapping[str, float] | None = None) -> None:
+        """Synthetic source activations [0-1] (other channels by name in `extra`, used as
+        processed activations); takes control back from an external stream."""
         self.slider = (float(fds), float(edc))
         self._synth.set_activation(*self.slider)
+        if extra is not None:
+            self._synth_extra = {k: float(v) for k, v in extra.items()}
         self._ext = None
+        self._ext_extra = {}
         self._stale_from = None
+
+    def external_channels(
+        self, channels: Mapping[str, float], t: float, stamp: float | None
+    ) -> None:
+        """An external sample of processed activations [0-1] by channel name at sim time
+        `t` [s]; ``fds``/``edc`` missing from it read 0."""
+        if t < self._dropout_until:
+            return
+        self._ext = np.array([channels.get("fds", 0.0), channels.get("edc", 0.0)], dtype=float)
+        self._ext_extra = {k: float(v) for k, v in channels.items() if k not in ("fds", "edc")}
+        self._fresh(t, stamp)
 
     def external_activations(self, fds: float, edc: float, t: float, stamp: float | None) -> None:
         """An external sample of processed activations [0-1] at sim time `t` [s]."""
@@ -195,9 +225,11 @@ class EmgInput:
             self._synth_tick += 1
         stamp, self._stamp = self._stamp, None
         stale = False
+        extra = self._synth_extra
         if self._ext is None:
             act, source = self._synthetic_act, "synthetic"
         else:
+            extra = self._ext_extra
             source = "external"
             now = self._now(t)
             if now - self._ext_t > self.watchdog.timeout:
@@ -205,13 +237,24 @@ class EmgInput:
                 if self._stale_from is None:
                     self._stale_from = now
                 act = np.zeros(2)
+                extra = dict.fromkeys(extra, 0.0)
             else:
                 act = self._ext
-        if t < self._noise_until and self._noise_std > 0:
+        noisy = t < self._noise_until and self._noise_std > 0
+        if noisy:
             act = act + self._noise_std * self.rng.standard_normal(2)
         fds = min(max(float(act[0]), 0.0), 1.0)
         edc = min(max(float(act[1]), 0.0), 1.0)
-        self.last = EmgReading(fds, edc, source, stale, stamp)
+        if extra:
+            if noisy or dropout:
+                noise = self._noise_std * self._rng_extra.standard_normal(len(extra))
+                gain = 0.0 if dropout and self._ext is None else 1.0
+                extra = {
+                    k: gain * v + (n if noisy else 0.0)
+                    for (k, v), n in zip(extra.items(), noise, strict=True)
+                }
+            extra = {k: min(max(v, 0.0), 1.0) for k, v in extra.items()}
+        self.last = EmgReading(fds, edc, source, stale, stamp, extra)
         return self.last
 
     def sample_age(self, t: float) -> float:

@@ -44,6 +44,7 @@ from server.commands import (
     DisturbanceCommand,
     EmgActivations,
     EmgBlock,
+    EmgChannels,
     EmgDropoutDisturbance,
     EmgNoiseDisturbance,
     ForceDisturbance,
@@ -227,6 +228,8 @@ class Session:
                 self.emg.set_slider(cmd.fds, cmd.edc)
             else:
                 self.emg.external_activations(cmd.fds, cmd.edc, t, cmd.stamp)
+        elif isinstance(cmd, EmgChannels):
+            self._apply_channels(cmd)
         elif isinstance(cmd, EmgBlock):
             raw = np.array([cmd.fds, cmd.edc], dtype=float)
             self.emg.external_block(raw, t, cmd.stamp)
@@ -246,6 +249,23 @@ class Session:
             self._apply_intent(cmd)
         else:  # pragma: no cover - the schema has no other types
             raise CommandError("unknown", "", f"unsupported command {type(cmd).__name__}")
+
+    def _apply_channels(self, cmd: EmgChannels) -> None:
+        """Named EMG channels, each one the live controller reads (else nothing changes)."""
+        known = self.controller_spec.emg_channels
+        for name in cmd.channels:
+            if name not in known:
+                raise CommandError(
+                    "emg",
+                    f"channels.{name}",
+                    f"controller {self.controller_spec.name} reads channels {list(known)}",
+                )
+        if cmd.source == "synthetic":
+            ch = cmd.channels
+            extra = {k: v for k, v in ch.items() if k not in ("fds", "edc")}
+            self.emg.set_slider(ch.get("fds", 0.0), ch.get("edc", 0.0), extra)
+        else:
+            self.emg.external_channels(cmd.channels, self.plant.time, cmd.stamp)
 
     def _apply_intent(self, cmd: IntentCommand) -> None:
         spec = self.controller_spec
@@ -399,9 +419,7 @@ class Session:
     # ------------------------------------------------------------------ tick
     def _frame(self) -> Any:
         emg = self.emg.last
-        return control_frame(
-            self.plant, self.plant.read_sensors(), {"fds": emg.fds, "edc": emg.edc}, self._intent
-        )
+        return control_frame(self.plant, self.plant.read_sensors(), emg.channels, self._intent)
 
     def tick(self) -> None:
         """Advance one control period (``substeps`` physics steps)."""
@@ -410,7 +428,7 @@ class Session:
         if emg.stamp is not None:
             self._last_emg_stamp = emg.stamp
         self._watchdog_mode(emg.stale)
-        step = control_step(plant, self.controller, {"fds": emg.fds, "edc": emg.edc}, self._intent)
+        step = control_step(plant, self.controller, emg.channels, self._intent)
         frame = step.frame
         if step.fault is not None:
             self.event("controller_fault", reason=step.fault)
@@ -549,6 +567,7 @@ class Session:
             "emg": {
                 "fds": _f(emg.fds),
                 "edc": _f(emg.edc),
+                "channels": {k: _f(v) for k, v in emg.channels.items()},
                 "source": emg.source,
                 "stale": emg.stale,
                 "slider": list(self.emg.slider),
