@@ -4,7 +4,9 @@ Routes (OpenAPI at ``/docs``)::
 
     GET  /api/health        engine liveliness, state age, timing (503 while the engine is down)
     GET  /api/state         newest ``state`` message
-    GET  /api/info          engine info (model, keys, schema); ``?xml=true`` adds the MJCF
+    GET  /api/info          engine info (hand, controller, model, keys); ``?xml=true`` adds the
+                            MJCF, ``?schemas=true`` the message schemas
+    GET  /api/schema        JSON Schema of every message (state, info, events, commands)
     GET  /api/scenarios     objects and arm protocols
     PUT  /api/emg           = cmd/emg
     PUT  /api/controller    = cmd/controller
@@ -33,6 +35,7 @@ from fastapi.responses import JSONResponse
 
 from server.bus import BusClient
 from server.commands import CommandError, command_schema, parse_command
+from server.messages import message_schemas
 
 #: How long a mutating route waits for the engine's verdict [s].
 ACK_TIMEOUT = 2.0
@@ -144,13 +147,20 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
         return JSONResponse(got[1])
 
     @app.get("/api/info")
-    def info(xml: bool = False) -> JSONResponse:
+    def info(xml: bool = False, schemas: bool = False) -> JSONResponse:
         msg = client.info(timeout=ACK_TIMEOUT)
         if msg is None:
             raise HTTPException(503, "engine down")
         if not xml:
             msg.get("model", {}).pop("xml", None)
+        if not schemas:
+            msg.pop("schemas", None)
         return JSONResponse(msg)
+
+    @app.get("/api/schema")
+    def schema() -> JSONResponse:
+        """JSON Schema of every message (server/messages.py), schema version included."""
+        return JSONResponse(message_schemas())
 
     @app.get("/api/scenarios")
     def scenarios() -> JSONResponse:

@@ -47,6 +47,7 @@ from server.commands import (
     parse_command,
 )
 from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
+from server.messages import message_schemas
 from server.pacing import RT_SPIN_S, SPIN_S, Histogram, Pacer
 from server.protocol import (
     COMMANDS,
@@ -180,6 +181,7 @@ class Engine:
                 "alive": keys.alive,
                 **{f"cmd/{c}": keys.cmd(c) for c in COMMANDS},
             },
+            "schemas": message_schemas(),
         }
 
     # ------------------------------------------------------------------ publishing

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 #: Version of every payload schema on the bus (state, haptics, events, commands, info).
-SCHEMA = 1
+SCHEMA = 2
 #: Root of all key expressions.
 ROOT = "teleimpedance"
 #: Default instance id.

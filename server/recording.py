@@ -28,6 +28,7 @@ from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
 from mcap.writer import CompressionType, Writer
 
+from server.messages import topic_schema
 from server.protocol import SCHEMA
 
 #: Writer flush period [s] (the issue requires at least once a second).
@@ -91,9 +92,13 @@ class Recorder:
     def _channel(self, topic: str) -> int:
         cid = self._channels.get(topic)
         if cid is None:
-            cid = self._writer.register_channel(
-                topic=topic, message_encoding="json", schema_id=self._schema
-            )
+            typed = topic_schema(topic)  # server/messages.py: Foxglove shows typed fields
+            sid = self._schema
+            if typed is not None:
+                sid = self._writer.register_schema(
+                    name=f"teleimpedance.{topic}", encoding="jsonschema", data=typed
+                )
+            cid = self._writer.register_channel(topic=topic, message_encoding="json", schema_id=sid)
             self._channels[topic] = cid
         return cid
 

@@ -12,6 +12,7 @@ import time
 from mcap.reader import make_reader
 from server_helpers import ROOT, EngineProc, start_engine
 
+from server.protocol import SCHEMA
 from server.recording import FLUSH_PERIOD, export_csv, read_messages
 
 
@@ -36,7 +37,7 @@ def test_live_recording_has_every_stream_and_commands(engine: EngineProc) -> Non
     rejected = [m for m in topics["cmd/controller"] if m["status"] == "rejected"]
     assert rejected[-1]["error"]["field"] == "mode"
     assert any(m["status"] == "accepted" for m in topics["cmd/emg"])
-    assert topics["state"][-1]["schema"] == 1
+    assert topics["state"][-1]["schema"] == SCHEMA
 
 
 def test_export_csv(engine: EngineProc, tmp_path) -> None:
