@@ -118,8 +118,10 @@ class TeleimpedanceController:
     """HandController of 001 §6 for one motor (motor 0 of `limits`).
 
     Args:
-        limits: Actuator limits of the plant (current limit, N K_t, angle range).
-        params: Controller parameters (validated).
+        limits: Actuator limits of the plant (current limit, N K_t, angle range, and the
+            motor's gear ratio and inertia when known).
+        params: Controller parameters (validated); None: the defaults with motor 0's inertia
+            and gear ratio taken from `limits`.
         disturbance: Identified hand disturbance model (001 eq 9); None = no model (no
             feed-forward, and tau_int then contains the hand's own elastic and friction torque).
         dt: Control period in [s] (the frames' dt must match).
@@ -142,7 +144,7 @@ class TeleimpedanceController:
         self.i_max = float(limits.current_limit[0])
         self.kt = float(limits.torque_per_amp[0])
         self.q_min, self.q_max = (float(v) for v in limits.angle_range[0])
-        self.params = params or TeleimpedanceParams()
+        self.params = params or self._params_for(limits)
         self.params.validate()
         self.disturbance = DisturbanceModel(disturbance)
         self._build()
@@ -163,6 +165,17 @@ class TeleimpedanceController:
         self._tau_model = 0.0
         self._cmd = np.zeros(limits.n_motors)
         self._watchdog_saved: dict[str, float] | None = None
+
+    @staticmethod
+    def _params_for(limits: ActuatorLimits) -> TeleimpedanceParams:
+        """Default parameters with motor 0's inertia and gear ratio from `limits` when it
+        carries them (the hand's motor constants), else the dataclass defaults."""
+        if limits.inertia is None or limits.gear_ratio is None:
+            return TeleimpedanceParams()
+        imp = ImpedanceParams(
+            inertia=float(limits.inertia[0]), gear_ratio=float(limits.gear_ratio[0])
+        )
+        return TeleimpedanceParams(impedance=imp)
 
     def _build(self) -> None:
         p = self.params

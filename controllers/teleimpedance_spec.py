@@ -65,8 +65,7 @@ def build(limits: ActuatorLimits, disturbance: Any, dt: float) -> TeleimpedanceC
     """The controller on motor 0 of `limits`, with that motor's inertia and gear ratio."""
     if limits.inertia is None or limits.gear_ratio is None:
         raise ParameterError("teleimpedance needs the motor's inertia and gear ratio in limits")
-    imp = ImpedanceParams(inertia=float(limits.inertia[0]), gear_ratio=float(limits.gear_ratio[0]))
-    return TeleimpedanceController(limits, TeleimpedanceParams(impedance=imp), disturbance, dt)
+    return TeleimpedanceController(limits, None, disturbance, dt)  # params from `limits`
 
 
 SPEC = ControllerSpec(
