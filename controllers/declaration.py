@@ -51,6 +51,7 @@ class ParamSpec:
         max: Largest allowed value, in `unit`.
         unit: Unit of the value (``"-"`` for dimensionless).
         doc: One-line description.
+        panel: Offered in the console's gain panel (the others are settable by command).
     """
 
     name: str
@@ -59,6 +60,7 @@ class ParamSpec:
     max: float
     unit: str
     doc: str
+    panel: bool = True
 
     def __post_init__(self) -> None:
         vals = (self.default, self.min, self.max)
@@ -85,6 +87,7 @@ class ParamSpec:
             "max": self.max,
             "unit": self.unit,
             "doc": self.doc,
+            "panel": self.panel,
         }
 
 

@@ -26,20 +26,44 @@ PARAMS = (
     ParamSpec("k_stiff", _P.k_stiff, 5.0, 50.0, K, "stiffness of mode stiff (001 Fig. 8: 40)"),
     ParamSpec("k_compliant", _P.k_compliant, 5.0, 50.0, K, "stiffness of mode compliant (10)"),
     ParamSpec("k_rate", _P.k_rate, 1.0, 1e6, K + "/s", "largest stiffness change (bumpless)"),
-    ParamSpec("ref_rate", _P.ref_rate, 0.01, 1e6, "rad/s", "largest reference speed"),
-    ParamSpec("safe_time", _P.safe_time, 1e-3, 1.0, "s", "time to reach a safety state"),
-    ParamSpec("q_closed", _P.q_closed, 0.1, 10.0, "rad", "motor angle of the free closure"),
+    ParamSpec("ref_rate", _P.ref_rate, 0.01, 1e6, "rad/s", "largest reference speed", panel=False),
+    ParamSpec(
+        "safe_time", _P.safe_time, 1e-3, 1.0, "s", "time to reach a safety state", panel=False
+    ),
+    ParamSpec(
+        "q_closed", _P.q_closed, 0.1, 10.0, "rad", "motor angle of the free closure", panel=False
+    ),
     ParamSpec("damping_ratio", _I.damping_ratio, 0.0, 3.0, "-", "impedance damping ratio"),
-    ParamSpec("velocity_cutoff", _I.velocity_cutoff, 1.0, 1000.0, "Hz", "velocity filter"),
+    ParamSpec(
+        "velocity_cutoff", _I.velocity_cutoff, 1.0, 1000.0, "Hz", "velocity filter", panel=False
+    ),
     ParamSpec("observer_cutoff", _P.observer_cutoff, 0.1, 5000.0, "rad/s", "observer lambda"),
-    ParamSpec("ff_velocity_cutoff", _P.ff_velocity_cutoff, 0.1, 1000.0, "Hz", "ff velocity LP"),
-    ParamSpec("a_q", _S.a_q, 0.0, 10.0, "-", "postural drive gain a_q (001 Fig. 8: 1)"),
-    ParamSpec("b_q", _S.b_q, 0.0, 100.0, "-", "postural drive slope b_q (001 Fig. 8: 5.03)"),
-    ParamSpec("a_k", _S.a_k, 0.0, 10.0, "-", "stiffness synergy gain a_k (001 Fig. 8: 1.87)"),
-    ParamSpec("b_k", _S.b_k, 0.0, 100.0, "-", "stiffness synergy slope b_k (001: 0.579)"),
-    ParamSpec("k_min", _S.k_min, 5.0, 50.0, K, "lowest stiffness (001: 5)"),
-    ParamSpec("k_max", _S.k_max, 5.0, 50.0, K, "highest stiffness (001: 50)"),
-    ParamSpec("c", _S.c, 1e-3, 100.0, "s", "synergy damping time constant (001 eq 2-3)"),
+    ParamSpec(
+        "ff_velocity_cutoff",
+        _P.ff_velocity_cutoff,
+        0.1,
+        1000.0,
+        "Hz",
+        "ff velocity LP",
+        panel=False,
+    ),
+    ParamSpec(
+        "a_q", _S.a_q, 0.0, 10.0, "-", "postural drive gain a_q (001 Fig. 8: 1)", panel=False
+    ),
+    ParamSpec(
+        "b_q", _S.b_q, 0.0, 100.0, "-", "postural drive slope b_q (001 Fig. 8: 5.03)", panel=False
+    ),
+    ParamSpec(
+        "a_k", _S.a_k, 0.0, 10.0, "-", "stiffness synergy gain a_k (001 Fig. 8: 1.87)", panel=False
+    ),
+    ParamSpec(
+        "b_k", _S.b_k, 0.0, 100.0, "-", "stiffness synergy slope b_k (001: 0.579)", panel=False
+    ),
+    ParamSpec("k_min", _S.k_min, 5.0, 50.0, K, "lowest stiffness (001: 5)", panel=False),
+    ParamSpec("k_max", _S.k_max, 5.0, 50.0, K, "highest stiffness (001: 50)", panel=False),
+    ParamSpec(
+        "c", _S.c, 1e-3, 100.0, "s", "synergy damping time constant (001 eq 2-3)", panel=False
+    ),
 )
 
 TELEMETRY = (

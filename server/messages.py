@@ -203,6 +203,7 @@ class ParamInfo(_Msg):
     max: float
     unit: str
     doc: str
+    panel: bool
 
 
 class SignalInfo(_Msg):

@@ -194,6 +194,9 @@ class Console:
             self._waiting.remove()
             with self._controls_folder:
                 self.controls = Controls(self.server, self.sender, info, self.set_camera)
+        else:
+            with self._controls_folder:
+                self.controls.apply_info(info)  # a hand or controller switch
 
     def set_camera(self, name: str) -> None:
         self._camera = name

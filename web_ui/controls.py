@@ -5,7 +5,8 @@ panel              command sent
 =================  ==========================================================================
 EMG                ``emg {fds, edc, source: "synthetic"}`` (sliders, or co-contraction +
                    difference mapped to fds/edc)
-Controller         ``controller {mode}``, ``controller {params: {name: value}}``
+Controller         ``controller {mode}`` (modes of ``info.controller``); hand and controller
+                   pickers and the declared gains (``web_ui/hand_panel.py``)
 Haptics            ``controller {haptics}``, ``controller {haptic_gains: {name: value}}``
 Calibrate MVC      ``controller {calibrate_emg: true}``
 Scenario           ``scenario {object}``, ``scenario {protocol}``, ``arm {segment}``
@@ -33,6 +34,7 @@ import viser
 
 from server.commands import CONTROLLER_MODES, HAPTICS_MODES, PROTOCOLS
 from web_ui.commands_out import CommandSender
+from web_ui.hand_panel import HandPanel
 from web_ui.scene_view import CAMERA_PRESETS
 from web_ui.status import emg_readout, from_cocontraction
 
@@ -67,6 +69,14 @@ DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "left (+y)": (0.0, 1.0, 0.0),
     "right (−y)": (0.0, -1.0, 0.0),
 }
+
+
+def _gains() -> list[dict[str, Any]]:
+    """:data:`GAINS` as parameter declarations (for an engine whose info has none)."""
+    return [
+        {"name": n, "default": d, "min": lo, "max": hi, "unit": u, "doc": label}
+        for n, (label, lo, hi, _step, d, u) in GAINS.items()
+    ]
 
 
 class Bounded:
@@ -197,15 +207,18 @@ class Controls:
             self.calibrate.on_click(self._on_calibrate)
             self.cc_mode.on_update(self._on_cc_mode)
         with tabs.add_tab("Controller"):
-            self.mode = gui.add_dropdown("Mode", modes, initial_value=_pick(modes, "teleimpedance"))
+            default_mode = (info.get("controller") or {}).get("default_mode") or "teleimpedance"
+            self.mode = gui.add_dropdown("Mode", modes, initial_value=_pick(modes, default_mode))
             self.mode.on_update(self._on_mode)
             self._mode_touched = -math.inf
-            self.gains: dict[str, Bounded] = {}
-            for name, (label, lo, hi, step, default, unit) in GAINS.items():
-                h = gui.add_number(f"{label} [{unit}]", default, min=lo, max=hi, step=step)
-                self.gains[name] = Bounded(
-                    h, lo, hi, functools.partial(self._send_gain, name), refuse, gate, label
-                )
+            self.hand_panel = HandPanel(
+                server,
+                sender,
+                lambda h, lo, hi, apply, label: Bounded(h, lo, hi, apply, refuse, gate, label),
+            )
+            if not (info.get("controller") or {}).get("params"):  # an engine without them
+                info = {**info, "controller": {**info.get("controller", {}), "params": _gains()}}
+            self.hand_panel.apply_info(info)
             gui.add_markdown("Gains are sent on change (`controller {params}`).")
             self.haptics = gui.add_dropdown(
                 "Haptic feedback", hmodes, initial_value=_pick(hmodes, "full")
@@ -294,6 +307,21 @@ class Controls:
             )
         self.message = gui.add_markdown("")
 
+    @property
+    def gains(self) -> dict[str, Bounded]:
+        """The gain controls of the live controller, by parameter name."""
+        return self.hand_panel.gains
+
+    def apply_info(self, info: dict[str, Any]) -> None:
+        """A new ``info`` (hand or controller switched): modes, pickers and gains."""
+        modes = tuple((info.get("controller") or {}).get("modes") or ())
+        if modes and tuple(self.mode.options) != modes:
+            default = (info.get("controller") or {}).get("default_mode") or modes[0]
+            with self._writing():
+                self.mode.options = modes
+                self.mode.value = _pick(modes, default)  # type: ignore[misc]
+        self.hand_panel.apply_info(info)
+
     # ------------------------------------------------------------------ helpers
     @contextlib.contextmanager
     def _writing(self) -> Iterator[None]:
@@ -337,9 +365,6 @@ class Controls:
 
     def _on_segment(self, event: Any) -> None:
         self.sender.send("arm", {"segment": event.target.value})
-
-    def _send_gain(self, name: str, value: float) -> None:
-        self.sender.send("controller", {"params": {name: value}})
 
     def _send_haptic_gain(self, name: str, value: float) -> None:
         self.sender.send("controller", {"haptic_gains": {name: value}})

@@ -22,7 +22,8 @@ import numpy as np
 import numpy.typing as npt
 
 FINGERS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "little")
-"""Finger names of the hand model (``<finger>_tip_g`` geoms)."""
+"""Finger names of the SoftHand model; a replica finds its own hand's fingers from the
+``<finger>_tip_g`` geoms of the model (any finger count, :attr:`Replica.fingers`)."""
 
 
 class ReplicaError(ValueError):
@@ -77,12 +78,16 @@ class Replica:
         body_names = [
             mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or "" for b in geom_body
         ]
-        self.tip_geom = {f: names.index(f"{f}_tip_g") for f in FINGERS if f"{f}_tip_g" in names}
+        self.tip_geom = {
+            n.removesuffix("_tip_g"): g for g, n in enumerate(names) if n.endswith("_tip_g")
+        }
+        #: Finger names of the engine's hand, in model order.
+        self.fingers = tuple(self.tip_geom)
         self._finger_of = {g: f for f, g in self.tip_geom.items()}
         self.object_geoms = np.array(
             [g for g in range(m.ngeom) if body_names[g].startswith("object")], dtype=np.intp
         )
-        hand = [n.startswith(("hand_", *FINGERS)) for n in names]
+        hand = [n.startswith(("hand_", *(f"{f}_" for f in self.fingers))) for n in names]
         self._is_hand = np.array(hand, dtype=bool)
         self._is_object = np.zeros(m.ngeom, dtype=bool)
         self._is_object[self.object_geoms] = True

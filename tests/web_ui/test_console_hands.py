@@ -1,0 +1,56 @@
+"""The console from ``info`` (no browser; real engine, real Zenoh, real viser): the hand
+picker switches the engine live and the mode list, gain panel and replica follow the new
+hand and controller; the SoftHand panel keeps its five gains."""
+
+from __future__ import annotations
+
+from console_helpers import RunningConsole, wait_for
+
+
+def test_softhand_panel_keeps_its_gains(running: RunningConsole):
+    ctl = running.console.controls
+    assert set(ctl.gains) == {
+        "k_stiff",
+        "k_compliant",
+        "k_rate",
+        "damping_ratio",
+        "observer_cutoff",
+    }
+    assert ctl.gains["k_stiff"].handle.label == "K stiff [paper Nm/rad]"
+    assert ctl.hand_panel.hand.value == "softhand"
+    assert set(ctl.hand_panel.hand.options) == {"softhand", "ih2"}
+    assert running.console.replica.fingers == ("thumb", "index", "middle", "ring", "little")
+
+
+def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
+    c, client = running.console, running.client
+    ctl = c.controls
+    try:
+        ctl.hand_panel.hand.value = "ih2"
+        s = client.wait_state(lambda s: s["hand"] == "ih2", timeout=10)
+        assert s is not None, "the engine did not switch hand"
+        assert wait_for(lambda: tuple(c.controls.mode.options) == ("position", "open", "hold"), 10)
+        assert set(c.controls.gains) >= {"stiffness", "closure_rate"}
+        assert "5 motor(s)" in c.controls.hand_panel.about.content
+        assert wait_for(
+            lambda: c.replica is not None and c.replica.nq == client.info()["model"]["nq"], 10
+        )
+        # a declared gain of the new controller is accepted by the engine
+        sender = c.sender
+        accepted, rejected = sender.accepted, sender.rejected
+        c.controls.gains["closure_rate"].handle.value = 3.0
+        assert wait_for(lambda: sender.accepted > accepted, 5), sender.last_reason
+        assert sender.rejected == rejected
+        c.controls.mode.value = "open"
+        assert client.wait_state(lambda s: s["controller"]["mode"] == "open", timeout=5)
+    finally:
+        ctl.hand_panel.hand.value = "softhand"
+        assert client.wait_state(lambda s: s["hand"] == "softhand", timeout=10) is not None
+        assert wait_for(lambda: "teleimpedance" in c.controls.mode.options, 10)
+    assert set(c.controls.gains) == {
+        "k_stiff",
+        "k_compliant",
+        "k_rate",
+        "damping_ratio",
+        "observer_cutoff",
+    }

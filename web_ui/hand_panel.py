@@ -1,0 +1,133 @@
+"""The console's hand and controller pickers and the gain panel built from ``info``.
+
+Built from the engine's ``info`` message and rebuilt when it changes (a live hand or
+controller switch: event ``hand_changed`` → the console re-reads ``info``):
+
+=================  ==========================================================================
+control            from ``info`` / command sent
+=================  ==========================================================================
+Hand               ``info.hands`` → ``scenario {hand}``
+Controller         ``info.controllers`` → ``scenario {controller}``
+Gains              ``info.controller.params`` (those with ``panel``; name, range, unit, doc)
+                   → ``controller {params: {name: value}}``
+=================  ==========================================================================
+
+The SoftHand's teleimpedance panel keeps its labels and steps (``PRESENTATION``); any other
+declared parameter is shown with its declared name, unit and range.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from typing import Any
+
+import viser
+
+from web_ui.commands_out import CommandSender
+
+#: Console presentation of known parameters: name -> (label, step).
+PRESENTATION: dict[str, tuple[str, float]] = {
+    "k_stiff": ("K stiff", 0.5),
+    "k_compliant": ("K compliant", 0.5),
+    "k_rate": ("K rate limit", 10.0),
+    "damping_ratio": ("damping ratio ζ", 0.05),
+    "observer_cutoff": ("observer cut-off λ", 1.0),
+}
+
+
+def _step(lo: float, hi: float) -> float:
+    """A round step of about 1/100 of the range."""
+    span = hi - lo
+    return 10.0 ** math.floor(math.log10(span / 100.0)) if span > 0 else 1.0
+
+
+def gain_rows(info: dict[str, Any]) -> list[tuple[str, str, float, float, float, float]]:
+    """(name, label with unit, min, max, step, default) of the panel's gains in `info`."""
+    rows = []
+    for p in (info.get("controller") or {}).get("params") or ():
+        if not p.get("panel", True):
+            continue
+        label, step = PRESENTATION.get(p["name"], (p["name"], _step(p["min"], p["max"])))
+        unit = p.get("unit") or "-"
+        rows.append((p["name"], f"{label} [{unit}]", p["min"], p["max"], step, p["default"]))
+    return rows
+
+
+class HandPanel:
+    """Hand/controller pickers and the declared gains, rebuilt by :meth:`apply_info`.
+
+    Args:
+        server: viser server (build inside the wanted GUI container).
+        sender: Sends the commands.
+        make_bounded: Builds a range-checked control ``(handle, lo, hi, apply, label)``
+            (``web_ui.controls.Bounded`` with the panel's refusal and gate).
+    """
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        sender: CommandSender,
+        make_bounded: Callable[..., Any],
+    ) -> None:
+        self.server, self.sender, self._bounded = server, sender, make_bounded
+        gui = server.gui
+        self.hand = gui.add_dropdown("Hand", ("softhand",), hint="scenario {hand}")
+        self.controller = gui.add_dropdown(
+            "Controller", ("teleimpedance",), hint="scenario {controller}"
+        )
+        self.about = gui.add_markdown("")
+        self.gains_folder = gui.add_folder("Gains")
+        self.gains: dict[str, Any] = {}
+        self._handles: list[Any] = []
+        self._quiet = False
+        self._key: tuple[Any, ...] | None = None
+        self.hand.on_update(self._on_hand)
+        self.controller.on_update(self._on_controller)
+
+    def _on_hand(self, _event: Any) -> None:
+        if not self._quiet:
+            self.sender.send("scenario", {"hand": self.hand.value})
+
+    def _on_controller(self, _event: Any) -> None:
+        if not self._quiet:
+            self.sender.send("scenario", {"controller": self.controller.value})
+
+    def apply_info(self, info: dict[str, Any]) -> None:
+        """Show `info`'s hand and controller; rebuild the gains if the controller changed."""
+        hand = info.get("hand") or {}
+        ctl = info.get("controller") or {}
+        hands = tuple(info.get("hands") or (hand.get("name") or "softhand",))
+        ctls = tuple(info.get("controllers") or (ctl.get("name") or "teleimpedance",))
+        self._quiet = True
+        try:
+            self.hand.options = hands
+            if hand.get("name") in hands:
+                self.hand.value = hand["name"]  # type: ignore[misc]
+            self.controller.options = ctls
+            if ctl.get("name") in ctls:
+                self.controller.value = ctl["name"]  # type: ignore[misc]
+        finally:
+            self._quiet = False
+        motors = [m.get("name", "?") for m in hand.get("motors") or ()]
+        self.about.content = (
+            f"**{hand.get('name', '?')}**: {len(motors)} motor(s) {', '.join(motors)}; "
+            f"controller **{ctl.get('name', '?')}** ({', '.join(ctl.get('inputs') or ())})"
+        )
+        key = (ctl.get("name"), tuple(r[0] for r in gain_rows(info)))
+        if key == self._key:
+            return
+        self._key = key
+        for h in self._handles:
+            h.remove()
+        self._handles, self.gains = [], {}
+        with self.gains_folder:
+            for name, label, lo, hi, step, default in gain_rows(info):
+                h = self.server.gui.add_number(label, default, min=lo, max=hi, step=step)
+                self._handles.append(h)
+                send = functools.partial(self._send_gain, name)
+                self.gains[name] = self._bounded(h, lo, hi, send, label)
+
+    def _send_gain(self, name: str, value: float) -> None:
+        self.sender.send("controller", {"params": {name: value}})
