@@ -37,7 +37,7 @@ from server.protocol import decode
 from web_ui.commands_out import CommandSender
 from web_ui.controls import Controls
 from web_ui.haptic_arm import HapticArmView
-from web_ui.plots import PLOT_HZ, LivePlots
+from web_ui.plots import PLOT_HZ, LivePlots, plots_for
 from web_ui.replica import Replica, ReplicaError
 from web_ui.scene_view import SceneView
 from web_ui.status import engine_status
@@ -56,6 +56,11 @@ _COLORS: dict[str, Literal["blue", "yellow", "red"]] = {
     "warn": "yellow",
     "error": "red",
 }
+
+
+def _plot_key(specs: tuple[Any, ...]) -> tuple[Any, ...]:
+    """What a set of plots shows (titles and series labels)."""
+    return tuple((p.title, tuple(t.label for t in p.traces)) for p in specs)
 
 
 class Console:
@@ -102,7 +107,8 @@ class Console:
         with self._controls_folder:
             self._waiting = gui.add_markdown("Controls appear when the engine answers.")
         panel = gui.add_panel()
-        with panel.add_tab("Live plots (last 10 s)"):
+        self._plots_tab = panel.add_tab("Live plots (last 10 s)")
+        with self._plots_tab:
             self.plots = LivePlots(server)
         panel.dock_right()
         panel.set_width(430)
@@ -197,6 +203,11 @@ class Console:
         else:
             with self._controls_folder:
                 self.controls.apply_info(info)  # a hand or controller switch
+        specs = plots_for(info)  # plots chosen from the controller's telemetry declaration
+        if _plot_key(specs) != _plot_key(self.plots.specs):
+            with self.server.atomic(), self._plots_tab:
+                self.plots.remove()
+                self.plots = LivePlots(self.server, specs)
 
     def set_camera(self, name: str) -> None:
         self._camera = name

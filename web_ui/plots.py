@@ -117,6 +117,46 @@ PLOTS: tuple[PlotSpec, ...] = (
 )
 
 
+#: Colours of generated series, in order.
+_PALETTE = ("#e03131", "#2f9e44", "#1971c2", "#f08c00", "#862e9c", "#0c8599", "#5c940d")
+
+
+def plots_for(info: dict[str, Any]) -> tuple[PlotSpec, ...]:
+    """The plots for the live controller of `info`: :data:`PLOTS` for a controller that
+    publishes stiffness and interaction torque (teleimpedance); else the cuff, vibration and
+    EMG plots, one plot of the controller's declared scalar telemetry and one of each
+    motor's angle (``motor.q``, labelled with the hand's motor names)."""
+    ctl = info.get("controller") or {}
+    tel = {t["name"]: t for t in ctl.get("telemetry") or ()}
+    if not tel or {"stiffness", "tau_int"} <= set(tel):
+        return PLOTS
+    scalars = [t for t in tel.values() if not t.get("motors") and t.get("unit")]
+    traces = tuple(
+        Trace(
+            f"{t['name']} [{t['unit']}]",
+            _PALETTE[i % len(_PALETTE)],
+            "a",
+            _get("controller", "telemetry", t["name"]),
+        )
+        for i, t in enumerate(scalars[:4])
+    )
+    motors = [
+        m.get("name", f"m{i}") for i, m in enumerate((info.get("hand") or {}).get("motors") or ())
+    ]
+    angle = tuple(
+        Trace(f"{name} [rad]", _PALETTE[i % len(_PALETTE)], "rad", _get("motor", "q", i))
+        for i, name in enumerate(motors[:8])
+    )
+    out = list(PLOTS[:3])
+    if traces:
+        out.append(
+            PlotSpec(f"{ctl.get('name', 'controller')} telemetry", traces, (("a", "value"),))
+        )
+    if angle:
+        out.append(PlotSpec("Motor angles (measured)", angle, (("rad", "motor angle [rad]"),)))
+    return tuple(out)
+
+
 def _uplot_config(spec: PlotSpec) -> dict[str, Any]:
     series = [vu.Series(label="t [s]")]
     series += [
@@ -182,6 +222,12 @@ class LivePlots:
     def clear(self) -> None:
         for b in self.buffers:
             b.clear()
+
+    def remove(self) -> None:
+        """Remove the plots from the GUI (before building others)."""
+        for h in self.handles:
+            h.remove()
+        self.handles = []
 
     def push(self) -> int:
         """Send every plot's window; returns the payload bytes of this update."""

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from console_helpers import RunningConsole, wait_for
 
+from web_ui.plots import PLOTS
+
 
 def test_softhand_panel_keeps_its_gains(running: RunningConsole):
     ctl = running.console.controls
@@ -32,6 +34,13 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
         assert wait_for(lambda: tuple(c.controls.mode.options) == ("position", "open", "hold"), 10)
         assert set(c.controls.gains) >= {"stiffness", "closure_rate"}
         assert "5 motor(s)" in c.controls.hand_panel.about.content
+        # plots from the position controller's telemetry declaration and the motor names
+        assert wait_for(lambda: "Motor angles (measured)" in [p.title for p in c.plots.specs], 10)
+        titles = [p.title for p in c.plots.specs]
+        assert "position telemetry" in titles and len(c.plots.handles) == len(titles)
+        motors = next(p for p in c.plots.specs if p.title.startswith("Motor angles"))
+        assert [t.label for t in motors.traces][:2] == ["thumb_fe [rad]", "index_fe [rad]"]
+        assert wait_for(lambda: any(b.view()[0].size for b in c.plots.buffers), 5)
         assert wait_for(
             lambda: c.replica is not None and c.replica.nq == client.info()["model"]["nq"], 10
         )
@@ -54,3 +63,4 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
         "damping_ratio",
         "observer_cutoff",
     }
+    assert wait_for(lambda: c.plots.specs == PLOTS, 10)  # the teleimpedance plots are back
