@@ -10,6 +10,7 @@ Hand               ``info.hands`` → ``scenario {hand}``
 Controller         ``info.controllers`` → ``scenario {controller}``
 Gains              ``info.controller.params`` (those with ``panel``; name, range, unit, doc)
                    → ``controller {params: {name: value}}``
+Intent             shown when the controller reads ``intent`` → ``intent {action}``
 =================  ==========================================================================
 
 The SoftHand's teleimpedance panel keeps its labels and steps (``PRESENTATION``); any other
@@ -27,6 +28,8 @@ import viser
 
 from web_ui.commands_out import CommandSender
 
+#: Intent actions offered (server/commands.py IntentCommand).
+INTENTS = ("close", "hold", "open", "release")
 #: Console presentation of known parameters: name -> (label, step).
 PRESENTATION: dict[str, tuple[str, float]] = {
     "k_stiff": ("K stiff", 0.5),
@@ -78,6 +81,8 @@ class HandPanel:
             "Controller", ("teleimpedance",), hint="scenario {controller}"
         )
         self.about = gui.add_markdown("")
+        self.intent = gui.add_button_group("Intent", INTENTS, visible=False)
+        self.intent.on_click(self._on_intent)
         self.gains_folder = gui.add_folder("Gains")
         self.gains: dict[str, Any] = {}
         self._handles: list[Any] = []
@@ -89,6 +94,13 @@ class HandPanel:
     def _on_hand(self, _event: Any) -> None:
         if not self._quiet:
             self.sender.send("scenario", {"hand": self.hand.value})
+
+    def _on_intent(self, event: Any) -> None:
+        self.send_intent(event.target.value)
+
+    def send_intent(self, action: str) -> bool:
+        """Send ``intent {action}`` (what the Intent buttons do)."""
+        return self.sender.send("intent", {"action": action})
 
     def _on_controller(self, _event: Any) -> None:
         if not self._quiet:
@@ -115,6 +127,7 @@ class HandPanel:
             f"**{hand.get('name', '?')}**: {len(motors)} motor(s) {', '.join(motors)}; "
             f"controller **{ctl.get('name', '?')}** ({', '.join(ctl.get('inputs') or ())})"
         )
+        self.intent.visible = "intent" in (ctl.get("inputs") or ())
         key = (ctl.get("name"), tuple(r[0] for r in gain_rows(info)))
         if key == self._key:
             return

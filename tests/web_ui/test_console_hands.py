@@ -50,6 +50,10 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
         c.controls.gains["closure_rate"].handle.value = 3.0
         assert wait_for(lambda: sender.accepted > accepted, 5), sender.last_reason
         assert sender.rejected == rejected
+        assert c.controls.hand_panel.intent.visible
+        assert c.controls.hand_panel.send_intent("close")
+        closed = client.wait_state(lambda s: s["controller"]["telemetry"].get("intent") == "close")
+        assert closed is not None
         c.controls.mode.value = "open"
         assert client.wait_state(lambda s: s["controller"]["mode"] == "open", timeout=5)
     finally:
