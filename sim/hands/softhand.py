@@ -7,14 +7,21 @@ objects' own grasp poses (``sim/objects.py``) were tuned on this hand, so it ove
 
 from __future__ import annotations
 
-from sim.experiments.identification import DEFAULT_PARAMS_PATH
+from pathlib import Path
+
 from sim.hands.entry import HandEntry
 from sim.softhand import softhand_spec
+
+#: The identified disturbance model (written by ``teleimpedance identify --save``; the same
+#: file as ``sim.experiments.identification.DEFAULT_PARAMS_PATH``).
+DISTURBANCE_MODEL = (
+    Path(__file__).resolve().parents[1] / "experiments" / "softhand_disturbance.json"
+)
 
 HAND = HandEntry(
     name="softhand",
     description="Pisa/IIT SoftHand: 19 joints, one motor and tendon (adaptive synergy), 001/000",
     build_spec=softhand_spec,
     default_controller="teleimpedance",
-    disturbance_model=DEFAULT_PARAMS_PATH,
+    disturbance_model=DISTURBANCE_MODEL,
 )

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from sim.errors import ConfigError
+from sim.experiments.identification import DEFAULT_PARAMS_PATH
 from sim.hands import DEFAULT_HAND, get_hand, hand_names
 from sim.plant import Plant
 from sim.scene import SceneConfig
@@ -56,6 +57,7 @@ def test_softhand_entry_carries_its_motor_constants_and_model() -> None:
     assert m.holding_torque == pytest.approx(2.0)  # 001 §2
     assert h.default_controller == "teleimpedance"
     assert h.disturbance_model is not None and h.disturbance_model.is_file()
+    assert h.disturbance_model == DEFAULT_PARAMS_PATH.resolve()  # what identify writes
 
 
 def test_ih2_has_five_motors_with_their_own_travel() -> None:
