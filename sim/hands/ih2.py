@@ -37,6 +37,7 @@ from sim.hand_spec import (
     TransmissionFriction,
 )
 from sim.hands.entry import HandEntry
+from sim.objects import Grasp
 from sim.softhand import _thumb_frame, _yaw_axes
 
 #: Effective radius of the slider drive at the gearbox output [m] (our choice).
@@ -147,4 +148,8 @@ HAND = HandEntry(
     "thumb A/A), two-phalanx cable fingers, FSR thumb/index (002)",
     build_spec=ih2_spec,
     default_controller="position",
+    # the soft ball from above needs the palm 3 cm further back and 1 cm lower than the
+    # SoftHand's pose: the long two-phalanx fingers otherwise push it off the table
+    # (measured: with the object's own pose the ball falls; with this one it is lifted 15 cm)
+    grasps={"soft_ball": Grasp("top", dx=-0.07, dz=-0.01)},
 )

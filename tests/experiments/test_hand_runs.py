@@ -44,10 +44,12 @@ def test_hands_lists_both_hands_and_controllers(capsys) -> None:
     assert {c["name"] for c in out["controllers"]} == {"teleimpedance", "position"}
 
 
-def test_ih2_lifts_the_mug() -> None:
+@pytest.mark.parametrize("obj", ["mug", "soft_ball"])
+def test_ih2_lifts(obj: str) -> None:
     """`teleimpedance run --hand ih2 --object mug`: approach, the EMG (fds 0.6, edc 0.2)
-    closes all five motors, 15 cm lift, hold: lifted, not dropped, held at the end."""
-    cfg = RunConfig(hand="ih2", object="mug", mode="position", duration=7.5)
+    closes all five motors, 15 cm lift, hold: lifted, not dropped, held at the end. The soft
+    ball uses the IH2's own grasp pose (sim/hands/ih2.py grasps)."""
+    cfg = RunConfig(hand="ih2", object=obj, mode="position", duration=7.5)
     s = run_grasp(cfg, trace=False).summary
     st = s["object_status"]
     assert s["hand"] == "ih2" and s["resets"] == 0

@@ -117,3 +117,13 @@ def test_controller_declarations_stay_free_of_engine_and_console() -> None:
     names = ("declaration.py", "registry.py", "position.py", "teleimpedance_spec.py")
     bad = {n: sorted(_imports(ROOT / "controllers" / n) - CONTROLLER_ALLOWED) for n in names}
     assert not any(bad.values()), bad
+
+
+def test_a_hands_grasp_pose_overrides_the_objects_own() -> None:
+    from sim.objects import get_object
+
+    h = get_hand("ih2")
+    own = Plant(SceneConfig(object_name="soft_ball", hand=h.spec, grasps=h.grasps))
+    assert own.monitor.spec.grasp == h.grasps["soft_ball"] != get_object("soft_ball").grasp
+    mug = Plant(SceneConfig(object_name="mug", hand=h.spec, grasps=h.grasps))
+    assert mug.monitor.spec.grasp == get_object("mug").grasp  # not listed: the object's
