@@ -67,7 +67,8 @@ test: $(VENV)/.installed-test chromium
 	rc=0; $(VENV)/bin/python -m pytest $(PYTEST_ARGS) || rc=$$?; \
 	echo $$rc > $(VENV)/.pytest-exit; exit $$rc
 
-bench: $(VENV)/.installed-run
+# The benchmarks drive the engine with the test set's clients (httpx, playwright).
+bench: $(VENV)/.installed-test chromium
 	$(VENV)/bin/teleimpedance bench $(ARGS)
 
 check: $(VENV)/.installed-test

@@ -118,8 +118,10 @@ class TeleimpedanceController:
     """HandController of 001 §6 for one motor (motor 0 of `limits`).
 
     Args:
-        limits: Actuator limits of the plant (current limit, N K_t, angle range).
-        params: Controller parameters (validated).
+        limits: Actuator limits of the plant (current limit, N K_t, angle range, and the
+            motor's gear ratio and inertia when known).
+        params: Controller parameters (validated); None: the defaults with motor 0's inertia
+            and gear ratio taken from `limits`.
         disturbance: Identified hand disturbance model (001 eq 9); None = no model (no
             feed-forward, and tau_int then contains the hand's own elastic and friction torque).
         dt: Control period in [s] (the frames' dt must match).
@@ -142,7 +144,7 @@ class TeleimpedanceController:
         self.i_max = float(limits.current_limit[0])
         self.kt = float(limits.torque_per_amp[0])
         self.q_min, self.q_max = (float(v) for v in limits.angle_range[0])
-        self.params = params or TeleimpedanceParams()
+        self.params = params or self._params_for(limits)
         self.params.validate()
         self.disturbance = DisturbanceModel(disturbance)
         self._build()
@@ -162,6 +164,19 @@ class TeleimpedanceController:
         self._q = 0.0
         self._tau_model = 0.0
         self._cmd = np.zeros(limits.n_motors)
+        self._watchdog_saved: dict[str, float] | None = None
+        self._watchdog_action: str | None = None
+
+    @staticmethod
+    def _params_for(limits: ActuatorLimits) -> TeleimpedanceParams:
+        """Default parameters with motor 0's inertia and gear ratio from `limits` when it
+        carries them (the hand's motor constants), else the dataclass defaults."""
+        if limits.inertia is None or limits.gear_ratio is None:
+            return TeleimpedanceParams()
+        imp = ImpedanceParams(
+            inertia=float(limits.inertia[0]), gear_ratio=float(limits.gear_ratio[0])
+        )
+        return TeleimpedanceParams(impedance=imp)
 
     def _build(self) -> None:
         p = self.params
@@ -179,7 +194,21 @@ class TeleimpedanceController:
     def set_params(self, params: TeleimpedanceParams | None = None, **changes: Any) -> None:
         """Swap the parameters: a whole `params`, or flat-named changes (e.g. ``k_stiff=45``,
         ``observer_cutoff=30``, ``damping_ratio=0.8``, ``b_k=0.6``). Validated first: on
-        ParameterError nothing changes. Filter and synergy states are kept."""
+        ParameterError nothing changes. Filter and synergy states are kept. While the
+        watchdog holds its raised rates, ``k_rate``/``safe_time`` changes are kept for
+        :meth:`watchdog_leave`."""
+        saved = self._watchdog_saved
+        if saved is not None and params is None:
+            changes = dict(changes)
+            pending = {k: changes.pop(k) for k in list(changes) if k in saved}
+            if pending:
+                _replace(self.params, pending).validate()
+                saved.update(pending)
+            if not changes:
+                return
+        self._set_params(params, changes)
+
+    def _set_params(self, params: TeleimpedanceParams | None, changes: dict[str, Any]) -> None:
         new = _replace(params or self.params, changes)
         new.validate()
         self.params = new
@@ -219,13 +248,62 @@ class TeleimpedanceController:
         self._k_rate = max(p.k_rate, abs(self._k - p.synergy.k_min) / p.safe_time)
         self._ref_rate = max(p.ref_rate, abs(self._q_ref - target) / p.safe_time)
 
-    def set_reference(self, q_ref: float | None) -> None:
+    def set_reference(self, q_ref: float | None, motor: int = 0) -> None:
         """Override the synergy reference with motor angle `q_ref` [rad] (within the angle
-        range), or None to follow the EMG synergy again. Applies to the non-safety modes."""
+        range), or None to follow the EMG synergy again. Applies to the non-safety modes.
+        `motor` must be 0 (the one synergy motor)."""
+        if motor != 0:
+            raise ParameterError(f"motor must be in [0, 0] (one synergy motor), got {motor!r}")
         if q_ref is not None:
             _check("q_ref", q_ref, self.q_min, self.q_max)
             q_ref = float(q_ref)
         self._override = q_ref
+
+    # ------------------------------------------------------------------ watchdog
+    def watchdog_enter(self, action: str, ramp: float) -> None:
+        """Stale EMG: reach the safe state within `ramp` [s]. The stiffness rate limit and
+        the safe time are raised for the ramp (restored by :meth:`watchdog_leave`).
+
+        ``hold``/``open`` switch to that safety mode. ``min_stiffness`` switches a
+        fixed-stiffness mode (``stiff``, ``compliant``) to ``teleimpedance``, whose stiffness
+        follows the (now zero) activations down to k_min (001 eq 5 at FDS + EDC = 0); the
+        posture keeps following the synergy as in every mode. The caller sets the operator's
+        mode again on fresh data."""
+        _check("ramp", ramp, 1e-3, 10.0, "s")
+        p = self.params
+        self._watchdog_saved = {"k_rate": p.k_rate, "safe_time": p.safe_time}
+        span = p.synergy.k_max - p.synergy.k_min
+        self._set_params(
+            None, {"k_rate": max(p.k_rate, span / ramp), "safe_time": min(p.safe_time, ramp)}
+        )
+        self._watchdog_action = action
+        if action in SAFE_STATES:
+            self.set_safe(action)
+        elif self.mode in ("stiff", "compliant"):
+            self.set_mode("teleimpedance")
+
+    def watchdog_leave(self) -> None:
+        """Fresh EMG: restore the rates :meth:`watchdog_enter` raised (or the values set
+        meanwhile). The caller then sets the operator's mode again."""
+        saved, self._watchdog_saved = self._watchdog_saved, None
+        self._watchdog_action = None
+        if saved:
+            self._set_params(None, saved)
+
+    def watchdog_safe(self) -> dict[str, float] | None:
+        """``{"stiffness": k_min}`` once the commanded stiffness is at k_min and, for the
+        ``hold``/``open`` actions, the reference at its target (held angle or q_open), else
+        None."""
+        p = self.params
+        k_min = p.synergy.k_min
+        if self._k > k_min + 1e-6:
+            return None
+        if self._watchdog_action in SAFE_STATES:
+            target = self._held if self._watchdog_action == "hold" else p.q_open
+            target = min(max(target, self.q_min), self.q_max)
+            if abs(self._q_ref - target) > 1e-9:
+                return None
+        return {"stiffness": k_min}
 
     # ------------------------------------------------------------------ control
     def reset(self, frame: ControlFrame) -> None:

@@ -4,7 +4,9 @@ Routes (OpenAPI at ``/docs``)::
 
     GET  /api/health        engine liveliness, state age, timing (503 while the engine is down)
     GET  /api/state         newest ``state`` message
-    GET  /api/info          engine info (model, keys, schema); ``?xml=true`` adds the MJCF
+    GET  /api/info          engine info (hand, controller, model, keys); ``?xml=true`` adds the
+                            MJCF, ``?schemas=true`` the message schemas
+    GET  /api/schema        JSON Schema of every message (state, info, events, commands)
     GET  /api/scenarios     objects and arm protocols
     PUT  /api/emg           = cmd/emg
     PUT  /api/controller    = cmd/controller
@@ -12,6 +14,7 @@ Routes (OpenAPI at ``/docs``)::
     POST /api/scenario      = cmd/scenario
     POST /api/arm           = cmd/arm
     POST /api/reset         = cmd/reset
+    PUT  /api/intent        = cmd/intent
 
 Mutating routes validate the body with the same schema as the Zenoh commands
 (``server/commands.py``; 422 names the field and its range; 413 above ``MAX_COMMAND_BYTES``,
@@ -37,6 +40,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from server.bus import BusClient
 from server.commands import CommandError, command_schema, parse_command
+from server.messages import message_schemas
 from server.protocol import MAX_COMMAND_BYTES
 
 #: How long a mutating route waits for the engine's verdict [s].
@@ -125,9 +129,19 @@ class Scenarios(BaseModel):
     current: dict[str, str | None]
 
 
+class MessageSchemas(BaseModel):
+    """``GET /api/schema``: the schema version and a JSON Schema per message name (``state``,
+    ``info``, ``events``, ``haptics/cuff``, ..., ``cmd/<name>``; server/messages.py)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    schema_: int = Field(alias="schema")
+
+
 def _errors(*codes: int) -> dict[int | str, dict[str, Any]]:
     what = {
         401: "missing or wrong bearer token (a token is configured)",
+        500: "internal error (a defect: please report it)",
         409: "a command with this id is still waiting for the engine's verdict",
         413: f"body larger than {MAX_COMMAND_BYTES} bytes",
         422: "invalid body or parameter, or the engine rejected the command",
@@ -298,13 +312,20 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
         return JSONResponse(got[1])
 
     @app.get("/api/info", response_model=Info, responses=_errors(422, 503))
-    def info(xml: bool = False) -> JSONResponse:
+    def info(xml: bool = False, schemas: bool = False) -> JSONResponse:
         msg = client.info(timeout=ACK_TIMEOUT)
         if msg is None:
             raise HTTPException(503, "engine down")
         if not xml:
             msg.get("model", {}).pop("xml", None)
+        if not schemas:
+            msg.pop("schemas", None)
         return JSONResponse(msg)
+
+    @app.get("/api/schema", response_model=MessageSchemas, responses=_errors(500))
+    def schema() -> JSONResponse:
+        """JSON Schema of every message (server/messages.py), schema version included."""
+        return JSONResponse(message_schemas())
 
     @app.get("/api/scenarios", response_model=Scenarios, responses=_errors(503))
     def scenarios() -> JSONResponse:
@@ -343,6 +364,7 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
         ("POST", "/api/scenario", "scenario"),
         ("POST", "/api/arm", "arm"),
         ("POST", "/api/reset", "reset"),
+        ("PUT", "/api/intent", "intent"),
     ):
         mutating(method, path, command)
 

@@ -41,6 +41,7 @@ ALLOWED: dict[str, frozenset[str]] = {
             "starlette",
             "uvicorn",
             "pydantic",
+            "pydantic_core",
             "annotated_types",
             "mcap",
             "matplotlib",
@@ -62,7 +63,12 @@ ALLOWED: dict[str, frozenset[str]] = {
     ),  # fmt: skip
 }
 #: Files allowed one more module than their package (path relative to the root -> modules).
-EXCEPTIONS: dict[str, frozenset[str]] = {"web_ui/plant_demo.py": frozenset({"sim"})}
+EXCEPTIONS: dict[str, frozenset[str]] = {
+    "web_ui/plant_demo.py": frozenset({"sim"}),
+    # the benchmarks' REST clients (make bench installs the test set, httpx among it)
+    "server/bench_faults.py": frozenset({"httpx"}),
+    "server/bench_load.py": frozenset({"httpx"}),
+}
 #: Kept for the checker's own tests: what controllers/ must never import.
 CONTROLLERS_FORBIDDEN = frozenset(
     {"mujoco", "zenoh", "fastapi", "viser", "uvicorn", "starlette", "server", "web_ui", "sim"}

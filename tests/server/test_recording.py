@@ -25,6 +25,7 @@ from server_helpers import (
     wait_http,
 )
 
+from server.protocol import SCHEMA
 from server.recording import FLUSH_PERIOD, export_csv, read_messages
 from server.recording_session import LIVE_S, finalised
 
@@ -57,7 +58,7 @@ def test_live_recording_has_every_stream_and_commands(engine: EngineProc) -> Non
     rejected = [m for m in topics["cmd/controller"] if m["status"] == "rejected"]
     assert rejected[-1]["error"]["field"] == "mode"
     assert any(m["status"] == "accepted" for m in topics["cmd/emg"])
-    assert topics["state"][-1]["schema"] == 1
+    assert topics["state"][-1]["schema"] == SCHEMA
 
 
 def test_export_csv(engine: EngineProc, tmp_path) -> None:

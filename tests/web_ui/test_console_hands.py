@@ -1,0 +1,70 @@
+"""The console from ``info`` (no browser; real engine, real Zenoh, real viser): the hand
+picker switches the engine live and the mode list, gain panel and replica follow the new
+hand and controller; the SoftHand panel keeps its five gains."""
+
+from __future__ import annotations
+
+from console_helpers import RunningConsole, wait_for
+
+from web_ui.plots import PLOTS
+
+
+def test_softhand_panel_keeps_its_gains(running: RunningConsole):
+    ctl = running.console.controls
+    assert set(ctl.gains) == {
+        "k_stiff",
+        "k_compliant",
+        "k_rate",
+        "damping_ratio",
+        "observer_cutoff",
+    }
+    assert ctl.gains["k_stiff"].handle.label == "K stiff [paper Nm/rad]"
+    assert ctl.hand_panel.hand.value == "softhand"
+    assert set(ctl.hand_panel.hand.options) == {"softhand", "ih2"}
+    assert running.console.replica.fingers == ("thumb", "index", "middle", "ring", "little")
+
+
+def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
+    c, client = running.console, running.client
+    ctl = c.controls
+    try:
+        ctl.hand_panel.hand.value = "ih2"
+        s = client.wait_state(lambda s: s["hand"] == "ih2", timeout=10)
+        assert s is not None, "the engine did not switch hand"
+        assert wait_for(lambda: tuple(c.controls.mode.options) == ("position", "open", "hold"), 10)
+        assert set(c.controls.gains) >= {"stiffness", "closure_rate"}
+        assert "5 motor(s)" in c.controls.hand_panel.about.content
+        # plots from the position controller's telemetry declaration and the motor names
+        assert wait_for(lambda: "Motor angles (measured)" in [p.title for p in c.plots.specs], 10)
+        titles = [p.title for p in c.plots.specs]
+        assert "position telemetry" in titles and len(c.plots.handles) == len(titles)
+        motors = next(p for p in c.plots.specs if p.title.startswith("Motor angles"))
+        assert [t.label for t in motors.traces][:2] == ["thumb_fe [rad]", "index_fe [rad]"]
+        assert wait_for(lambda: any(b.view()[0].size for b in c.plots.buffers), 5)
+        assert wait_for(
+            lambda: c.replica is not None and c.replica.nq == client.info()["model"]["nq"], 10
+        )
+        # a declared gain of the new controller is accepted by the engine
+        sender = c.sender
+        accepted, rejected = sender.accepted, sender.rejected
+        c.controls.gains["closure_rate"].handle.value = 3.0
+        assert wait_for(lambda: sender.accepted > accepted, 5), sender.last_reason
+        assert sender.rejected == rejected
+        assert c.controls.hand_panel.intent.visible
+        assert c.controls.hand_panel.send_intent("close")
+        closed = client.wait_state(lambda s: s["controller"]["telemetry"].get("intent") == "close")
+        assert closed is not None
+        c.controls.mode.value = "open"
+        assert client.wait_state(lambda s: s["controller"]["mode"] == "open", timeout=5)
+    finally:
+        ctl.hand_panel.hand.value = "softhand"
+        assert client.wait_state(lambda s: s["hand"] == "softhand", timeout=10) is not None
+        assert wait_for(lambda: "teleimpedance" in c.controls.mode.options, 10)
+    assert set(c.controls.gains) == {
+        "k_stiff",
+        "k_compliant",
+        "k_rate",
+        "damping_ratio",
+        "observer_cutoff",
+    }
+    assert wait_for(lambda: c.plots.specs == PLOTS, 10)  # the teleimpedance plots are back
