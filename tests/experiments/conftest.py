@@ -29,7 +29,14 @@ RUN_ARGS = [
     "4.0",
     "--json",
 ]
-EXPERIMENTS = ("teleimpedance-grasp", "texture", "observer", "identification", "cuff-grasp")
+EXPERIMENTS = (
+    "teleimpedance-grasp",
+    "texture",
+    "observer",
+    "identification",
+    "cuff-grasp",
+    "friction-estimation",
+)
 
 
 class Jobs:
