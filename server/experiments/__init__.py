@@ -22,6 +22,7 @@ EXPERIMENTS: dict[str, str] = {
     "texture": "server.experiments.texture",
     "cuff-grasp": "server.experiments.cuff_grasp",
     "friction-estimation": "server.experiments.friction_estimation",
+    "slip-reflexes": "server.experiments.slip_reflexes",
 }
 #: Default output folder of experiment NAME: docs/experiments/NAME/.
 DOCS_DIR = Path(__file__).resolve().parents[2] / "docs" / "experiments"

@@ -30,6 +30,7 @@ RUN_ARGS = [
     "--json",
 ]
 EXPERIMENTS = (
+    "slip-reflexes",
     "teleimpedance-grasp",
     "texture",
     "observer",

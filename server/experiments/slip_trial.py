@@ -1,0 +1,357 @@
+"""One scripted slip-reflex trial of 000 §III-IV on the plant (the SoftHand on its arm).
+
+::
+
+    approach   side grasp of the object with the palm ``approach_dy`` along y (-2 cm: the
+               thumb tip opposes the middle tip on the block, docs/slip_reflex.md), hand
+               released (``open``)
+    grasp      the mode's controller closes the hand with I_FF; the reflex arms by itself
+               once the grasp settles (or at lift-off at the latest, 000: "during Lift-off")
+    lift       15 cm, minimum jerk
+    hold       the arm holds
+    push       the object's centre of mass is pushed (``server.disturbances``, the engine's
+               force disturbance), downwards by default: it loads the grasp along the slip
+    hold       after the push
+    place      back down by the lift height (``place``)
+
+The closed loop is the project's control step (``sim.control_loop``) with the reflex's frame:
+:func:`slip_control_step` reads the sensors into a :class:`~controllers.slip_reflex.SlipFrame`
+(``sim.slip_adapter.slip_frame``: the ordinary control frame plus the fingertip contacts with
+their torsion, which ``control_step``'s frame does not carry), ticks the controller and sends
+its command through ``sim.control_loop.apply_currents`` (per-motor clip, non-finite -> 0 A).
+
+**In-loop current noise** (000 Fig. 7, footnote 7). The plant's current loop is a clean
+first-order lag (``current_bandwidth`` 200 Hz): its sensor noise (0.01 A) is only on the
+reading, so the drive current follows the command exactly. On the real board the loop closes
+on the noisy sensor, so the drive current is the command *minus* the sensor noise within the
+loop's bandwidth. ``current_noise`` > 0 emulates that: a fresh N(0, sigma) [A] per 1 ms tick
+is subtracted from the command before the plant's current-loop lag.
+
+Deterministic for a given configuration: the plant's own seed drives its sensor noise, a
+separate ``numpy`` generator with the same seed the in-loop current noise.
+Units: forces [N], currents [A], angles [rad], K paper Nm/rad, lengths [m], times [s].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from controllers.disturbance import load_disturbance
+from controllers.slip_reflex import SlipReflexController
+from controllers.slip_reflex_params import SlipReflexParams
+from controllers.slippage import SlippageParams, slippage_index
+from server.disturbances import ObjectDisturbances
+from sim.adapters import actuator_limits, control_period
+from sim.control_loop import StepResult, apply_currents
+from sim.experiments.identification import DEFAULT_PARAMS_PATH
+from sim.plant import Plant
+from sim.scene import SceneConfig
+from sim.slip_adapter import slip_frame, true_friction
+
+#: Trace sampling period [s].
+TRACE_DT = 0.002
+#: Relative speed of the object in the palm frame above which it counts as slipping [m/s]
+#: (our choice: 2 cm/s, ~10x the creep of a steady hold, docs/model.md "Grasp creep").
+SLIP_SPEED = 0.02
+#: A slip event lasts at least this long [s] (debounce of the speed test).
+SLIP_MIN_TIME = 0.01
+#: Lowest lift that counts as "lifted" [m]: two thirds of the 15 cm lift.
+LIFTED_HEIGHT = 0.10
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """One trial.
+
+    Attributes:
+        object_name: Library object (``block_tape``, ``block_wood``, ``block_sandpaper``,
+            ``tied_blocks``).
+        mode: Reflex mode: ``baseline`` (I_FF only), ``current``, ``pose``, ``impedance``.
+        i_ff: Feed-forward grasp current I_FF [A].
+        gains: Flat overrides of :class:`SlipReflexParams` (``c_f``, ``c_p``, ...).
+        mu_t: Translational friction the reflex uses [-] (the Slide phase's estimate); None:
+            the model's own (``sim.slip_adapter.true_friction``).
+        mu_r: Rotational friction the reflex uses [m]; None: the model's own.
+        approach_dy: Palm offset along y of the side grasp [m] (-0.02: thumb tip on the block).
+        approach_time: Approach segment [s].
+        grasp_time: From the grasp command to the lift [s].
+        lift_height: Lift [m] (000: 15 cm).
+        lift_time: Lift duration [s].
+        hold_time: Hold before the push [s].
+        push_force: Push magnitude [N] (0: no push).
+        push_direction: Push direction, world (3,) [-] (normalised).
+        push_time: Push duration [s].
+        after_push_time: Hold after the push [s].
+        place: Put the object back down (``place`` by the lift height).
+        place_time: Place duration [s].
+        current_noise: In-loop current noise sigma [A] (module docstring); 0: the plant's
+            clean loop.
+        added_mass: Mass added to the object before the trial [kg] (same for every
+            surface: the blocks stay alike in shape and weight).
+        seed: Plant sensor noise and in-loop noise seed.
+    """
+
+    object_name: str = "block_tape"
+    mode: str = "impedance"
+    i_ff: float = 0.45
+    gains: Mapping[str, float] = field(default_factory=dict)
+    mu_t: float | None = None
+    mu_r: float | None = None
+    approach_dy: float = -0.02
+    approach_time: float = 3.0
+    grasp_time: float = 1.5
+    lift_height: float = 0.15
+    lift_time: float = 2.0
+    hold_time: float = 1.0
+    push_force: float = 0.0
+    push_direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    push_time: float = 0.3
+    after_push_time: float = 1.0
+    place: bool = True
+    place_time: float = 2.0
+    current_noise: float = 0.0
+    added_mass: float = 0.0
+    seed: int = 0
+
+    @property
+    def label(self) -> str:
+        """``object/mode`` plus the noise when set."""
+        s = f"{self.object_name}/{self.mode}"
+        return s + (f"/noise {self.current_noise:g} A" if self.current_noise else "")
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """Trace (every :data:`TRACE_DT`, each (n,)) and phase start times of one trial.
+
+    Trace keys: t [s]; phase (index into ``phases``); height [m] (object above rest);
+    rel_disp [m] (object displacement in the palm frame since lift-off); rel_speed [m/s];
+    grip [N] (total normal force of the hand on the object); fn_thumb, fn_middle [N] (sensed
+    tips' ||F_n||); f_slip [N] (sum over the sensed tips of ||F_t||/mu_T + ||tau||/mu_R: the
+    normal force eq 1 needs, true friction); s_w [N]; current_cmd [A]; current [A] (drive
+    current after the loop lag); stiffness [paper Nm/rad]; delta_q [rad]; motor_q [rad];
+    armed [0/1].
+    """
+
+    config: TrialConfig
+    phases: tuple[tuple[str, float], ...]
+    trace: dict[str, np.ndarray]
+    true_mu: tuple[float, float]
+    dropped: bool
+    final_height: float
+
+    def window(self, *names: str) -> np.ndarray:
+        """Mask of the trace samples in the named phases."""
+        idx = [i for i, (n, _) in enumerate(self.phases) if n in names]
+        return np.isin(self.trace["phase"], idx)
+
+    def phase_start(self, name: str) -> float:
+        """Start of the first phase `name` [s]."""
+        return next(t for n, t in self.phases if n == name)
+
+
+def slip_control_step(
+    plant: Plant, controller: SlipReflexController, offset: float = 0.0
+) -> StepResult:
+    """``sim.control_loop.control_step`` with the reflex's frame: sensors -> SlipFrame ->
+    controller -> `offset` [A] added (the in-loop current noise) -> per-motor clip -> motors.
+    Does not step the physics."""
+    frame = slip_frame(plant, plant.read_sensors())
+    cmd = controller.tick(frame)
+    drive = cmd.motor_current + offset if offset else cmd.motor_current
+    applied, fault = apply_currents(plant, drive)
+    return StepResult(frame, cmd.motor_current, applied, fault)
+
+
+def build_controller(plant: Plant, cfg: TrialConfig) -> SlipReflexController:
+    """The reflex controller of `cfg` with the identified disturbance model and the friction
+    it should use."""
+    ctl = SlipReflexController(
+        actuator_limits(plant),
+        SlipReflexParams(i_ff=cfg.i_ff),
+        load_disturbance(DEFAULT_PARAMS_PATH),
+        control_period(plant),
+    )
+    if cfg.gains:
+        ctl.set_params(None, **dict(cfg.gains))
+    mu_t, mu_r = true_friction(plant)
+    ctl.set_friction(cfg.mu_t if cfg.mu_t is not None else mu_t, cfg.mu_r or mu_r)
+    return ctl
+
+
+def run_trial(cfg: TrialConfig) -> TrialResult:
+    """Run one trial (see the module docstring)."""
+    plant = Plant(SceneConfig(object_name=cfg.object_name, seed=cfg.seed))
+    if cfg.added_mass:
+        plant.add_object_mass(cfg.added_mass)
+    dist = ObjectDisturbances(plant)
+    ctl = build_controller(plant, cfg)
+    ctl.set_mode(cfg.mode)
+    ctl.reset(slip_frame(plant, plant.read_sensors()))
+    ctl.set_safe("open")
+    rng = np.random.default_rng(cfg.seed)
+    period = control_period(plant)
+    m = plant.model
+    palm = m.body("hand_palm").id
+    obj = m.body("object").id
+    true_mu = true_friction(plant)
+    slip_params = SlippageParams(mu_t=true_mu[0], mu_r=true_mu[1], safety_margin=0.0)
+    every = max(1, round(TRACE_DT / period))
+    rows: list[tuple[float, ...]] = []
+    phases: list[tuple[str, float]] = []
+    ref: list[np.ndarray | None] = [None]
+
+    def rel_pos() -> np.ndarray:
+        d = plant.data
+        R = d.xmat[palm].reshape(3, 3)
+        return R.T @ (d.xpos[obj] - d.xpos[palm])
+
+    prev = [rel_pos()]
+
+    def run(name: str, seconds: float) -> None:
+        phases.append((name, plant.time))
+        k = len(phases) - 1
+        for i in range(round(seconds / period)):
+            noise = -cfg.current_noise * float(rng.standard_normal()) if cfg.current_noise else 0.0
+            step = slip_control_step(plant, ctl, noise)
+            dist.step()
+            plant.step(plant.substeps)
+            if i % every:
+                continue
+            p = rel_pos()
+            speed = float(np.linalg.norm(p - prev[0])) / (every * period)
+            prev[0] = p
+            r0 = ref[0]
+            disp = float(np.linalg.norm(p - r0)) if r0 is not None else 0.0
+            c = step.frame.tip_contact if hasattr(step.frame, "tip_contact") else {}
+            f_slip = 0.0
+            for f in ("thumb", "middle"):
+                tc = c.get(f)
+                if tc is not None and tc.fn > slip_params.contact_force:
+                    f_slip += slippage_index(tc, slip_params) + tc.fn
+            tel = ctl.telemetry()
+            rows.append(
+                (
+                    plant.time,
+                    k,
+                    plant.monitor.height(),
+                    disp,
+                    speed,
+                    plant.monitor.grip_force,
+                    c["thumb"].fn if "thumb" in c else 0.0,
+                    c["middle"].fn if "middle" in c else 0.0,
+                    f_slip,
+                    ctl.s_w,
+                    float(step.command[0]),
+                    float(plant.data.act[0]),
+                    ctl.stiffness,
+                    float(tel["delta_q"]),  # type: ignore[arg-type]
+                    float(step.frame.motor_angle[0]),
+                    float(bool(tel["armed"])),
+                )
+            )
+
+    plant.start_segment("approach", duration=cfg.approach_time, dy=cfg.approach_dy)
+    run("approach", cfg.approach_time + 0.2)
+    ctl.set_mode(cfg.mode)
+    run("grasp", cfg.grasp_time)
+    if cfg.mode != "baseline":
+        ctl.arm()
+    ref[0] = rel_pos()
+    plant.start_segment("lift", duration=cfg.lift_time, height=cfg.lift_height)
+    run("lift", cfg.lift_time)
+    plant.start_segment("hold", duration=600.0)
+    run("hold", cfg.hold_time)
+    if cfg.push_force > 0.0:
+        dist.apply_force(cfg.push_force, np.array(cfg.push_direction), cfg.push_time)
+        run("push", cfg.push_time)
+        run("after_push", cfg.after_push_time)
+    if cfg.place:
+        plant.start_segment("place", duration=cfg.place_time, height=cfg.lift_height)
+        run("place", cfg.place_time)
+    names = (
+        "t phase height rel_disp rel_speed grip fn_thumb fn_middle f_slip s_w current_cmd "
+        "current stiffness delta_q motor_q armed"
+    ).split()
+    arr = np.array(rows)
+    trace = {n: arr[:, i] for i, n in enumerate(names)}
+    st = plant.object_status()
+    return TrialResult(cfg, tuple(phases), trace, true_mu, bool(st.dropped), float(st.height))
+
+
+def slip_events(speed: np.ndarray, dt: float = TRACE_DT) -> int:
+    """Number of intervals with the palm-frame speed above :data:`SLIP_SPEED` for at least
+    :data:`SLIP_MIN_TIME` (`speed` (n,) [m/s] sampled every `dt` [s])."""
+    fast = speed > SLIP_SPEED
+    n_min = max(1, math.ceil(SLIP_MIN_TIME / dt))
+    events = run = 0
+    for f in fast:
+        run = run + 1 if f else 0
+        events += run == n_min
+    return events
+
+
+def _r(x: float, nd: int = 4) -> float | None:
+    v = float(x)
+    return round(v, nd) if math.isfinite(v) else None
+
+
+def summarise(res: TrialResult) -> dict[str, Any]:
+    """JSON-ready metrics of a trial. Windows: ``lift`` = lift-off; ``held`` = lift, hold,
+    push and after-push (the object in the air)."""
+    a = res.trace
+    cfg = res.config
+    held = res.window("lift", "hold", "push", "after_push")
+    lift = res.window("lift")
+    air = res.window("hold", "push", "after_push")
+    hold = res.window("hold")
+    before_place = held & ~res.window("place")
+    h_end = float(a["height"][before_place][-1]) if before_place.any() else 0.0
+    lifted = bool(np.max(a["height"][held], initial=0.0) >= LIFTED_HEIGHT)
+    kept = lifted and h_end >= LIFTED_HEIGHT
+    grip = a["grip"]
+    contact = held & (grip > 0.5)
+    # safety margin of the sensed tips in the hold: F_n over the normal force eq 1 needs
+    fn = a["fn_thumb"] + a["fn_middle"]
+    fs = a["f_slip"]
+    ok = hold & (fs > 0.2)
+    margin = float(np.median(fn[ok] / fs[ok] - 1.0)) if ok.sum() > 10 else math.nan
+    k0 = cfg.gains.get("k_impedance", SlipReflexParams().k_impedance)
+    return {
+        "object": cfg.object_name,
+        "mode": cfg.mode,
+        "i_ff_a": cfg.i_ff,
+        "current_noise_a": cfg.current_noise,
+        "seed": cfg.seed,
+        "lifted": lifted,
+        "held_in_air": kept,
+        "dropped": res.dropped,
+        "height_before_place_m": _r(h_end),
+        "final_height_m": _r(res.final_height),
+        "slip_events": slip_events(a["rel_speed"][held]) if held.any() else 0,
+        "rel_disp_max_m": _r(np.max(a["rel_disp"][held], initial=0.0)),
+        "rel_disp_end_m": _r(a["rel_disp"][before_place][-1]) if before_place.any() else None,
+        "grip_peak_n": _r(np.max(grip[contact], initial=0.0), 3),
+        "grip_mean_n": _r(np.mean(grip[contact]), 3) if contact.any() else None,
+        "grip_mean_hold_n": _r(np.mean(grip[air]), 3) if air.any() else None,
+        "tip_fn_peak_n": _r(np.max(fn[contact], initial=0.0), 3),
+        "tip_fn_mean_n": _r(np.mean(fn[contact]), 3) if contact.any() else None,
+        "s_w_peak_n": _r(np.max(a["s_w"][held], initial=0.0), 3),
+        "s_w_mean_lift_n": _r(np.mean(a["s_w"][lift]), 3) if lift.any() else None,
+        "current_cmd_peak_a": _r(np.max(a["current_cmd"][held], initial=0.0)),
+        "stiffness_peak": _r(np.max(a["stiffness"][held], initial=0.0), 3),
+        "delta_k_peak": _r(max(np.max(a["stiffness"][held], initial=0.0) - k0, 0.0), 3)
+        if cfg.mode == "impedance"
+        else 0.0,
+        "delta_k_mean": _r(max(float(np.mean(a["stiffness"][held])) - k0, 0.0), 3)
+        if cfg.mode == "impedance" and held.any()
+        else 0.0,
+        "delta_q_peak_rad": _r(np.max(a["delta_q"][held], initial=0.0)),
+        "delta_q_mean_rad": _r(np.mean(a["delta_q"][held])) if held.any() else None,
+        "safety_margin": _r(margin, 3),
+    }
