@@ -12,7 +12,7 @@ are used) and the default gains of ``controllers/slip_reflex_params.py``.
   reflexes hold it; Pose and Impedance stop the slip (no slip event: palm-frame speed above
   2 cm/s for 10 ms; displacement in the palm below 5 mm, a quarter of the tip pad);
   Impedance holds with lower peak and mean grip (total normal) force than Pose.
-* **Figs. 9-10** (block_tape / block_wood / block_sandpaper, same shape and mass, I_FF the
+* **Fig. 10** (block_tape / block_wood / block_sandpaper, same shape and mass, I_FF the
   smallest multiple of 0.05 A at which the baseline holds the sandpaper block: it loses it
   at I_FF - 0.05 A). Claims: Impedance holds all three; it raises K and q_d (mean over the
   lift and hold) in the order tape > wood > sandpaper and hardly for sandpaper (mean dK below
@@ -20,8 +20,11 @@ are used) and the default gains of ``controllers/slip_reflex_params.py``.
   sandpaper; the safety margin of the sensed tips (F_n over the normal force eq 1 needs with
   the true friction, minus 1; median over the first hold) lies in the human 16-42 %
   (000 §II) for each surface.
-* **Fig. 7** (tied_blocks, I_FF 0.5 A): baseline and Current, the plant's clean current loop
-  and in-loop current-sensor noise sigma (``slip_trial`` docstring). The grip-force
+* **Fig. 9** (tied_blocks, I_FF 0.5 A, the load growing as each block leaves the table,
+  then the push): baseline and Impedance. Claims: Impedance keeps the blocks, the baseline
+  loses them, and Impedance raises K with the load (mean dK above 1 paper Nm/rad).
+* **Fig. 7** (tied_blocks, I_FF 0.5 A): baseline and Current (no push), the plant's clean
+  current loop and in-loop current-sensor noise sigma (``slip_trial`` docstring). The grip-force
   oscillation during lift-off: RMS and dominant frequency (1-100 Hz) of the grip force minus
   its 0.1 s moving average. "Oscillates": RMS at least 1.5 x the baseline's on the same
   trial (the strings going taut jerk every mode alike), counted only for lifts that kept the
@@ -49,11 +52,11 @@ NAME = "slip-reflexes"
 DESCRIPTION = "000 Figs. 7-10: Current/Pose/Impedance reflexes vs baseline, tied blocks, surfaces"
 #: Modes of the Fig. 8 comparison.
 MODES = ("baseline", "current", "pose", "impedance")
-#: Blocks of Figs. 9-10 by surface.
+#: Blocks of Fig. 10 by surface.
 SURFACES = {"tape": "block_tape", "wood": "block_wood", "sandpaper": "block_sandpaper"}
 #: I_FF of the Fig. 8 trials [A] (docs/slip_reflex.md: the baseline loses block_tape).
 I_FF_FIG8 = 0.45
-#: I_FF of Figs. 9-10 [A]: just enough for the sandpaper block (checked by the I_FF - 0.05 A
+#: I_FF of Fig. 10 [A]: just enough for the sandpaper block (checked by the I_FF - 0.05 A
 #: trial).
 I_FF_SURFACES = 0.45
 #: Step of the I_FF grid [A].
@@ -136,6 +139,22 @@ READING: dict[str, tuple[str, str]] = {
         "(margins near 0), and the tips creep there (docs/model.md, Grasp creep); on "
         "sandpaper the reflex hardly acts and I_FF alone leaves the margin shown.",
     ),
+    "fig9_impedance_holds_tied_blocks": (
+        "as 000 Fig. 9: Impedance keeps the tied blocks through the growing load and the push.",
+        "Impedance lost the tied blocks.",
+    ),
+    "fig9_baseline_loses_tied_blocks": (
+        "as 000: without the reflex the tied blocks are lost.",
+        "not as 000: at this I_FF the baseline keeps the tied blocks too (with less grip, "
+        "see the table). No I_FF separates them on this plant: one-off runs at 0.47 and "
+        "0.48 A lose the blocks in both modes, and Impedance hardly acts there (mean dK "
+        "~0.03 Nm/rad): the top block slides on palm and finger contacts the two sensed tips "
+        "do not see, so S_w stays near 0 while it slips (docs/slip_reflex.md).",
+    ),
+    "fig9_impedance_raises_k_with_the_load": (
+        "as 000 Fig. 9: K and q_d rise as the blocks leave the table and at the push.",
+        "K hardly moves with the load.",
+    ),
     "fig7_current_oscillates_clean_loop": (
         "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop.",
         "not as 000 Fig. 7: the plant's current loop is clean (its 0.01 A sensor noise is "
@@ -178,7 +197,10 @@ def trial_plan(quick: bool) -> dict[str, TrialConfig]:
             plan[key] = _base(obj, mode, I_FF_SURFACES)
     plan["ifloor/sandpaper"] = _base(SURFACES["sandpaper"], "baseline", I_FF_SURFACES - I_FF_STEP)
     tied: dict[str, Any] = {"place": False, "push_force": 0.0}
-    plan["tied/baseline/0"] = replace(_base("tied_blocks", "baseline", I_FF_TIED), **tied)
+    # Fig. 9: baseline and Impedance through the growing load and the push (the lift, the
+    # window of the Fig. 7 oscillation, is the same with or without the later push)
+    for mode in ("baseline", "impedance"):
+        plan[f"tied/{mode}/0"] = replace(_base("tied_blocks", mode, I_FF_TIED), place=False)
     for sigma in QUICK_NOISE if quick else NOISE_SWEEP:
         c = _base("tied_blocks", "current", I_FF_TIED, current_noise=sigma)
         plan[f"tied/current/{sigma:g}"] = replace(c, **tied)
@@ -267,7 +289,7 @@ def run(
             s["held_in_air"] and s["slip_events"] == 0 and s["rel_disp_max_m"] <= STOPPED_DISP
         )
 
-    # Figs. 9-10
+    # Fig. 10
     sur = {s: summarise(surface_trial(res, s, "impedance")) for s in SURFACES}
     base = {s: summarise(surface_trial(res, s, "baseline")) for s in SURFACES}
     dk = [sur[s]["delta_k_mean"] for s in SURFACES]
@@ -313,6 +335,11 @@ def run(
         ),
         "fig10_safety_margin_in_human_range": all(
             m is not None and HUMAN_MARGIN[0] <= m <= HUMAN_MARGIN[1] for m in margins.values()
+        ),
+        "fig9_impedance_holds_tied_blocks": bool(trials["tied/impedance/0"]["held_in_air"]),
+        "fig9_baseline_loses_tied_blocks": not trials["tied/baseline/0"]["held_in_air"],
+        "fig9_impedance_raises_k_with_the_load": bool(
+            trials["tied/impedance/0"]["delta_k_mean"] > SMALL_DK
         ),
         "fig7_current_oscillates_clean_loop": bool((ratios.get("0") or 0.0) >= OSC_RATIO),
         "fig7_current_oscillates_with_sensor_noise": bool(noisy),
@@ -390,7 +417,7 @@ def write_outputs(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
     paths.append(out_dir / "fig8_modes.png")
     fig.savefig(paths[-1], dpi=90)
     plt.close(fig)
-    # Figs. 9-10: Impedance on three surfaces
+    # Fig. 10: Impedance on three surfaces
     fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     runs = {sf: surface_trial(T, sf, "impedance") for sf in SURFACES}
     _plot_runs(ax, runs, ("s_w", "delta_q", "stiffness", "grip"), True)
@@ -401,7 +428,7 @@ def write_outputs(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         a.grid(alpha=0.3)
     ax[0].legend(fontsize=8)
     ax[-1].set_xlabel("time since lift-off [s]")
-    fig.suptitle(f"000 Figs. 9-10: Impedance reflex, I_FF {I_FF_SURFACES} A")
+    fig.suptitle(f"000 Fig. 10: Impedance reflex, I_FF {I_FF_SURFACES} A")
     fig.tight_layout()
     paths.append(out_dir / "fig10_surfaces.png")
     fig.savefig(paths[-1], dpi=90)
@@ -449,7 +476,7 @@ def write_outputs(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         )
     L += [
         "",
-        f"## Figs. 9-10: three surfaces, I_FF {I_FF_SURFACES} A (baseline at "
+        f"## Fig. 10: three surfaces, I_FF {I_FF_SURFACES} A (baseline at "
         f"{I_FF_SURFACES - I_FF_STEP:.2f} A on sandpaper: held "
         f"{_fmt(s['trials']['ifloor/sandpaper']['held_in_air'])})\n",
         "| surface | baseline held | Impedance held | mean ΔK [Nm/rad] | mean Δq_d [rad] | "
@@ -469,16 +496,35 @@ def write_outputs(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         "",
         f"Human safety margin (000 §II): {100 * HUMAN_MARGIN[0]:.0f}–"
         f"{100 * HUMAN_MARGIN[1]:.0f} %.\n",
+        f"## Fig. 9: tied blocks, I_FF {I_FF_TIED} A, lift, hold, push {PUSH[0]:g} N\n",
+        "| mode | held in air | slip events | max displacement in palm [mm] | grip mean / peak "
+        "[N] | mean ΔK [Nm/rad] | mean Δq_d [rad] | peak S_w [N] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for m in ("baseline", "impedance"):
+        t = s["trials"][f"tied/{m}/0"]
+        L.append(
+            f"| {m} | {_fmt(t['held_in_air'])} | {t['slip_events']} | "
+            f"{1e3 * t['rel_disp_max_m']:.1f} | {_fmt(t['grip_mean_n'], 1)} / "
+            f"{_fmt(t['grip_peak_n'], 1)} | {_fmt(t['delta_k_mean'])} | "
+            f"{_fmt(t['delta_q_mean_rad'], 3)} | {_fmt(t['s_w_peak_n'])} |"
+        )
+    L += [
+        "",
         f"## Fig. 7: tied blocks, I_FF {I_FF_TIED} A, grip-force oscillation during lift-off\n",
         "| trial (mode/σ [A]) | held | grip mean [N] | residual RMS [N] | p-p [N] | dominant "
         "[Hz] | ratio to baseline | drive-current residual RMS [A] |",
         "|---|---|---|---|---|---|---|---|",
     ]
     ratios = s["oscillation_ratio_vs_baseline"]
+    ref_rms = s["oscillation"]["tied/baseline/0"]["grip_rms"]
     for k, o in s["oscillation"].items():
         name = k.removeprefix("tied/")
         sig = name.split("/")[1]
-        r = ratios.get(sig) if name.startswith("current") else 1.0
+        if name.startswith("current"):
+            r = ratios.get(sig)
+        else:
+            r = o["grip_rms"] / ref_rms if o.get("grip_rms") and ref_rms else None
         L.append(
             f"| {name} | {_fmt(s['trials'][k]['held_in_air'])} | {_fmt(o.get('grip_mean'), 1)} | "
             f"{_fmt(o.get('grip_rms'), 3)} | {_fmt(o.get('grip_p2p'))} | "

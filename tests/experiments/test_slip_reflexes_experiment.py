@@ -35,6 +35,9 @@ SLIP_CLAIMS = {
     "fig10_reflex_only_for_slippery",
     "fig10_normal_force_tape_wood_sandpaper",
     "fig10_safety_margin_in_human_range",
+    "fig9_impedance_holds_tied_blocks",
+    "fig9_baseline_loses_tied_blocks",
+    "fig9_impedance_raises_k_with_the_load",
     "fig7_current_oscillates_clean_loop",
     "fig7_current_oscillates_with_sensor_noise",
 }
@@ -102,7 +105,12 @@ def test_fig8_impedance_holds_with_less_force_than_pose(slip) -> None:
 
 def test_fig7_oscillation_reported(slip) -> None:
     osc = slip["oscillation"]
-    assert set(osc) == {"tied/baseline/0", "tied/current/0", "tied/current/0.2"}
+    assert set(osc) == {
+        "tied/baseline/0",
+        "tied/impedance/0",
+        "tied/current/0",
+        "tied/current/0.2",
+    }
     for o in osc.values():
         assert o["grip_rms"] is not None and o["grip_rms"] > 0.0
         assert 1.0 <= o["grip_freq_hz"] <= 100.0
@@ -153,3 +161,18 @@ def test_fig7_no_oscillation_beyond_the_strings_jerks(slip) -> None:
     assert osc["tied/current/0.2"]["current_rms"] > 5 * osc["tied/current/0"]["current_rms"]
     assert r["0.2"] is None or r["0.2"] < 1.5
     assert c["fig7_current_oscillates_with_sensor_noise"] is False
+
+
+def test_fig9_impedance_follows_the_growing_load(slip) -> None:
+    """Impedance keeps the tied blocks and raises K as they leave the table; not as 000, the
+    baseline keeps them too at this I_FF (README: no I_FF separates them here)."""
+    imp, base, c = (
+        slip["trials"]["tied/impedance/0"],
+        slip["trials"]["tied/baseline/0"],
+        slip["claims"],
+    )
+    assert imp["held_in_air"] and imp["delta_k_mean"] > 1.0
+    assert c["fig9_impedance_holds_tied_blocks"] is True
+    assert c["fig9_impedance_raises_k_with_the_load"] is True
+    assert base["held_in_air"] and base["grip_mean_n"] < imp["grip_mean_n"]
+    assert c["fig9_baseline_loses_tied_blocks"] is False
