@@ -24,7 +24,7 @@ from controllers.interfaces import ActuatorLimits, HandController
 #: name (``emg:<channel>``) and the discrete intent command (``intent``).
 INTENT_INPUT = "intent"
 #: Sensors a controller may read (``ControlFrame`` fields).
-SENSORS = ("motor_angle", "motor_current", "tip_force", "fsr", "accel")
+SENSORS = ("motor_angle", "motor_current", "tip_force", "tip_contact", "fsr", "accel")
 
 
 class DeclarationError(ParameterError):

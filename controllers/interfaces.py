@@ -11,11 +11,26 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
 Telemetry = Mapping[str, float | str | bool | list[float]]
+
+
+class TipContact(NamedTuple):
+    """Contact quantities of one fingertip F/T sensor (ThimbleSense-like intrinsic contact
+    sensing: the contact centroid and normal on the fingertip surface, 000 §III-A).
+
+    Attributes:
+        fn: Normal force magnitude ||F_n|| [N] (>= 0).
+        ft: Tangential force magnitude ||F_t|| [N] (>= 0).
+        tau: Torsional torque about the contact normal [Nm] (either sign).
+    """
+
+    fn: float
+    ft: float
+    tau: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -31,6 +46,9 @@ class ControlFrame:
             [0, 1]; empty when no operator input is configured.
         tip_force: Fingertip force by finger (3,) [N], fingertip frame (x along the phalanx,
             z out of the pad), for fingers with an F/T sensor.
+        tip_contact: Contact quantities (||F_n||, ||F_t||, torsion) by F/T finger, from
+            intrinsic contact sensing on the fingertip surface (the plant's frame computes an
+            entry only when it is read); a finger out of contact reads (0, 0, 0).
         fsr: FSR normal force by finger [N].
         accel: Tip accelerometer samples since the previous tick (n_acc, n_substeps, 3)
             [m/s^2], sensor frames, gravity included.
@@ -49,6 +67,7 @@ class ControlFrame:
     accel: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
     accel_fingers: tuple[str, ...] = ()
     intent: Intent | None = None
+    tip_contact: Mapping[str, TipContact] = field(default_factory=dict)
 
 
 #: Discrete intent actions (a classifier, a button or a script).

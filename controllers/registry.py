@@ -16,6 +16,7 @@ from controllers.errors import ParameterError
 CONTROLLERS: dict[str, str] = {
     "teleimpedance": "controllers.teleimpedance_spec",
     "position": "controllers.position",
+    "slip_reflex": "controllers.slip_reflex_spec",
 }
 
 

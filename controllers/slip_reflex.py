@@ -4,7 +4,8 @@ All modes start from the feed-forward grasp current I_FF (000: "the grasping act
 achieved by applying a feedforward term I_FF to the current controller"), a parameter or the
 operator's EMG co-contraction through the stiffness synergy of 001 eq 5. Once the grasp has
 settled (or :meth:`SlipReflexController.arm` is called, e.g. at lift-off as in 000) the
-reflex of the mode acts on the worst-case slippage index S_w [N]
+reflex of the mode acts, until the operator lets go (the I_FF target below
+``release_current``), on the worst-case slippage index S_w [N]
 (:mod:`controllers.slippage`)::
 
     baseline    I = I_FF                                                  (no reflex)
@@ -41,7 +42,7 @@ mNm/rad, docs/model.md); S [N].
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -67,17 +68,12 @@ SAFE_STATES: tuple[str, ...] = ("open", "hold")
 MODES: tuple[str, ...] = REFLEX_MODES + SAFE_STATES
 
 
-@dataclass(frozen=True)
-class SlipFrame(ControlFrame):
-    """A :class:`ControlFrame` that also carries the fingertip contact quantities from
-    intrinsic contact sensing (``sim/slip_adapter.py``). Without it the controller falls back
-    to :func:`controllers.slippage.contact_from_force` on ``tip_force`` (no torsion).
-
-    Attributes:
-        tip_contact: ||F_n|| [N], ||F_t|| [N], tau [Nm] by sensed finger.
-    """
-
-    tip_contact: dict[str, TipContact] = field(default_factory=dict)
+#: The reflex's frame: since every :class:`ControlFrame` carries ``tip_contact`` (the
+#: fingertip contact quantities of intrinsic contact sensing, filled by
+#: ``sim.adapters.control_frame``), a ``SlipFrame`` is a plain control frame (the name is kept
+#: for the experiments and tests that build one by hand). A frame without contacts falls back
+#: to :func:`controllers.slippage.contact_from_force` on ``tip_force`` (no torsion).
+SlipFrame = ControlFrame
 
 
 class SlipReflexController:
@@ -122,6 +118,8 @@ class SlipReflexController:
         self.rejected_inputs = 0
         self._fds = self._edc = 0.0
         self._cmd = np.zeros(limits.n_motors)
+        self._watchdog_saved: dict[str, float] | None = None
+        self._watchdog_action: str | None = None
         self._clear(0.0, 0.0)
 
     def _build(self) -> None:
@@ -222,6 +220,53 @@ class SlipReflexController:
             self.armed = False
             self._settled = 0.0
 
+    def set_reference(self, q_ref: float | None, motor: int = 0) -> None:
+        """The reflex is current driven (I_FF + reflex): it takes no operator reference.
+        ``None`` (back to the operator) is accepted; an angle raises ParameterError."""
+        if motor != 0:
+            raise ParameterError(f"motor must be in [0, 0] (one synergy motor), got {motor!r}")
+        if q_ref is not None:
+            raise ParameterError(
+                "slip_reflex takes no motor reference (I_FF and the reflex set the current)"
+            )
+
+    # ------------------------------------------------------------------ watchdog
+    def watchdog_enter(self, action: str, ramp: float) -> None:
+        """Stale operator input (the EMG that sets I_FF): reach the safe state within `ramp`
+        [s]. ``min_stiffness`` and ``hold`` freeze I_FF where it is and keep the reflex acting
+        on the hand's own sensors (a slip reflex is what keeps a held object from dropping,
+        so a stale operator must not loosen the grasp); ``open`` releases the reflex and
+        ramps I_FF and any carried current to 0 within `ramp` (``safe_time`` is lowered to
+        it until :meth:`watchdog_leave`). The caller sets the operator's mode again on fresh
+        input."""
+        _check("ramp", ramp, 1e-3, 10.0, "s")
+        if action not in ("min_stiffness", *SAFE_STATES):
+            raise ParameterError(
+                f"watchdog action must be one of {('min_stiffness', *SAFE_STATES)}, got {action!r}"
+            )
+        p = self.params
+        if self._watchdog_saved is None:
+            self._watchdog_saved = {"safe_time": p.safe_time}
+        self.set_params(None, safe_time=min(p.safe_time, ramp))
+        self._watchdog_action = action
+        self.set_safe("open" if action == "open" else "hold")
+
+    def watchdog_leave(self) -> None:
+        """Fresh operator input: restore ``safe_time`` (the caller then sets the mode)."""
+        saved, self._watchdog_saved = self._watchdog_saved, None
+        self._watchdog_action = None
+        if saved:
+            self.set_params(None, **saved)
+
+    def watchdog_safe(self) -> dict[str, float] | None:
+        """``{"i_ff": I_FF}`` once safe: at once for ``hold`` (I_FF frozen); for ``open`` once
+        I_FF and the carried current have reached 0 A (the command is 0 A)."""
+        if self._watchdog_action is None:
+            return None
+        if self.safe == "open" and (self._i_ff > 0.0 or self._carry != 0.0):
+            return None
+        return {"i_ff": self._i_ff}
+
     def arm(self) -> None:
         """Arm the reflex now (e.g. at lift-off): q_0 = the present angle."""
         if not self.armed:
@@ -262,8 +307,8 @@ class SlipReflexController:
             )
         return q, i
 
-    def _read_contacts(self, frame: ControlFrame) -> dict[str, TipContact]:
-        given = getattr(frame, "tip_contact", None)
+    def _read_contacts(self, frame: ControlFrame) -> Mapping[str, TipContact]:
+        given = frame.tip_contact
         if given:
             return given
         out = self._contacts
@@ -313,12 +358,19 @@ class SlipReflexController:
         self._i_ff += min(max(target - self._i_ff, -step), step)
         qd = self.loop.velocity.update(q)
         self._q = q
+        grasping = target >= p.release_current
+        if self.armed and not grasping:  # the operator lets go: release (bumpless)
+            self._relatch()
+            self._bumpless = True
+            self.armed = False
+            self._settled = 0.0
         # arming: grasp settled with a sensed finger in contact
         # (moved less than settle_speed * settle_time over settle_time: robust to the
         # encoder's quantisation, which the 50 Hz velocity estimate turns into 0.4 rad/s spikes)
         if not self.armed and self.safe != "open" and self.reflex != "baseline":
             band = p.settle_speed * p.settle_time
-            if p.auto_arm and self.slip.in_contact and abs(q - self._q_anchor) <= band:
+            settled = abs(q - self._q_anchor) <= band
+            if p.auto_arm and grasping and self.slip.in_contact and settled:
                 self._settled += dt
                 if self._settled >= p.settle_time:
                     self.arm()

@@ -42,6 +42,7 @@ PARAMETERS: dict[str, tuple[float, float, str, str]] = {
     "release_time": (0.0, 600.0, "s", "integral law: decay time of the increments; 0 = hold"),
     "settle_speed": (0.0, 10.0, "rad/s", "auto-arm: mean motor speed below this ..."),
     "settle_time": (0.0, 10.0, "s", "... for this long, with a sensed finger in contact"),
+    "release_current": (0.0, 5.0, "A", "I_FF target below this: the operator lets go, disarm"),
     "safe_time": (1e-3, 5.0, "s", "time to ramp a released reflex (and I_FF for open) out"),
     "ff_velocity_cutoff": (0.1, 1000.0, "Hz", "low-pass of the reference velocity (tau_ff)"),
 }
@@ -92,6 +93,11 @@ class SlipReflexParams:
             settle_speed x settle_time during settle_time (our choice 0.2: ~5 % of the free
             closing speed; 0.02 rad = 13 encoder steps over 0.1 s).
         settle_time: Auto-arm dwell [s] (our choice 0.1).
+        release_current: The operator lets go when the I_FF target falls below this [A]:
+            the reflex disarms (its current ramps out within ``safe_time``) and auto-arms
+            again only on a new grasp above it (our choice 0.1 A: a quarter of the lightest
+            grasp current of docs/model.md, the paper cup's 0.4 A; without it an armed Pose
+            or Impedance reflex would hold the fingers at q_0 after the operator relaxes).
         safe_time: Time to ramp a released reflex current (mode switch, ``baseline``,
             ``open``) and, for ``open``, I_FF to zero [s] (as controllers/teleimpedance.py).
         ff_velocity_cutoff: Low-pass of the reference velocity fed to tau_ff [Hz] (as
@@ -120,6 +126,7 @@ class SlipReflexParams:
     auto_arm: bool = True
     settle_speed: float = 0.2
     settle_time: float = 0.1
+    release_current: float = 0.1
     safe_time: float = 0.1
     ff_velocity_cutoff: float = 10.0
     impedance: ImpedanceParams = field(default_factory=ImpedanceParams)

@@ -36,31 +36,28 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from controllers.errors import ParameterError, check_range
+from controllers.interfaces import TipContact
 
 #: Limit surfaces of the friction load (module docstring).
 LIMIT_SURFACES: tuple[str, ...] = ("linear", "elliptic")
 
+__all__ = [
+    "LIMIT_SURFACES",
+    "SENSED_FINGERS",
+    "SlippageMonitor",
+    "SlippageParams",
+    "TipContact",
+    "contact_from_force",
+    "slippage_index",
+    "worst_slippage",
+]
+
 #: Fingers that carry a ThimbleSense on the SoftHand, in the order of eq 2 (S_1, S_3).
 SENSED_FINGERS: tuple[str, ...] = ("thumb", "middle")
-
-
-class TipContact(NamedTuple):
-    """Contact quantities of one fingertip F/T sensor (ThimbleSense, intrinsic contact sensing).
-
-    Attributes:
-        fn: Normal force magnitude ||F_n|| [N] (>= 0).
-        ft: Tangential force magnitude ||F_t|| [N] (>= 0).
-        tau: Torsional torque about the contact normal [Nm] (either sign; eq 2 uses |tau|).
-    """
-
-    fn: float
-    ft: float
-    tau: float = 0.0
 
 
 def contact_from_force(force: np.ndarray) -> TipContact:

@@ -3,13 +3,19 @@ controllers (`controllers.interfaces`): the only place where both sides meet."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 
 import numpy as np
 
-from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Intent
+from controllers.interfaces import (
+    ActuatorCommand,
+    ActuatorLimits,
+    ControlFrame,
+    Intent,
+    TipContact,
+)
 from sim.plant import Plant
-from sim.sensors import SensorFrame
+from sim.sensors import FTReading, SensorFrame
 
 
 def actuator_limits(plant: Plant) -> ActuatorLimits:
@@ -35,6 +41,27 @@ def control_period(plant: Plant) -> float:
     return float(plant.substeps * plant.dt)
 
 
+class TipContacts(Mapping[str, TipContact]):
+    """``ControlFrame.tip_contact`` of a sensor frame: the intrinsic-contact-sensing values of
+    each F/T fingertip (``FTReading.fn``, ``.ft``, ``.tau``), computed when a controller reads
+    them (a controller that reads only the wrench, ``tip_force``, does not pay for them)."""
+
+    __slots__ = ("_ft",)
+
+    def __init__(self, ft: Mapping[str, FTReading]) -> None:
+        self._ft = ft
+
+    def __getitem__(self, finger: str) -> TipContact:
+        r = self._ft[finger]
+        return TipContact(r.fn, r.ft, r.tau)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._ft)
+
+    def __len__(self) -> int:
+        return len(self._ft)
+
+
 def control_frame(
     plant: Plant,
     frame: SensorFrame,
@@ -42,7 +69,8 @@ def control_frame(
     intent: Intent | None = None,
 ) -> ControlFrame:
     """The controller's view of one sensor frame, with the operator's processed EMG and
-    newest discrete intent."""
+    newest discrete intent; the fingertip contacts (``tip_contact``) of every F/T finger are
+    evaluated on access (:class:`TipContacts`)."""
     return ControlFrame(
         t=frame.t,
         dt=control_period(plant),
@@ -54,6 +82,7 @@ def control_frame(
         accel=frame.accel,
         accel_fingers=frame.accel_fingers,
         intent=intent,
+        tip_contact=TipContacts(frame.ft),
     )
 
 

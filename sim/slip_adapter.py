@@ -5,8 +5,9 @@ The ThimbleSense-like readings of :class:`sim.sensors.FTReading` already carry t
 quantities of intrinsic contact sensing (normal force, tangential force, torsion about the
 contact normal at the contact centroid); this module hands them to the controllers as
 :class:`controllers.slippage.TipContact` and builds the :class:`SlipFrame` the reflex
-controller reads. The model's own friction (what the estimate should find) is read here too,
-for tests and reports only.
+controller reads (every ``ControlFrame`` carries ``tip_contact`` now: ``slip_frame`` is
+``sim.adapters.control_frame``). The model's own friction (what the estimate should find) is
+read here too, for tests and reports only.
 """
 
 from __future__ import annotations
@@ -15,35 +16,23 @@ from collections.abc import Mapping
 
 from controllers.slip_reflex import SlipFrame
 from controllers.slippage import TipContact
-from sim.adapters import control_frame
+from sim.adapters import TipContacts, control_frame
 from sim.plant import Plant
 from sim.sensors import SensorFrame
 
 
 def tip_contacts(frame: SensorFrame) -> dict[str, TipContact]:
     """||F_n|| [N], ||F_t|| [N] and the torsion tau [Nm] of every F/T fingertip of `frame`
-    (0, 0, 0 for a tip out of contact)."""
-    return {f: TipContact(r.fn, r.ft, r.tau) for f, r in frame.ft.items()}
+    (0, 0, 0 for a tip out of contact), evaluated now."""
+    return dict(TipContacts(frame.ft))
 
 
 def slip_frame(
     plant: Plant, frame: SensorFrame, emg: Mapping[str, float] | None = None
 ) -> SlipFrame:
     """The reflex controller's view of one sensor frame: the ordinary control frame
-    (``sim.adapters.control_frame``) plus the fingertip contacts."""
-    base = control_frame(plant, frame, emg)
-    return SlipFrame(
-        t=base.t,
-        dt=base.dt,
-        motor_angle=base.motor_angle,
-        motor_current=base.motor_current,
-        emg=base.emg,
-        tip_force=base.tip_force,
-        fsr=base.fsr,
-        accel=base.accel,
-        accel_fingers=base.accel_fingers,
-        tip_contact=tip_contacts(frame),
-    )
+    (``sim.adapters.control_frame``), which carries the fingertip contacts."""
+    return control_frame(plant, frame, emg)
 
 
 def true_friction(plant: Plant) -> tuple[float, float]:

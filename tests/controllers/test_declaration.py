@@ -16,6 +16,7 @@ from controllers.hand_impedance import ImpedanceParams
 from controllers.interfaces import ActuatorLimits, ControlFrame, Intent
 from controllers.position import PositionController, PositionParams
 from controllers.registry import controller_names, get_controller
+from controllers.slip_reflex_params import SlipReflexParams
 from controllers.synergy import SynergyParams
 from controllers.teleimpedance import TeleimpedanceParams
 
@@ -37,8 +38,8 @@ def frame(q, t: float = 0.0, **kw) -> ControlFrame:
 
 
 def test_registry_names_and_unknown() -> None:
-    assert controller_names() == ("teleimpedance", "position")
-    with pytest.raises(ParameterError, match=r"one of \['teleimpedance', 'position'\]"):
+    assert controller_names() == ("teleimpedance", "position", "slip_reflex")
+    with pytest.raises(ParameterError, match=r"one of \['teleimpedance', 'position', 'slip"):
         get_controller("pid")
 
 
@@ -70,6 +71,12 @@ def test_declared_defaults_are_the_controllers_defaults() -> None:
     pos = PositionParams()
     for p in get_controller("position").params:
         assert p.default == getattr(pos, p.name), p.name
+    slip = SlipReflexParams()
+    for p in get_controller("slip_reflex").params:
+        owner = (
+            slip.slippage if p.name in ("mu_t", "mu_r", "safety_margin", "contact_force") else slip
+        )
+        assert p.default == getattr(owner, p.name), p.name
 
 
 def test_param_spec_rejects_a_default_outside_its_range() -> None:
