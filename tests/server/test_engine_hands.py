@@ -112,3 +112,43 @@ def test_engine_started_with_hand_ih2(tmp_path: Path) -> None:
         assert e.client.info()["hand"]["name"] == "ih2"
     finally:
         assert stop_engine(e) == 0
+
+
+def test_live_switch_to_the_slip_reflex_over_zenoh_and_rest(
+    api: ConsoleProc, engine: EngineProc
+) -> None:
+    """The 000 reflex is one registry entry: selectable on the running SoftHand engine, its
+    declaration in info, its modes and params checked live, its telemetry in the state."""
+    c = engine.client
+    c.put("scenario", {"controller": "slip_reflex", "id": "to-slip"})
+    ev = wait_event(c, lambda e: e.get("id") == "to-slip", timeout=10)
+    assert ev is not None and ev["type"] == "accepted", ev
+    changed = wait_event(
+        c, lambda e: e["type"] == "hand_changed" and e["controller"] == "slip_reflex"
+    )
+    assert changed is not None and changed["hand"] == "softhand"
+    ctl = c.info()["controller"]
+    assert ctl["name"] == "slip_reflex" and ctl["emg_channels"] == ["fds", "edc"]
+    assert set(ctl["modes"]) == {"baseline", "current", "pose", "impedance", "hold", "open"}
+    c_f = {p["name"]: p for p in ctl["params"]}["c_f"]
+    assert (c_f["default"], c_f["min"], c_f["max"], c_f["unit"]) == (0.2, 0.0, 10.0, "A/N")
+    assert {t["name"] for t in ctl["telemetry"]} >= {"s_w", "s_thumb", "s_middle", "i_ff", "mu_t"}
+    c.put("controller", {"mode": "pose", "params": {"c_p": 0.2}, "id": "pose"})
+    assert wait_event(c, lambda e: e.get("id") == "pose")["type"] == "accepted"
+    s = c.wait_state(lambda s: s["controller"]["mode"] == "pose", timeout=5)
+    assert s is not None and s["controller"]["name"] == "slip_reflex"
+    assert {"s_w", "i_ff", "delta_q", "stiffness", "mu_r"} <= set(s["controller"]["telemetry"])
+    c.put("controller", {"mode": "current", "params": {"c_f": 11.0}, "id": "bad"})
+    ev = wait_event(c, lambda e: e.get("id") == "bad")
+    assert ev["type"] == "rejected" and ev["field"] == "params.c_f"
+    assert "[0.0, 10.0] A/N" in ev["reason"]
+    r = httpx.put(api.url + "/api/controller", json={"params": {"k_pose": 60.0}})
+    detail = r.json()["detail"][0]
+    assert r.status_code == 422 and detail["loc"] == ["body", "params", "k_pose"]
+    assert httpx.put(api.url + "/api/controller", json={"mode": "impedance"}).status_code == 200
+    s = c.wait_state(lambda s: s["controller"]["mode"] == "impedance", timeout=5)
+    assert s is not None and s["controller"]["telemetry"]["reflex"] == "impedance"
+    r = httpx.post(api.url + "/api/scenario", json={"controller": "teleimpedance"}, timeout=10)
+    assert r.status_code == 200, r.text
+    s = c.wait_state(lambda s: s["controller"]["name"] == "teleimpedance", timeout=5)
+    assert s is not None
