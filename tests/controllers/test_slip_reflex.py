@@ -343,3 +343,49 @@ def test_feed_forward_is_the_models_change_since_arming() -> None:
     run(c, -1.0, 0.01, q=Q - 0.1)
     m2 = DisturbanceModel(new)
     assert c.telemetry()["tau_ff"] == pytest.approx(m2.torque(Q - 0.1, 0.0) - m2.torque(Q, 0.0))
+
+
+@pytest.mark.parametrize("mode", ["current", "pose", "impedance"])
+def test_letting_go_disarms_bumplessly_and_does_not_re_arm(mode: str) -> None:
+    """I_FF target below release_current (the operator relaxes): the reflex's current ramps
+    out within safe_time at I_max/safe_time per second, then the command is I_FF alone; the
+    reflex does not auto-arm again while the target stays below it."""
+    c = started(mode, q=Q)
+    p = c.params
+    i_armed = run(c, 3.0, 0.2, q=Q - 0.05)  # slipping, the reflex adds current
+    assert c.armed and i_armed > p.i_ff + 0.1
+    c.set_params(None, i_ff=0.05)
+    prev = i_armed
+    for _ in range(round(0.5 / DT)):
+        out = float(c.tick(frame(3.0, q=Q - 0.05)).motor_current[0])
+        assert abs(out - prev) <= max(I_MAX * DT / p.safe_time, p.i_ff_rate * DT) * 2 + 1e-9
+        prev = out
+    tel = c.telemetry()
+    assert not c.armed and out == pytest.approx(tel["i_ff"]) and tel["i_ff"] == pytest.approx(0.05)
+
+
+def test_watchdog_hold_freezes_i_ff_and_open_ramps_to_zero() -> None:
+    c = SlipReflexController(LIMITS, SlipReflexParams(i_ff_source="emg"), disturbance=DIST)
+    c.set_mode("current")
+    c.reset(frame(i=0.0))
+    for _ in range(300):
+        c.tick(frame(-2.0, fds=0.6, edc=0.4))
+    i_ff = c.telemetry()["i_ff"]
+    assert i_ff == pytest.approx(2.0 * 1.87 * math.tanh(0.579 * 0.5), abs=1e-6)
+    c.watchdog_enter("min_stiffness", 0.05)
+    assert c.mode == "hold" and c.watchdog_safe() == {"i_ff": i_ff}
+    for _ in range(100):
+        c.tick(frame(-2.0))  # stale: zero activations
+    assert c.telemetry()["i_ff"] == i_ff
+    c.watchdog_leave()
+    c.watchdog_enter("open", 0.05)
+    assert c.params.safe_time == 0.05 and c.watchdog_safe() is None
+    for _ in range(round(0.05 / DT)):
+        c.tick(frame(-2.0))
+    assert c.watchdog_safe() == {"i_ff": 0.0} and c.telemetry()["current_cmd"] == 0.0
+    c.watchdog_leave()
+    c.set_mode("current")
+    assert c.params.safe_time == SlipReflexParams().safe_time and c.mode == "current"
+    with pytest.raises(ParameterError, match="no motor reference"):
+        c.set_reference(1.0)
+    c.set_reference(None)
