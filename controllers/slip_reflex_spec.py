@@ -43,6 +43,8 @@ PARAMS = tuple(
     ),
 )
 
+#: Published values. Order matters to the console: it plots the first four scalars with a
+#: unit on one axis (``web_ui/plots.py``), so those are S_w, S_thumb, S_middle [N] and I_FF [A].
 TELEMETRY = (
     SignalSpec("mode", "", "active mode (a safety state while the watchdog holds)"),
     SignalSpec("reflex", "", "reflex mode (baseline, current, pose, impedance)"),
@@ -52,16 +54,16 @@ TELEMETRY = (
         SignalSpec(f"s_{f}", "N", f"slippage index S_i of the {f} tip (000 eq 2)")
         for f in SENSED_FINGERS
     ),
-    SignalSpec("s_reflex", "N", "S_w after slip_cutoff, the reflex input"),
-    SignalSpec("mu_t", "-", "translational friction coefficient in use"),
-    SignalSpec("mu_r", "m", "rotational friction coefficient in use"),
     SignalSpec("i_ff", "A", "feed-forward grasp current I_FF"),
     SignalSpec("delta_i", "A", "Current reflex increment dI_d = c_F S_w (000 eq 4)"),
-    SignalSpec("current_carried", "A", "command step of a mode switch, ramping out"),
-    SignalSpec("delta_q", "rad", "reflex pose increment dq_d (000 eq 10, 11)"),
-    SignalSpec("delta_k", K, "Impedance reflex stiffness increment dK (000 eq 11)"),
     SignalSpec("stiffness", K, "K of the impedance term; 0 when current controlled"),
+    SignalSpec("delta_k", K, "Impedance reflex stiffness increment dK (000 eq 11)"),
+    SignalSpec("delta_q", "rad", "reflex pose increment dq_d (000 eq 10, 11)"),
     SignalSpec("motor_ref", "rad", "q_d = q_0 + dq_d (the measured angle when current driven)"),
+    SignalSpec("mu_t", "-", "translational friction coefficient in use"),
+    SignalSpec("mu_r", "m", "rotational friction coefficient in use"),
+    SignalSpec("s_reflex", "N", "S_w after slip_cutoff, the reflex input"),
+    SignalSpec("current_carried", "A", "command step of a mode switch, ramping out"),
     SignalSpec("motor_q", "rad", "encoder angle"),
     SignalSpec("motor_qd", "rad/s", "filtered motor velocity"),
     SignalSpec("current_cmd", "A", "commanded current"),
