@@ -6,7 +6,11 @@ from __future__ import annotations
 
 from console_helpers import RunningConsole, wait_for
 
+from controllers.registry import get_controller
+from controllers.slip_reflex_spec import PANEL
 from web_ui.plots import PLOTS
+
+TELEIMPEDANCE_GAINS = {"k_stiff", "k_compliant", "k_rate", "damping_ratio", "observer_cutoff"}
 
 
 def test_softhand_panel_keeps_its_gains(running: RunningConsole):
@@ -32,7 +36,8 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
         s = client.wait_state(lambda s: s["hand"] == "ih2", timeout=10)
         assert s is not None, "the engine did not switch hand"
         assert wait_for(lambda: tuple(c.controls.mode.options) == ("position", "open", "hold"), 10)
-        assert set(c.controls.gains) >= {"stiffness", "closure_rate"}
+        # the mode list is set before the gain panel is rebuilt (web_ui/controls.py)
+        assert wait_for(lambda: set(c.controls.gains) >= {"stiffness", "closure_rate"}, 10)
         assert "5 motor(s)" in c.controls.hand_panel.about.content
         # plots from the position controller's telemetry declaration and the motor names
         assert wait_for(lambda: "Motor angles (measured)" in [p.title for p in c.plots.specs], 10)
@@ -60,11 +65,37 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
         ctl.hand_panel.hand.value = "softhand"
         assert client.wait_state(lambda s: s["hand"] == "softhand", timeout=10) is not None
         assert wait_for(lambda: "teleimpedance" in c.controls.mode.options, 10)
-    assert set(c.controls.gains) == {
-        "k_stiff",
-        "k_compliant",
-        "k_rate",
-        "damping_ratio",
-        "observer_cutoff",
-    }
+    assert wait_for(lambda: set(c.controls.gains) == TELEIMPEDANCE_GAINS, 10)
     assert wait_for(lambda: c.plots.specs == PLOTS, 10)  # the teleimpedance plots are back
+
+
+def test_controller_picker_hosts_the_slip_reflex_from_its_declaration(running: RunningConsole):
+    """A registry entry with no console code: the picker switches the running SoftHand to the
+    slip reflex, and the mode list, gain panel and telemetry plot come from its declaration."""
+    c, client = running.console, running.client
+    spec = get_controller("slip_reflex")
+    try:
+        c.controls.hand_panel.controller.value = "slip_reflex"
+        s = client.wait_state(lambda s: s["controller"]["name"] == "slip_reflex", timeout=10)
+        assert s is not None, "the engine did not switch controller"
+        assert wait_for(lambda: tuple(c.controls.mode.options) == spec.modes, 10)
+        assert wait_for(lambda: set(c.controls.gains) == set(PANEL), 10)
+        assert wait_for(lambda: "slip_reflex telemetry" in [p.title for p in c.plots.specs], 10)
+        plot = next(p for p in c.plots.specs if p.title == "slip_reflex telemetry")
+        assert [t.label for t in plot.traces] == [
+            "s_w [N]",
+            "s_thumb [N]",
+            "s_middle [N]",
+            "i_ff [A]",
+        ]
+        sender = c.sender
+        accepted, rejected = sender.accepted, sender.rejected
+        c.controls.gains["c_f"].handle.value = 0.3
+        assert wait_for(lambda: sender.accepted > accepted, 5), sender.last_reason
+        assert sender.rejected == rejected
+        c.controls.mode.value = "current"
+        assert client.wait_state(lambda s: s["controller"]["mode"] == "current", timeout=5)
+    finally:
+        c.controls.hand_panel.controller.value = "teleimpedance"
+        assert client.wait_state(lambda s: s["controller"]["name"] == "teleimpedance", timeout=10)
+    assert wait_for(lambda: set(c.controls.gains) == TELEIMPEDANCE_GAINS, 10)
