@@ -16,6 +16,7 @@ from controllers.errors import ParameterError
 CONTROLLERS: dict[str, str] = {
     "teleimpedance": "controllers.teleimpedance_spec",
     "position": "controllers.position",
+    "ih2_force_slip": "controllers.ih2_force_slip",
 }
 
 

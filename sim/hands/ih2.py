@@ -148,3 +148,41 @@ HAND = HandEntry(
     build_spec=ih2_spec,
     default_controller="position",
 )
+
+
+# ---------------------------------------------------------------- sensors as 002 reads them
+#: Slider encoder counts over each motor's travel (002 §III-A: 0 open ... 255 closed).
+SLIDER_COUNTS = 255
+
+
+def slider_counts(angle: float, travel: float) -> int:
+    """Encoder reading [count] (0 open ... 255 closed) of a slider at output-shaft `angle`
+    [rad] of a motor with `travel` [rad] (its ``MotorSpec.range`` span)."""
+    return round(SLIDER_COUNTS * min(max(angle / travel, 0.0), 1.0))
+
+
+#: FSR chain of 002 §II-B: an Interlink FSR 400 in a Wheatstone bridge of three nominal
+#: R0 resistors, a TL074 differential amplifier of nominal gain 2. Numbers are our choice
+#: (the FSR 400 datasheet's ~1/F conductance: ~10 kOhm at 1 N).
+FSR_R0 = 10.0e3  # bridge resistors [Ohm]
+FSR_RK = 10.0e3  # FSR resistance x force, R_s = RK / F [Ohm N]
+FSR_R_OPEN = 1.0e6  # unloaded FSR [Ohm]
+FSR_SUPPLY = 5.0  # bridge excitation [V]
+FSR_GAIN = 2.0  # amplifier gain [-] (002: nominal 2, "empirically determined")
+
+
+def fsr_voltage(force: float, gain: float = FSR_GAIN) -> float:
+    """Amplified bridge voltage [V] at normal `force` [N]: R_s = min(RK / F, R_open),
+    V = G V_s (R0 / (R0 + R_s) - 1/2)."""
+    r_s = FSR_R_OPEN if force <= FSR_RK / FSR_R_OPEN else FSR_RK / force
+    return gain * FSR_SUPPLY * (FSR_R0 / (FSR_R0 + r_s) - 0.5)
+
+
+def fsr_force(voltage: float, gain: float = FSR_GAIN) -> float:
+    """The static calibration (002 §III-A, voltage -> force [N]): the inverse of
+    :func:`fsr_voltage` with the calibrated `gain`; 0 at or below the unloaded voltage."""
+    ratio = voltage / (gain * FSR_SUPPLY) + 0.5  # R0 / (R0 + R_s)
+    if ratio <= FSR_R0 / (FSR_R0 + FSR_R_OPEN) or ratio <= 0.0:
+        return 0.0
+    r_s = FSR_R0 * (1.0 / min(ratio, 1.0 - 1e-12) - 1.0)
+    return 0.0 if r_s >= FSR_R_OPEN * (1.0 - 1e-9) else FSR_RK / r_s
