@@ -41,7 +41,11 @@ def test_hands_lists_both_hands_and_controllers(capsys) -> None:
     hands = {h["name"]: h for h in out["hands"]}
     assert len(hands["ih2"]["motors"]) == 5 and len(hands["softhand"]["motors"]) == 1
     assert hands["ih2"]["default_controller"] == "position"
-    assert {c["name"] for c in out["controllers"]} == {"teleimpedance", "position"}
+    assert {c["name"] for c in out["controllers"]} == {
+        "teleimpedance",
+        "position",
+        "ih2_force_slip",
+    }
 
 
 def test_ih2_lifts_the_mug() -> None:

@@ -55,7 +55,7 @@ def test_info_describes_the_hand_and_the_live_controller(engine: EngineProc) -> 
     k = {p["name"]: p for p in ctl["params"]}["k_stiff"]
     assert (k["default"], k["min"], k["max"], k["unit"]) == (40.0, 5.0, 50.0, "paper Nm/rad")
     assert {t["name"] for t in ctl["telemetry"]} >= {"stiffness", "tau_int", "synergy_ref"}
-    assert info["controllers"] == ["teleimpedance", "position"]
+    assert info["controllers"] == ["teleimpedance", "position", "ih2_force_slip"]
 
 
 def test_live_switch_to_ih2_and_back_over_zenoh(engine: EngineProc) -> None:
