@@ -50,7 +50,7 @@ from controllers.errors import ParameterError
 from controllers.errors import check_range as _check
 from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
 
-MODES: tuple[str, ...] = ("force_slip", "hold", "open")
+MODES: tuple[str, ...] = ("force_slip", "preshape", "hold", "open")
 #: Encoder counts of the slider's travel (002 §III-A: 0 open ... 255 closed).
 COUNTS = 255.0
 #: One sample of 002's loop [s] (our reading: the 1 ms control tick).
@@ -320,8 +320,9 @@ class ForceSlipController:
         self._gains()
 
     def set_mode(self, name: str) -> None:
-        """``force_slip`` grasps, ``hold`` freezes the sliders, ``open`` opens (and clears the
-        force and slip integrals)."""
+        """``force_slip`` grasps, ``preshape`` opposes the thumb (A/A at its preset, the other
+        sliders open), ``hold`` freezes the sliders, ``open`` opens (and clears the force and
+        slip integrals)."""
         SPEC.check_mode(name)
         if name == "hold":
             self._hold_x = list(self._x)
@@ -477,6 +478,8 @@ class ForceSlipController:
             ref_vf = p.kp1 * fi[1] + p.kp2 * e_i + e_s  # virtual finger [count]
             for m in self._members[self.grasp]:
                 xd[m] = ref_vf
+            xd[4] = self.aa_preset_counts()
+        elif self.mode == "preshape":
             xd[4] = self.aa_preset_counts()
         elif self.mode == "hold":
             xd = [float(v) for v in self._hold_x]

@@ -21,6 +21,7 @@ EXPERIMENTS: dict[str, str] = {
     "identification": "server.experiments.identification",
     "texture": "server.experiments.texture",
     "cuff-grasp": "server.experiments.cuff_grasp",
+    "ih2-slip": "server.experiments.ih2_slip",
 }
 #: Default output folder of experiment NAME: docs/experiments/NAME/.
 DOCS_DIR = Path(__file__).resolve().parents[2] / "docs" / "experiments"

@@ -23,7 +23,12 @@ def test_ih2_force_slip_selectable_on_the_running_engine(tmp_path: Path) -> None
         info = c.info()
         assert info["hand"]["name"] == "ih2"
         ctl = info["controller"]
-        assert ctl["name"] == "ih2_force_slip" and ctl["modes"] == ["force_slip", "hold", "open"]
+        assert ctl["name"] == "ih2_force_slip" and ctl["modes"] == [
+            "force_slip",
+            "preshape",
+            "hold",
+            "open",
+        ]
         kp = {p["name"]: p for p in ctl["params"]}
         assert (kp["kp1"]["default"], kp["kp1"]["unit"]) == (0.1, "count/(N ms)")
         assert (kp["kp3"]["default"], kp["slip_threshold"]["default"]) == (4.0, 0.15)

@@ -1,0 +1,376 @@
+"""002 §IV on the plant: the IH2 pinches each object at its Table II force, an impulsive push
+once the grip is steady, with and without the slip term (K_p3 = 4 vs 0).
+
+Set-up (our choices, docs/ih2.md). The object sits on a 16 mm fixed pedestal 6 cm above the
+table (the scene's ``blocker``) so the opposed thumb clears the table; the palm faces down,
+pitched 29 deg fingers-down so the thumb-index pinch axis is horizontal; the TCP is placed so
+the object's centre is at the hand-frame pinch point ``PINCH[obj]`` (found from the controller's
+kinematics: the thumb and index pads facing each other across the object), the thumb's A/A at
+``AA_PRESET[obj]`` (our model's opposition angle: 002's 86 deg lies past our TM range and
+opposes the pads less). The object's friction is set to 1.0 (002's pads are silicone-covered;
+the object's own surface would otherwise decide the contact). Protocol per object and
+variant: preshape above the object (1.5 s), down (1 s), grasp (``force_slip``, GRASP_S), lift
+by LIFT_M (1 s), settle (1 s); the state is then copied for each trial, which pushes the object
+with a horizontal force of magnitude uniform in PUSH_N for PUSH_S in a direction uniform in
+[0, 2 pi) (seeded per trial), and watches it for OBSERVE_S.
+
+Per trial: slip detected (alpha within DETECT_WINDOW_S of the push) and its latency; the
+object's displacement relative to the fingertips (the midpoint of the thumb and index pads, in
+the hand frame); compensated = not dropped (both FSRs still loaded at the end) and the
+relative displacement stopped (moved < STOP_MM over the last STOP_WINDOW_S) within BOUND_MM of
+where it was before the push; the peak FSR force. Per object: the steady force-tracking error
+before the pushes.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from controllers.ih2_force_slip import TABLE_II, ForceSlipController, ForceSlipParams
+from server.experiments import claims_line
+from server.experiments.progress import Progress
+from sim.adapters import actuator_limits, control_frame
+from sim.control_loop import control_step
+from sim.hands import get_hand
+from sim.plant import Plant
+from sim.scene import SceneConfig
+from sim.segments import R_PALM_DOWN
+
+NAME = "ih2-slip"
+DESCRIPTION = "002 §IV: IH2 pinch at Table II forces, impulsive pushes, slip term on vs off"
+HANDS = ("ih2",)
+OBJECTS = ("ball_60", "ball_35", "glass")
+#: Hand-frame pinch point [m] (object centre) per object.
+PINCH: dict[str, tuple[float, float, float]] = {
+    "ball_60": (0.112, 0.028, 0.058),
+    "ball_35": (0.103, 0.040, 0.070),
+    "glass": (0.105, 0.030, 0.067),
+}
+#: Thumb A/A preset [deg] per object (our model's opposition, see the module docstring).
+AA_PRESET: dict[str, float] = {"ball_60": 70.0, "ball_35": 61.0, "glass": 73.0}
+PITCH_DEG = 29.0
+PEDESTAL_M = 0.06
+OBJECT_FRICTION = 1.0
+OBJECT_XY = (0.72, 0.0)
+TABLE_Z = 0.72
+GRASP_S, LIFT_M = 5.0, 0.03
+PUSH_N = (1.0, 5.0)
+PUSH_S = 0.02
+OBSERVE_S = 1.0
+DETECT_WINDOW_S = 0.3
+BOUND_MM, STOP_MM, STOP_WINDOW_S = 20.0, 1.0, 0.2
+#: Force tracking bound [N]: the FSR rounds the true force to its 0.2 N grid (+-0.1 N) and
+#: the integral loop settles within one grid step of the reference: 0.2 + 0.1 N.
+TRACK_BOUND_N = 0.3
+#: Trials per object and variant.
+TRIALS_FULL, TRIALS_QUICK = 30, 2
+TCP_IN_HAND = np.array([0.0575, 0.0, 0.02])
+VARIANTS = {"slip_term": 4.0, "no_slip_term": 0.0}
+
+
+def _rotation() -> np.ndarray:
+    t = math.radians(PITCH_DEG)
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]) @ R_PALM_DOWN
+
+
+class _Rig:
+    """Plant, controller and the ids of one object's set-up."""
+
+    def __init__(self, obj: str, kp3: float, seed: int) -> None:
+        cfg = SceneConfig(
+            object_name=obj,
+            object_xy=OBJECT_XY,
+            hand=get_hand("ih2").spec,
+            seed=seed,
+            blocker=(OBJECT_XY[0], OBJECT_XY[1], TABLE_Z + PEDESTAL_M - 0.008),
+        )
+        self.plant = p = Plant(cfg)
+        m, d = p.model, p.data
+        self.body = m.body("object").id
+        adr = m.jnt_qposadr[m.body_jntadr[self.body]]
+        d.qpos[adr + 2] += PEDESTAL_M
+        mujoco.mj_forward(m, d)
+        for g in range(m.ngeom):
+            if m.geom_bodyid[g] == self.body:
+                m.geom_friction[g, 0] = OBJECT_FRICTION
+        f_i, f_t = TABLE_II[obj]
+        params = ForceSlipParams(
+            f_ref_index=f_i, f_ref_thumb=f_t, kp3=kp3, aa_preset=AA_PRESET[obj]
+        )
+        self.ctl = ForceSlipController(actuator_limits(p), params, dt=p.substeps * p.dt)
+        self.ctl.reset(control_frame(p, p.read_sensors()))
+        self.hb = m.body("hand_base").id
+        self.pads = [m.site(f"{f}_pad").id for f in ("thumb", "index")]
+        self.R = _rotation()
+        c = d.xpos[self.body].copy()
+        self.goal = c - self.R @ (np.array(PINCH[obj]) - TCP_IN_HAND)
+
+    def run(self, ticks: int, rows: list | None = None) -> None:
+        p = self.plant
+        for _ in range(ticks):
+            control_step(p, self.ctl)
+            p.step(p.substeps)
+            if rows is not None:
+                tm = self.ctl.telemetry()
+                rows.append(
+                    (p.time, tm["fsr_thumb"], tm["fsr_index"], tm["slip_rate"], tm["alpha"],
+                     *self.relative())
+                )  # fmt: skip
+
+    def relative(self) -> np.ndarray:
+        """Object centre relative to the pads' midpoint, hand frame (3,) [m]."""
+        d = self.plant.data
+        R = d.xmat[self.hb].reshape(3, 3)
+        mid = 0.5 * (d.site_xpos[self.pads[0]] + d.site_xpos[self.pads[1]])
+        return R.T @ (d.xpos[self.body] - mid)
+
+    def grasp(self) -> list[tuple]:
+        """Preshape, down, grasp, lift, settle; returns the rows of the grasp and settle."""
+        p, ms = self.plant, 1000
+        self.ctl.set_mode("preshape")
+        p.move_to(self.goal + [0.0, 0.0, 0.08], self.R, 1.5)
+        self.run(int(1.5 * ms))
+        p.move_to(self.goal, self.R, 1.0)
+        self.run(int(1.0 * ms))
+        self.ctl.set_mode("force_slip")
+        rows: list[tuple] = []
+        self.run(int(GRASP_S * ms), rows)
+        p.move_to(self.goal + [0.0, 0.0, LIFT_M], self.R, 1.0)
+        self.run(int(1.0 * ms), rows)
+        self.run(int(1.0 * ms), rows)
+        return rows
+
+
+def _trial(rig: _Rig, rng: np.random.Generator) -> dict[str, Any]:
+    """One push from the settled grasp `rig` (a copy); its outcome."""
+    p = rig.plant
+    mag = float(rng.uniform(*PUSH_N))
+    ang = float(rng.uniform(0.0, 2.0 * math.pi))
+    force = mag * np.array([math.cos(ang), math.sin(ang), 0.0])
+    before = rig.relative()
+    t0 = p.time
+    rows: list[tuple] = []
+    xf = p.data.xfrc_applied[rig.body]
+    xf[:3] = force
+    rig.run(int(PUSH_S * 1000), rows)
+    xf[:3] = 0.0
+    rig.run(int((OBSERVE_S - PUSH_S) * 1000), rows)
+    a = np.array(rows)
+    t, alpha = a[:, 0], a[:, 4]
+    rel = a[:, 5:8] - before
+    trace = [(float(r[0] - t0), *r[1:5]) for r in rows]
+    disp = np.linalg.norm(rel, axis=1) * 1e3
+    hit = np.flatnonzero((alpha > 0) & (t - t0 <= DETECT_WINDOW_S))
+    n_stop = int(STOP_WINDOW_S * 1000)
+    moved_late = float(np.linalg.norm(rel[-1] - rel[-n_stop]) * 1e3)
+    held = bool(a[-1, 1] > 0.0 and a[-1, 2] > 0.0)
+    return {
+        "push_n": round(mag, 4),
+        "push_dir_deg": round(math.degrees(ang), 2),
+        "slip_detected": bool(hit.size),
+        "latency_ms": round(float(t[hit[0]] - t0) * 1e3, 1) if hit.size else None,
+        "final_disp_mm": round(float(disp[-1]), 2),
+        "max_disp_mm": round(float(disp.max()), 2),
+        "late_motion_mm": round(moved_late, 3),
+        "held": held,
+        "compensated": held and moved_late < STOP_MM and float(disp[-1]) < BOUND_MM,
+        "peak_force_n": round(float(a[:, 1:3].max()), 3),
+        "trace": trace,
+    }
+
+
+def _job(args: tuple[str, str, int, int]) -> dict[str, Any]:
+    """Grasp `obj` with `variant`, then `n` pushes (seeds base_seed + i)."""
+    obj, variant, n, base_seed = args
+    rig = _Rig(obj, VARIANTS[variant], base_seed)
+    rows = rig.grasp()
+    a = np.array(rows)
+    steady = a[a[:, 0] >= a[-1, 0] - 0.5]
+    f_i, f_t = TABLE_II[obj]
+    held0 = bool(steady[-1, 1] > 0.0 and steady[-1, 2] > 0.0)
+    trials = []
+    trace: list = []
+    for i in range(n if held0 else 0):
+        t = _trial(copy.deepcopy(rig), np.random.default_rng(base_seed * 1000 + i))
+        tr = t.pop("trace")
+        if i == 0 and variant == "slip_term":
+            trace = tr
+        trials.append(t)
+    return {
+        "object": obj,
+        "variant": variant,
+        "grasp_held": held0,
+        "steady_force_n": {
+            "thumb": round(float(steady[:, 1].mean()), 3),
+            "index": round(float(steady[:, 2].mean()), 3),
+        },
+        "tracking_error_n": {
+            "thumb": round(float(np.abs(steady[:, 1] - f_t).mean()), 3),
+            "index": round(float(np.abs(steady[:, 2] - f_i).mean()), 3),
+        },
+        "trials": trials,
+        "trace": trace,
+    }
+
+
+@dataclass
+class SlipResult:
+    summary: dict[str, Any]
+    trace: dict[str, list]
+
+
+def run(
+    quick: bool = False, progress: Progress | None = None, workers: int = 2, seed: int = 0
+) -> SlipResult:
+    """Every object x variant (in `workers` processes); deterministic per `seed`."""
+    n = TRIALS_QUICK if quick else TRIALS_FULL
+    jobs = [(o, v, n, seed + 1 + i) for i, o in enumerate(OBJECTS) for v in VARIANTS]
+    if progress is not None:
+        progress.total = len(jobs)
+    out = []
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as ex:
+            for r in ex.map(_job, jobs):
+                out.append(r)
+                if progress is not None:
+                    progress.step(f"{r['object']} {r['variant']}")
+    else:
+        for j in jobs:
+            out.append(_job(j))
+            if progress is not None:
+                progress.step(f"{j[0]} {j[1]}")
+    per: dict[str, dict[str, Any]] = {}
+    trace = {}
+    for r in out:
+        tr = r.pop("trials")
+        if r["trace"]:
+            trace[r["object"]] = r["trace"]
+        r.pop("trace")
+        k = len(tr)
+        comp = sum(t["compensated"] for t in tr)
+        det = [t for t in tr if t["slip_detected"]]
+        r.update(
+            {
+                "trials": k,
+                "compensated": comp,
+                "compensated_pct": round(100.0 * comp / k, 1) if k else 0.0,
+                "slip_detected": len(det),
+                "latency_ms_median": float(np.median([t["latency_ms"] for t in det]))
+                if det
+                else None,
+                "peak_force_n_max": max((t["peak_force_n"] for t in tr), default=0.0),
+                "final_disp_mm_median": float(np.median([t["final_disp_mm"] for t in tr]))
+                if tr
+                else None,
+                "dropped": sum(not t["held"] for t in tr),
+                "details": tr,
+            }
+        )
+        per.setdefault(r["object"], {})[r["variant"]] = r
+    tot = {
+        v: (
+            sum(per[o][v]["compensated"] for o in OBJECTS),
+            sum(per[o][v]["trials"] for o in OBJECTS),
+        )
+        for v in VARIANTS
+    }
+    pct = {v: round(100.0 * c / t, 1) if t else 0.0 for v, (c, t) in tot.items()}
+    err = [per[o]["slip_term"]["tracking_error_n"][d] for o in OBJECTS for d in ("thumb", "index")]
+    summary = {
+        "experiment": NAME,
+        "quick": quick,
+        "seed": seed,
+        "trials_per_object": n,
+        "push_n": list(PUSH_N),
+        "push_s": PUSH_S,
+        "bound_mm": BOUND_MM,
+        "objects": per,
+        "compensated_pct": pct,
+        "paper_compensated_pct": 94.0,
+        "tracking_error_n_max": max(err),
+        "claims": {
+            "slip_term_compensates_most": pct["slip_term"] > 50.0,
+            "slip_term_better_than_without": pct["slip_term"] > pct["no_slip_term"],
+            "forces_track_references": max(err) <= TRACK_BOUND_N,
+            "slips_detected": all(
+                per[o]["slip_term"]["slip_detected"] > 0
+                for o in OBJECTS
+                if per[o]["slip_term"]["trials"]
+            ),
+        },
+    }
+    return SlipResult(summary, trace)
+
+
+def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
+    """``ih2-slip.png`` (a Fig. 2-like trial: F, d sqrt(F)/dt, threshold, alpha) and
+    ``README.md`` (the per-object table and the claims)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    s = res.summary
+    fig_path = out_dir / "ih2-slip.png"
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    obj = next(iter(res.trace), None)
+    if obj is not None:
+        a = np.array(res.trace[obj])
+        t = a[:, 0]
+        axes[0].plot(t, a[:, 1], label="thumb FSR")
+        axes[0].plot(t, a[:, 2], label="index FSR")
+        axes[0].set_ylabel("F [N]")
+        axes[0].legend(loc="upper right")
+        axes[1].plot(t, a[:, 3], color="tab:red", label="|d sqrt(F)/dt|")
+        axes[1].axhline(0.15, color="k", label="threshold 0.15")
+        axes[1].set_ylabel("sqrt(N)/ms")
+        axes[1].legend(loc="upper right")
+        axes[2].step(t, a[:, 4], color="k", where="post")
+        axes[2].set_ylabel("alpha")
+        axes[2].set_xlabel("t after the push onset [s] (first trial)")
+        axes[0].set_title(f"{obj}: force, processed signal, threshold, slip flag (002 Fig. 2)")
+    fig.tight_layout()
+    fig.savefig(fig_path, dpi=100)
+    plt.close(fig)
+    lines = [
+        "# ih2-slip: 002 §IV pinch, impulsive pushes, slip term on vs off\n",
+        "Generated by `teleimpedance experiment ih2-slip` (set-up: "
+        "`server/experiments/ih2_slip.py`, docs/ih2.md).\n",
+        f"Pushes: {s['push_n'][0]}-{s['push_n'][1]} N for {s['push_s'] * 1e3:.0f} ms, "
+        f"horizontal, random direction; {s['trials_per_object']} trials per object and "
+        f"variant; compensated = held and stopped within {s['bound_mm']:.0f} mm.\n",
+        "| object | variant | F thumb / index [N] (ref) | track err [N] | compensated | "
+        "slip detected | latency [ms] | peak F [N] | dropped |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for o in OBJECTS:
+        f_i, f_t = TABLE_II[o]
+        for v in VARIANTS:
+            r = s["objects"][o][v]
+            sf, te = r["steady_force_n"], r["tracking_error_n"]
+            lines.append(
+                f"| {o} | {v} | {sf['thumb']:.2f} / {sf['index']:.2f} ({f_t} / {f_i}) | "
+                f"{te['thumb']:.2f} / {te['index']:.2f} | {r['compensated']}/{r['trials']} "
+                f"({r['compensated_pct']} %) | {r['slip_detected']}/{r['trials']} | "
+                f"{r['latency_ms_median']} | {r['peak_force_n_max']:.2f} | {r['dropped']} |"
+            )
+    lines.append("")
+    lines.append(
+        f"Compensated over all objects: slip term {s['compensated_pct']['slip_term']} %, "
+        f"without {s['compensated_pct']['no_slip_term']} % (002: 94 %).\n"
+    )
+    lines.append("![trial](ih2-slip.png)\n")
+    lines.append(claims_line(s["claims"]))
+    md = out_dir / "README.md"
+    md.write_text("\n".join(lines), encoding="utf-8")
+    return [fig_path, md]

@@ -1,0 +1,101 @@
+"""002 §IV on the plant (``teleimpedance experiment ih2-slip --quick``): the summary's exact
+keys, per-object outcomes consistent with their trials, the claims, and the outputs."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from experiment_jobs import cli  # noqa: E402
+
+from server.experiments.ih2_slip import OBJECTS, PUSH_N, TRACK_BOUND_N, VARIANTS  # noqa: E402
+
+SUMMARY_KEYS = {
+    "experiment", "quick", "seed", "trials_per_object", "push_n", "push_s", "bound_mm",
+    "objects", "compensated_pct", "paper_compensated_pct", "tracking_error_n_max", "claims",
+    "outputs",
+}  # fmt: skip
+ROW_KEYS = {
+    "object", "variant", "grasp_held", "steady_force_n", "tracking_error_n", "trials",
+    "compensated", "compensated_pct", "slip_detected", "latency_ms_median", "peak_force_n_max",
+    "final_disp_mm_median", "dropped", "details",
+}  # fmt: skip
+TRIAL_KEYS = {
+    "push_n", "push_dir_deg", "slip_detected", "latency_ms", "final_disp_mm", "max_disp_mm",
+    "late_motion_mm", "held", "compensated", "peak_force_n",
+}  # fmt: skip
+CLAIMS = {
+    "slip_term_compensates_most", "slip_term_better_than_without", "forces_track_references",
+    "slips_detected",
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def summary(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    out = tmp_path_factory.mktemp("ih2-slip")
+    code, text, _ = cli(["experiment", "ih2-slip", "--quick", "--json", "--out", str(out)])
+    assert code == 0, text
+    return json.loads(text)
+
+
+def test_summary_keys_and_outputs(summary: dict) -> None:
+    assert set(summary) == SUMMARY_KEYS and summary["quick"] is True
+    assert set(summary["claims"]) == CLAIMS
+    assert set(summary["objects"]) == set(OBJECTS)
+    for o in OBJECTS:
+        assert set(summary["objects"][o]) == set(VARIANTS)
+        for row in summary["objects"][o].values():
+            assert set(row) == ROW_KEYS
+            for t in row["details"]:
+                assert set(t) == TRIAL_KEYS
+    assert {Path(p).name for p in summary["outputs"]} == {"ih2-slip.png", "README.md"}
+    assert all(Path(p).is_file() for p in summary["outputs"])
+
+
+def test_trial_outcomes_are_consistent(summary: dict) -> None:
+    for o in OBJECTS:
+        for row in summary["objects"][o].values():
+            ts = row["details"]
+            assert row["trials"] == len(ts)
+            assert row["compensated"] == sum(t["compensated"] for t in ts)
+            assert row["dropped"] == sum(not t["held"] for t in ts)
+            for t in ts:
+                assert PUSH_N[0] <= t["push_n"] <= PUSH_N[1]
+                assert t["compensated"] <= t["held"]
+                assert (t["latency_ms"] is None) == (not t["slip_detected"])
+                assert t["peak_force_n"] <= 20.0  # the FSR's full scale
+
+
+def test_what_reproduces_on_the_quick_run(summary: dict) -> None:
+    """Holds on the shortened run (and on the full one, docs/experiments/ih2-slip): the 60 mm
+    ball and the glass are pinched and held before the pushes; without the grasp-time slip
+    ratchet (K_p3 = 0) and on the ball in both variants, the steady FSR forces are the
+    reference within TRACK_BOUND_N (the FSR's 0.2 N step + its 0.1 N rounding); every push is detected as a slip within a
+    few ticks. Not reproduced (full run, docs/ih2.md): 002's 94 % of slips compensated, and a
+    consistent advantage of the slip term; the 35 mm ball is not pinched by our thumb."""
+    assert summary["claims"]["slips_detected"] is True
+    objs = summary["objects"]
+    for o in ("ball_60", "glass"):
+        for v in VARIANTS:
+            assert objs[o][v]["grasp_held"] is True, (o, v)
+    for o, v in (("ball_60", "slip_term"), ("ball_60", "no_slip_term"), ("glass", "no_slip_term")):
+        err = objs[o][v]["tracking_error_n"]
+        assert max(err.values()) <= TRACK_BOUND_N + 1e-9, (o, v, err)
+    for o in ("ball_60", "glass"):
+        for v in VARIANTS:
+            for t in objs[o][v]["details"]:
+                if t["slip_detected"]:
+                    assert t["latency_ms"] <= 5.0
+
+
+def test_ih2_slip_runs_on_its_own_hand_by_default_and_rejects_another(capsys) -> None:
+    from server.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["experiment", "ih2-slip", "--hand", "softhand"])
+    assert exc.value.code == 2
+    assert "supports ['ih2'], got 'softhand'" in capsys.readouterr().err
