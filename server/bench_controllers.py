@@ -4,6 +4,8 @@
 impedance loop + disturbance feed-forward + observer (issue 3, 001).
 ``bench_slip_reflex_tick(mode)``: the 000 slip reflexes (controllers/slip_reflex.py), armed,
 on a noisy slippage input (issue 15).
+``bench_ih2_force_slip_tick()``: the 002 force/slip controller on the IH2's five motors
+(controllers/ih2_force_slip.py, issue 16), grasping with quantised FSR forces and sliders.
 """
 
 from __future__ import annotations
@@ -94,7 +96,48 @@ def bench_slip_reflex_tick(
     }
 
 
+def bench_ih2_force_slip_tick(n: int = 20000, warmup: int = 2000) -> dict[str, float]:
+    """Per-tick cost of ForceSlipController.tick in ``force_slip``, in [us]: sliders on the
+    IH2's 8-bit/rev encoder grid drifting over 0.4 rad (so the cached kinematics miss at each
+    new slider triple), FSR forces on their 0.2 N grid around the references."""
+    from controllers.ih2_force_slip import MOTORS, ForceSlipController
+
+    lim = ActuatorLimits(
+        current_limit=np.full(5, 0.4 / (64.0 * 0.0055)),
+        torque_per_amp=np.full(5, 64.0 * 0.0055),
+        angle_range=np.array([[0.0, 2.72]] * 3 + [[0.0, 5.44], [0.0, 1.277]]),
+        names=MOTORS,
+    )
+    ctl = ForceSlipController(lim)
+    step = 2.0 * np.pi / 256
+    drift = 1.0 + 0.2 * np.sin(np.linspace(0, 4 * np.pi, n + warmup))
+    q = np.round(np.outer(drift, [1.0, 1.0, 0.0, 0.0, 0.8]) / step) * step
+    rng = np.random.default_rng(0)
+    f = np.round((0.7 + 0.1 * rng.standard_normal((n + warmup, 2))) / 0.2) * 0.2
+    current = np.zeros(5)
+    ctl.reset(ControlFrame(0.0, 1e-3, q[0], current))
+    ctl.set_mode("force_slip")
+    times = np.empty(n)
+    clock = time.perf_counter_ns
+    for i in range(n + warmup):
+        frame = ControlFrame(
+            i * 1e-3, 1e-3, q[i], current, fsr={"thumb": f[i, 0], "index": f[i, 1]}
+        )
+        t0 = clock()
+        ctl.tick(frame)
+        t1 = clock()
+        if i >= warmup:
+            times[i - warmup] = (t1 - t0) * 1e-3
+    return {
+        "ih2_force_slip_tick_median_us": float(np.median(times)),
+        "ih2_force_slip_tick_p99_us": float(np.percentile(times, 99)),
+        "ih2_force_slip_tick_goal_us": 30.0,
+        "n": n,
+    }
+
+
 if __name__ == "__main__":
     print(bench_controller_tick())
     for m in SLIP_REFLEX_MODES:
         print(m, bench_slip_reflex_tick(m))
+    print(bench_ih2_force_slip_tick())
