@@ -31,6 +31,7 @@ RUN_ARGS = [
 ]
 EXPERIMENTS = (
     "slip-reflexes",
+    "ih2-slip",
     "teleimpedance-grasp",
     "texture",
     "observer",
