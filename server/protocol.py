@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 #: Version of every payload schema on the bus (state, haptics, events, commands, info).
-SCHEMA = 1
+SCHEMA = 2
 #: Root of all key expressions.
 ROOT = "teleimpedance"
 #: Default instance id.
@@ -29,7 +29,7 @@ VIBRO_BLOCK_HZ = 100.0
 VIZ_HZ = 50.0
 
 #: Command suffixes under ``cmd/`` accepted by the engine.
-COMMANDS = ("emg", "controller", "disturbance", "scenario", "arm", "reset")
+COMMANDS = ("emg", "controller", "disturbance", "scenario", "arm", "reset", "intent")
 
 #: Largest accepted command payload [bytes] (a 200 ms raw EMG block is ~10 kB of JSON).
 MAX_COMMAND_BYTES = 65536
