@@ -16,6 +16,8 @@ from controllers.errors import ParameterError
 CONTROLLERS: dict[str, str] = {
     "teleimpedance": "controllers.teleimpedance_spec",
     "position": "controllers.position",
+    "grasp_phases": "controllers.grasp_phases",
+    "max_force": "controllers.max_force",
 }
 
 

@@ -15,6 +15,7 @@ from sim.hands.entry import HandEntry, MotorConstants
 HANDS: dict[str, str] = {
     "softhand": "sim.hands.softhand",
     "ih2": "sim.hands.ih2",
+    "kit_soft": "sim.hands.kit",
 }
 #: Hand of the console when none is chosen.
 DEFAULT_HAND = "softhand"

@@ -15,7 +15,7 @@ from server.experiments.grasp_and_lift import RunConfig, run_grasp
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["run", "--hand", "kit"], r"--hand: got 'kit'; allowed one of \['softhand', 'ih2'\]"),
+        (["run", "--hand", "kit"], r"--hand: got 'kit'; allowed one of \['softhand', 'ih2'"),
         (
             ["run", "--hand", "ih2", "--mode", "stiff"],
             r"--mode: got 'stiff'; allowed one of \['position'\]",

@@ -1,0 +1,366 @@
+"""The grasp-phases controller of the KIT soft hand (004 §III, Fig. 3), one sub-controller
+per motor (thumb; index; middle + ring + little) with synchronised phase transitions.
+
+Phases (all motors move to the next phase together, when every motor is ready)::
+
+    idle --start--> reach_close --all in contact/closed--> load (load-lift-hold-replace)
+         --"about to place" and table contact--> unload --all fingers free--> retreat --> open
+
+* reach & close: PWM = max(r c_max, c_min) (r: the smallest proximity of the motor's
+  fingers, 1 = nothing in range); contact when f_Bar = max of the motor's barometers
+  (eq 1) >= theta_contact, or the encoder stalls (speed < stall_speed for stall_time), or
+  the motor reaches its closed end; then it holds that position (PWM = f_p(p_hold) +
+  kp_hold (p_hold - p)) until all three are holding.
+* load-lift-hold-replace (eq 2-5): PWM = clamp(kp_n e + kd_n de/dt, +-c_cl) + f_f(f^) +
+  f_p(p), e = f^ - f_Bar, with the target f^ = (f_min + f_mu) c_FS, f_mu = kp_s (1 - mu n/s)
+  (n, s: mean normal and shear force over the active Hall sensors of all fingers; a sensor is
+  active when a distal barometer of its finger is in contact). f_mu is floored at 0 (our
+  reading: eq 3 alone goes to -inf as s -> 0, the target never drops below f_min) and
+  low-pass filtered (target_cutoff, ours). c_FS = 1 for the thumb, 1/3 for the others.
+* unload: after "about to place" (intent ``release``), when >= 3 fingertip accelerometers
+  have a 400-800 Hz FFT energy over their last 32 samples above theta_re. Each motor ramps
+  its target from its f_Bar at the start to 0 within unload_time and corrects the rate:
+  PWM = f_f(f*(t)) + f_p(p) + clamp(kp_u (df_Bar/dt - df*/dt), +-c_cl) (rates in mbar/ms;
+  our reading of "P-control of df_Bar/dt setting a PWM target"). A motor whose fingers all
+  read f_Bar < theta_contact holds its position until every motor is done.
+* open & retreat: PWM = -c_max until each motor is within open_margin of 0, then 0.
+
+Inputs: the motor encoders (``ControlFrame.motor_angle``) and the finger sensors
+(:class:`~controllers.kit_tactile.TactileFrame`); signals: :meth:`start` / intent ``close``,
+:meth:`about_to_place` / intent ``release``, intent ``open`` (retreat now). Output: PWM
+duties [%] (:meth:`step`); :meth:`tick` maps them to motor currents as duty x stall current
+for hosts without a PWM driver (``sim/kit_motor.py`` is the driver with back-EMF).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from controllers.declaration import ControllerSpec, SignalSpec
+from controllers.errors import ParameterError
+from controllers.grasp_phases_params import PARAM_NAMES, PARAMS, GraspPhasesParams
+from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
+from controllers.kit_tactile import ACCEL_RATE, ACCEL_WINDOW, MOTOR_FINGERS, TactileFrame
+
+PHASES: tuple[str, ...] = ("idle", "reach_close", "load", "unload", "retreat", "open")
+MODES: tuple[str, ...] = ("grasp_phases",)
+#: eq 5: target scale per motor (thumb 1, index and the mechanism's fingers 1/3).
+C_FS = (1.0, 1.0 / 3.0, 1.0 / 3.0)
+#: FFT bins of 400-800 Hz in a 32-sample window at 1.6 kHz (50 Hz per bin).
+_BAND = slice(int(400 * ACCEL_WINDOW / ACCEL_RATE), int(800 * ACCEL_WINDOW / ACCEL_RATE) + 1)
+#: Grace period after the start before a stall may be declared [s] (the motor spins up).
+_STALL_GRACE = 0.1
+#: Smallest stall band [rad]: a few encoder steps (12 bits: 1.5 mrad), so quantisation and
+#: noise never hide a stall.
+_STALL_BAND = 0.01
+
+
+def _interp(x: float, table: tuple[np.ndarray, np.ndarray]) -> float:
+    return float(np.interp(x, table[0], table[1]))
+
+
+def band_energy(window: np.ndarray) -> np.ndarray:
+    """400-800 Hz energy of each finger's window (n, 32, 3) [LSB] -> (n,) [LSB^2]:
+    sum over the band's rfft bins and the 3 axes of |X_k|^2 / 32, mean removed."""
+    w = window - window.mean(axis=1, keepdims=True)
+    x = np.fft.rfft(w, axis=1)[:, _BAND]
+    return (
+        np.einsum("fkc,fkc->f", x.real, x.real) / ACCEL_WINDOW
+        + np.einsum("fkc,fkc->f", x.imag, x.imag) / ACCEL_WINDOW
+    )
+
+
+class GraspPhasesController:
+    """004's grasp-phases controller for a 3-motor hand.
+
+    Args:
+        params: Table I values and the feed-forward tables (validated).
+        angle_range: (min, max) travel of each motor (3, 2) [rad].
+        stall_current: Current of 100 % PWM on a stalled motor, per motor (3,) [A] (for
+            :meth:`tick`).
+        dt: Control period [s].
+    """
+
+    name = "grasp_phases"
+
+    def __init__(
+        self,
+        params: GraspPhasesParams | None = None,
+        angle_range: np.ndarray | None = None,
+        stall_current: np.ndarray | None = None,
+        dt: float = 0.001,
+    ) -> None:
+        if not (math.isfinite(dt) and 1e-5 <= dt <= 0.1):
+            raise ParameterError(f"dt: must be in [1e-05, 0.1] s, got {dt}")
+        self.dt = float(dt)
+        rng = np.asarray(angle_range if angle_range is not None else [[0.0, 6.0]] * 3, float)
+        if rng.shape != (3, 2):
+            raise ParameterError(f"angle_range: need (3, 2) [rad] for 3 motors, got {rng.shape}")
+        self.q_hi = [float(v) for v in rng[:, 1]]
+        self.i_stall = np.asarray(stall_current if stall_current is not None else [1.0] * 3)
+        self.mode = "grasp_phases"
+        self.set_params(params or GraspPhasesParams())
+        self._reset_state()
+
+    # ------------------------------------------------------------------ configuration
+    def set_params(self, params: GraspPhasesParams | None = None, **changes: Any) -> None:
+        """Swap the parameters (a whole object or flat names); validated, else unchanged."""
+        for k in changes:
+            if k not in PARAM_NAMES:
+                SPEC.param(k)  # raises naming the field and the valid names
+        new = replace(params or getattr(self, "params", GraspPhasesParams()), **changes)
+        new.validate()
+        self.params = new
+        self._fp = [(np.asarray(x, float), np.asarray(y, float)) for x, y in new.f_p]
+        self._ff = [(np.asarray(x, float), np.asarray(y, float)) for x, y in new.f_f]
+        self._a_target = math.exp(-2.0 * math.pi * new.target_cutoff * self.dt)
+
+    def set_mode(self, name: str) -> None:
+        SPEC.check_mode(name)
+
+    def set_reference(self, q_ref: float | None, motor: int = 0) -> None:
+        raise ParameterError("grasp_phases takes no motor references (it runs on its sensors)")
+
+    def watchdog_enter(self, action: str, ramp: float) -> None:
+        """Operator input does not drive this controller (it runs on two signals)."""
+
+    def watchdog_leave(self) -> None:
+        pass
+
+    def watchdog_safe(self) -> dict[str, float] | None:
+        return None
+
+    def _reset_state(self) -> None:
+        self.phase = "idle"
+        self.motor_state = ["idle"] * 3
+        self._t = 0.0
+        self._t_phase = 0.0
+        self._place = False
+        self._still_q = [0.0] * 3
+        self._still_t = [0.0] * 3
+        self._hold = [0.0] * 3
+        self._target = [0.0] * 3
+        self._e_prev = [0.0] * 3
+        self._f_prev = [0.0] * 3
+        self._unload_f0 = [0.0] * 3
+        self._pwm = np.zeros(3)
+        self._fbar = [0.0] * 3
+        self._energy = np.zeros(5)
+        self._intent_t: float | None = None
+        self.events: list[tuple[float, str]] = []
+
+    def reset(self, frame: ControlFrame | None = None) -> None:
+        """Back to idle (hand open, waiting for the start signal)."""
+        self._reset_state()
+        if frame is not None and frame.intent is not None:
+            self._intent_t = frame.intent.t
+
+    # ------------------------------------------------------------------ signals
+    def start(self) -> None:
+        """The grasp trigger (004 §III: the first of two external signals)."""
+        if self.phase in ("idle", "open"):
+            self._enter("reach_close")
+            self.motor_state = ["closing"] * 3
+            self._still_q = [-1e9] * 3
+
+    def about_to_place(self) -> None:
+        """The "object will soon be replaced" signal (the second external signal)."""
+        self._place = True
+
+    def retreat(self) -> None:
+        """Open now (intent ``open``)."""
+        self._enter("retreat")
+
+    def _enter(self, phase: str) -> None:
+        self.phase = phase
+        self._t_phase = self._t
+        self.events.append((self._t, phase))
+        self.motor_state = [phase] * 3
+
+    # ------------------------------------------------------------------ control
+    def step(self, t: float, motor_angle: np.ndarray, tactile: TactileFrame) -> np.ndarray:
+        """One control period at time `t` [s]: PWM duty per motor (3,) [%]."""
+        p = self.params
+        self._t = t
+        q = [float(v) for v in motor_angle]
+        baro = tactile.barometer
+        fmax = baro.max(axis=1).tolist()
+        fbar = [fmax[0], fmax[1], max(fmax[2], fmax[3], fmax[4])]  # MOTOR_FINGERS
+        self._fbar = fbar
+        pwm = self._pwm
+        phase = self.phase
+        if phase == "reach_close":
+            self._reach(t, q, fbar, tactile.proximity.tolist(), pwm)
+        elif phase == "load":
+            self._load(q, fbar, tactile, pwm)
+            if self._place:
+                self._energy = band_energy(tactile.accel_window)
+                if int(np.count_nonzero(self._energy > p.theta_re)) >= 3:
+                    self._enter("unload")
+                    self._unload_f0 = fbar[:]
+                    self._f_prev = fbar[:]
+                    self.motor_state = ["unloading"] * 3
+        elif phase == "unload":
+            self._unload(t, q, fbar, pwm)
+        elif phase == "retreat":
+            done = True
+            for m in range(3):
+                if q[m] > p.open_margin:
+                    pwm[m] = -p.c_max
+                    done = False
+                else:
+                    pwm[m] = 0.0
+            if done:
+                self._enter("open")
+        else:  # idle, open
+            pwm[:] = 0.0
+        np.clip(pwm, -p.c_max, p.c_max, out=pwm)
+        return pwm.copy()
+
+    def _hold_pwm(self, m: int, q: float) -> float:
+        return _interp(self._hold[m], self._fp[m]) + self.params.kp_hold * (self._hold[m] - q)
+
+    def _reach(self, t: float, q: list[float], fbar: list[float], prox, pwm) -> None:
+        p = self.params
+        for m, fingers in enumerate(MOTOR_FINGERS):
+            if self.motor_state[m] == "closing":
+                r = min(prox[i] for i in fingers)
+                contact = fbar[m] >= p.theta_contact
+                closed = q[m] >= self.q_hi[m] - p.closed_margin
+                # stall: the encoder stayed within a band of its position for stall_time
+                band = max(p.stall_speed * p.stall_time, _STALL_BAND)
+                if abs(q[m] - self._still_q[m]) > band or t - self._t_phase < _STALL_GRACE:
+                    self._still_q[m], self._still_t[m] = q[m], t
+                stalled = t - self._still_t[m] >= p.stall_time
+                if contact or closed or stalled:
+                    self.motor_state[m] = "contact" if contact else "stalled"
+                    self._hold[m] = q[m]
+                    self.events.append((t, f"motor{m}:{self.motor_state[m]}"))
+                else:
+                    pwm[m] = max(r * p.c_max, p.c_min)
+                    continue
+            pwm[m] = self._hold_pwm(m, q[m])
+        if all(s != "closing" for s in self.motor_state):
+            self._enter("load")
+            self._target = [p.f_min * C_FS[m] for m in range(3)]
+            self._e_prev = [self._target[m] - fbar[m] for m in range(3)]
+
+    def friction_target(self, tactile: TactileFrame) -> float:
+        """f_mu of eq 3 [mbar] from the active Hall sensors (floored at 0)."""
+        p = self.params
+        active = tactile.barometer[:, 2:].max(axis=1) >= p.theta_contact
+        if not active.any():
+            return 0.0
+        h = tactile.hall[active]
+        n = float(np.mean(np.maximum(h[:, 2], 0.0)))
+        s = float(np.mean(np.hypot(h[:, 0], h[:, 1])))
+        if s <= 1e-9:
+            return 0.0
+        return max(p.kp_s * (1.0 - p.mu * n / s), 0.0)
+
+    def _load(self, q: list[float], fbar: list[float], tactile: TactileFrame, pwm) -> None:
+        p = self.params
+        f_mu = self.friction_target(tactile)
+        a = self._a_target
+        ms = self.dt * 1000.0
+        for m in range(3):
+            goal = (p.f_min + f_mu) * C_FS[m]
+            self._target[m] = a * self._target[m] + (1.0 - a) * goal
+            e = self._target[m] - fbar[m]
+            pd = p.kp_n * e + p.kd_n * (e - self._e_prev[m]) / ms
+            self._e_prev[m] = e
+            pd = min(max(pd, -p.c_cl), p.c_cl)
+            pwm[m] = pd + _interp(self._target[m], self._ff[m]) + _interp(q[m], self._fp[m])
+
+    def _unload(self, t: float, q: list[float], fbar: list[float], pwm) -> None:
+        p = self.params
+        tau = t - self._t_phase
+        ms = self.dt * 1000.0
+        for m in range(3):
+            if self.motor_state[m] == "unloading":
+                if fbar[m] < p.theta_contact or q[m] <= p.open_margin:
+                    self.motor_state[m] = "unloaded"
+                    self._hold[m] = q[m]
+                else:
+                    rate_goal = -self._unload_f0[m] / (p.unload_time * 1000.0)  # mbar/ms
+                    goal = max(self._unload_f0[m] * (1.0 - tau / p.unload_time), 0.0)
+                    rate = (fbar[m] - self._f_prev[m]) / ms
+                    corr = min(max(p.kp_u * (rate - rate_goal), -p.c_cl), p.c_cl)
+                    pwm[m] = _interp(goal, self._ff[m]) + _interp(q[m], self._fp[m]) + corr
+                    self._f_prev[m] = fbar[m]
+                    continue
+            pwm[m] = self._hold_pwm(m, q[m])
+        if all(s == "unloaded" for s in self.motor_state):
+            self._enter("retreat")
+
+    def tick(self, frame: ControlFrame, tactile: TactileFrame | None = None) -> ActuatorCommand:
+        """HandController step: intents ``close`` (start), ``release`` (about to place),
+        ``open`` (retreat); currents = PWM / 100 x stall current [A]."""
+        it = frame.intent
+        if it is not None and it.t != self._intent_t:
+            self._intent_t = it.t
+            if it.action == "close":
+                self.start()
+            elif it.action == "release":
+                self.about_to_place()
+            elif it.action == "open":
+                self.retreat()
+        tf = tactile if tactile is not None else TactileFrame.idle()
+        pwm = self.step(frame.t, frame.motor_angle, tf)
+        return ActuatorCommand(pwm / 100.0 * self.i_stall)
+
+    def telemetry(self) -> Telemetry:
+        """phase; per motor: pwm [%], f_bar and target [mbar]; the largest 400-800 Hz
+        accelerometer energy [LSB^2] and how many fingertips exceed theta_re; place: the
+        "about to place" signal."""
+        return {
+            "mode": self.mode,
+            "phase": self.phase,
+            "pwm": [float(v) for v in self._pwm],
+            "f_bar": [float(v) for v in self._fbar],
+            "target": [float(v) for v in self._target],
+            "band_energy_max": float(self._energy.max()),
+            "table_contacts": int(np.count_nonzero(self._energy > self.params.theta_re)),
+            "place": self._place,
+        }
+
+
+def build(limits: ActuatorLimits, disturbance: Any, dt: float) -> GraspPhasesController:
+    """The controller for a 3-motor hand; stall current = each motor's current limit."""
+    limits_ok = limits.n_motors == 3
+    if not limits_ok:
+        raise ParameterError(f"grasp_phases drives 3 motors, the hand has {limits.n_motors}")
+    return GraspPhasesController(
+        angle_range=np.asarray(limits.angle_range, float),
+        stall_current=np.asarray(limits.current_limit, float),
+        dt=dt,
+    )
+
+
+SPEC = ControllerSpec(
+    name="grasp_phases",
+    description="004 grasp-phases control of the KIT soft hand: reach & close, load-lift-"
+    "hold-replace force control on barometers, unload on table contact, open & retreat",
+    modes=MODES,
+    default_mode="grasp_phases",
+    params=PARAMS,
+    inputs=("intent",),
+    sensors=("motor_angle", "accel"),
+    telemetry=(
+        SignalSpec("mode", "", "active mode"),
+        SignalSpec("phase", "", "grasp phase (synchronised across motors)"),
+        SignalSpec("pwm", "%", "PWM duty of each motor", motors=True),
+        SignalSpec("f_bar", "mbar", "largest barometer of each motor's fingers", motors=True),
+        SignalSpec("target", "mbar", "force target of each motor (eq 4)", motors=True),
+        SignalSpec("band_energy_max", "LSB^2", "largest 400-800 Hz fingertip energy"),
+        SignalSpec("table_contacts", "-", "fingertips above theta_re"),
+        SignalSpec("place", "", "the about-to-place signal was received"),
+    ),
+    safe_action="none needed: the controller runs on its own sensors and two discrete signals",
+    motors=(3, 3),
+    build=build,
+)

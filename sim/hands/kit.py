@@ -1,0 +1,178 @@
+"""The KIT soft humanoid hand (004 §II) as data: 14 joints, 3 PWM-driven motors.
+
+Motors (actuation groups, in this order): ``thumb`` (opposition TM, MCP, IP), ``index``
+(MCP, PIP, DIP) and ``mrl``: middle, ring and little through one underactuation mechanism
+(004 §II: "the remaining fingers are actuated by the third motor via an underactuation
+mechanism"). The mechanism is a whiffletree: its output bar moves by the *mean* of the three
+fingers' tendon excursions and each finger gets a third of the motor's pull, i.e. our
+tension-only tendon ``L = r q_m - sum c_i q_i`` with every coefficient of the three fingers
+divided by 3. A blocked finger lets the other two keep closing (they adapt to each other).
+
+Soft fingers: 3D-printed bones joined by a 90 um steel leaf spring, in silicone (004 §II-A).
+The leaf spring is the spring return; it is *progressive* at the motor: each joint's spring
+balances the tendon up to its limit at a growing tension (MCP at 15 N, PIP at 30 N, DIP at
+50 N of finger tendon tension, our choice; 3x that for the mechanism's fingers), so the
+free-hand spring torque at the motor is piece-wise linear in the motor angle with a slope
+that grows each time a joint reaches its stop (``sim.statics.FreeHandStatics``; the paper's
+f_p is such a piece-wise linear map, §III-B). The silicone's contact softness is not a
+``HandSpec`` field: a hand-object contact takes the object's soft contact (its ``solref``
+has priority, ``sim.scene``), which is where our objects carry their softness.
+
+Motors: PWM-driven DC motors (004: "PWM targets"), modelled by ``sim.kit_motor`` as a
+voltage source with back-EMF in front of the plant's current loop. Constants (not published
+in 004; a 17 mm 12 V coreless motor class, our choice): R = 8.7 Ohm, K_t = K_e = 6.6 mNm/A,
+12 V supply (stall current 1.38 A), gear 100:1, 6 mm spool: 0.91 Nm / 152 N of tendon pull
+at stall. Encoders are relative (zero at power-on, the hand open), 12 bits per output turn.
+
+Sensors (per finger; models and noise in ``sim.kit_sensors``): barometers B_ProxL, B_ProxR,
+B_DistJ, B_DistT [mbar], a Hall 3-D shear/normal force sensor [N], a proximity sensor 0..1,
+a fingertip accelerometer (1.6 kHz) and joint angles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from sim.hand_spec import (
+    ActuationGroupSpec,
+    FingerSensors,
+    FingerSpec,
+    HandSpec,
+    JointSpec,
+    MotorSpec,
+    PhalanxSpec,
+    TransmissionFriction,
+)
+from sim.hands.entry import HandEntry
+from sim.softhand import _thumb_frame, _yaw_axes
+
+#: Spool radius at the gearbox output [m] (our choice).
+SPOOL_RADIUS = 0.006
+#: Tendon moment arms at MCP, PIP, DIP [m] (our choice, a human-sized finger).
+C_MCP, C_PIP, C_DIP = 0.009, 0.007, 0.005
+#: Finger tendon tension at which MCP / PIP / DIP reach their limit [N] (progressive spring).
+T_MCP, T_PIP, T_DIP = 15.0, 30.0, 50.0
+#: Joint upper limits MCP, PIP, DIP [rad].
+HI_MCP, HI_PIP, HI_DIP = 1.4, 1.5, 1.1
+#: The underactuation mechanism's force and excursion share per finger (3 fingers) [-].
+MRL_SHARE = 1.0 / 3.0
+
+#: PWM driver constants (``sim.kit_motor``): supply [V], winding resistance [Ohm].
+SUPPLY_VOLTAGE = 12.0
+WINDING_RESISTANCE = 8.7
+TORQUE_CONSTANT = 0.0066
+GEAR_RATIO = 100.0
+STALL_CURRENT = SUPPLY_VOLTAGE / WINDING_RESISTANCE
+
+
+def _motor(travel: float) -> MotorSpec:
+    return MotorSpec(
+        gear_ratio=GEAR_RATIO,
+        torque_constant=TORQUE_CONSTANT,
+        current_limit=STALL_CURRENT,
+        rotor_inertia=1.0e-8,
+        current_bandwidth=500.0,  # electrical time constant L/R ~ 0.3 ms
+        encoder_bits=12,
+        current_noise=0.005,
+        range=(0.0, travel),
+    )
+
+
+def _flex(name: str, hi: float, c: float, t_limit: float) -> JointSpec:
+    """Leaf-spring hinge: the free equilibrium c T / K reaches `hi` at T = `t_limit` [N]."""
+    return JointSpec(
+        name=name, kind="flex", range=(0.0, hi), stiffness=c * t_limit / hi, damping=0.004
+    )
+
+
+# (name, base position [m], yaw [rad], phalanx lengths [m], radius [m])
+_FINGERS = (
+    ("index", (0.105, 0.030, 0.0), 0.06, (0.044, 0.026, 0.024), 0.0095),
+    ("middle", (0.108, 0.010, 0.0), 0.0, (0.048, 0.029, 0.025), 0.0095),
+    ("ring", (0.105, -0.010, 0.0), -0.05, (0.045, 0.027, 0.024), 0.009),
+    ("little", (0.098, -0.029, 0.0), -0.1, (0.036, 0.021, 0.021), 0.0085),
+)
+_JOINTS = (
+    ("mcp", HI_MCP, C_MCP, T_MCP),
+    ("pip", HI_PIP, C_PIP, T_PIP),
+    ("dip", HI_DIP, C_DIP, T_DIP),
+)
+
+
+def _finger_coefficients(name: str, share: float = 1.0) -> dict[str, float]:
+    return {f"{name}_{j}": c * share for j, _, c, _ in _JOINTS}
+
+
+def kit_spec() -> HandSpec:
+    """The KIT soft humanoid hand (right hand), validated."""
+    fingers = []
+    for name, pos, yaw, lengths, r in _FINGERS:
+        joints = [_flex(f"{name}_{j}", hi, c, t) for j, hi, c, t in _JOINTS]
+        masses = (0.012, 0.008, 0.008)
+        phalanges = tuple(
+            PhalanxSpec(length, r * (1.0 - 0.04 * i), m, (jt,))
+            for i, (length, m, jt) in enumerate(zip(lengths, masses, joints, strict=True))
+        )
+        fingers.append(FingerSpec(name, pos, _yaw_axes(yaw), phalanges))
+    thumb_xyaxes, tm_axis, tm_angle = _thumb_frame()
+    tm = replace(_flex("thumb_tm", tm_angle, 0.006, 15.0), axis=tm_axis)
+    t_mcp = _flex("thumb_mcp", 1.0, C_MCP, T_MCP)
+    t_ip = _flex("thumb_ip", 1.2, C_PIP, T_PIP)
+    thumb = FingerSpec(
+        "thumb",
+        (0.025, 0.035, 0.02),
+        thumb_xyaxes,
+        (
+            PhalanxSpec(0.045, 0.011, 0.025, (tm,)),
+            PhalanxSpec(0.035, 0.0105, 0.012, (t_mcp,)),
+            PhalanxSpec(0.030, 0.010, 0.010, (t_ip,)),
+        ),
+    )
+    thumb_c = {"thumb_tm": 0.006, "thumb_mcp": C_MCP, "thumb_ip": C_PIP}
+    finger_travel = (C_MCP * HI_MCP + C_PIP * HI_PIP + C_DIP * HI_DIP) / SPOOL_RADIUS
+    thumb_travel = (0.006 * tm_angle + C_MCP * 1.0 + C_PIP * 1.2) / SPOOL_RADIUS
+
+    def group(name: str, coefficients: dict[str, float], travel: float) -> ActuationGroupSpec:
+        return ActuationGroupSpec(
+            name=name,
+            motor=_motor(travel + 1.5),  # + tendon stretch at stall and a margin
+            spool_radius=SPOOL_RADIUS,
+            coefficients=coefficients,
+            tendon_stiffness=20000.0,
+            tendon_damping=0.0,
+            friction=TransmissionFriction(
+                n_close=0.05, n_open=0.05, coulomb=0.002, viscous_close=0.002, viscous_open=0.002
+            ),
+        )
+
+    mrl: dict[str, float] = {}
+    for f in ("middle", "ring", "little"):
+        mrl.update(_finger_coefficients(f, MRL_SHARE))
+    actuation = (
+        group("thumb", thumb_c, thumb_travel),
+        group("index", _finger_coefficients("index"), finger_travel),
+        group("mrl", mrl, finger_travel),
+    )
+    all_fingers = ("thumb", "index", "middle", "ring", "little")
+    spec = HandSpec(
+        name="kit_soft",
+        palm_half_size=(0.0525, 0.045, 0.02),
+        palm_center=(0.0525, 0.0, 0.0),
+        palm_mass=0.35,
+        fingers=(thumb, *fingers),
+        actuation=actuation,
+        sensors=FingerSensors(ft=(), fsr=(), accelerometer=all_fingers, accel_range=8 * 9.81),
+        friction=1.0,
+    )
+    spec.validate()
+    return spec
+
+
+HAND = HandEntry(
+    name="kit_soft",
+    description="KIT soft humanoid hand: 14 joints, 3 PWM motors (thumb, index, middle+ring+"
+    "little through an underactuation mechanism), barometer/Hall/proximity/accelerometer "
+    "fingers (004)",
+    build_spec=kit_spec,
+    default_controller="grasp_phases",
+)

@@ -1,0 +1,186 @@
+"""The KIT soft hand's finger sensors (004 §II-B) from MjData: a hand-specific adapter.
+
+The platform's sensor frame (``sim.sensors.SensorFrame`` / ``ControlFrame``) carries F/T
+fingertips, FSRs and accelerometers only; the KIT fingers' barometers, Hall 3-D force
+sensors, proximity sensors and joint encoders are modelled here and handed to the
+grasp-phases controller as a :class:`~controllers.kit_tactile.TactileFrame`.
+
+Models (per finger; frames: the phalanx body, x along it, z out of the volar pad):
+
+* **Barometers** B_ProxL, B_ProxR on the intermediate phalanx (the proximal sensor PCB,
+  left/right of its midline), B_DistJ and B_DistT on the distal phalanx next to the joint and
+  next to the tip (004 Fig. 2, eq 1). Each reads the normal contact force on its phalanx
+  weighted by a Gaussian footprint (sigma 6 mm) of the distance to the barometer, times the
+  silicone's pressure gain ``BARO_GAIN`` (our choice: 200 mbar/N, so Table I's
+  theta_contact 21 mbar is ~0.1 N and f_min 120 mbar ~0.6 N), plus white noise 0.3 mbar RMS,
+  quantised to 0.1 mbar, saturating at 4000 mbar. Dorsal contacts (local z < 0) do not count.
+  Offsets are zero (004 calibrates them away by averaging while idle).
+* **Hall 3-D force** at the distal pad centre: the contact force on the distal phalanx
+  (footprint sigma 8 mm) in the pad frame, as (shear x, shear y, normal) [N]; noise
+  0.03 N RMS, quantised to 0.01 N (MLX90393-class after calibration; less sensitive than the
+  barometers, as 004 §III-B says).
+* **Proximity** (VCNL4040 at the base of the distal phalanx, looking out of the pad):
+  ``r = clip(1 - rho (1 - d / 30 mm), 0, 1)`` with d the ray distance to the first geom that
+  is not part of the finger and rho the object's reflectance (``REFLECTANCE``, 1 default);
+  noise 0.005, quantised to 1/4096.
+* **Accelerometer**: the plant's fingertip accelerometers (2 kHz physics samples, ADXL-like
+  noise) resampled to 1.6 kHz by linear interpolation and scaled to 1 mg per LSB; the last
+  32 samples form the window of 004 §III-C.
+* **Joint angles**: the Hall joint encoders (004 §II-B: a monotonic signal fitted piece-wise
+  linearly): the true angle plus 0.02 rad RMS noise, quantised to 0.005 rad.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from controllers.kit_tactile import ACCEL_RATE, ACCEL_WINDOW, FINGERS, TactileFrame
+from sim.plant import Plant
+
+#: Barometer pressure gain under the silicone [mbar/N] (our choice, see module doc).
+BARO_GAIN = 200.0
+BARO_NOISE, BARO_STEP, BARO_MAX = 0.3, 0.1, 4000.0  # [mbar]
+BARO_SIGMA = 0.006  # footprint [m]
+HALL_NOISE, HALL_STEP, HALL_SIGMA = 0.03, 0.01, 0.008  # [N], [N], [m]
+PROX_RANGE, PROX_NOISE, PROX_STEP = 0.03, 0.005, 1.0 / 4096.0  # [m], [-], [-]
+JOINT_NOISE, JOINT_STEP = 0.02, 0.005  # [rad]
+#: Accelerometer scale [LSB per m/s^2] (1 LSB = 1 mg).
+ACCEL_LSB = 1000.0 / 9.81
+#: Object reflectance for the proximity sensor by object name [-] (1: white/diffuse).
+REFLECTANCE: dict[str, float] = {"cola_glass": 0.4, "metal_bottle": 0.6, "chips": 0.7}
+
+
+class KitSensors:
+    """Reads a :class:`TactileFrame` of the KIT hand in `plant` once per control tick.
+
+    Args:
+        plant: A plant built with ``sim.hands.kit.kit_spec()``.
+        seed: Seed of the sensor noise.
+    """
+
+    def __init__(self, plant: Plant, seed: int = 0) -> None:
+        m = plant.model
+        self.plant = plant
+        self.rng = np.random.default_rng(seed + 4004)
+        spec = plant.hand
+        fingers = {f.name: f for f in spec.fingers}
+        if tuple(fingers) != FINGERS:
+            raise ValueError(f"KitSensors needs fingers {FINGERS}, got {tuple(fingers)}")
+        # geom id -> (finger index, 0 intermediate / 1 distal)
+        self._geom_zone: dict[int, tuple[int, int]] = {}
+        self._baro_pos = np.zeros((5, 4, 2))  # (x, y) of each barometer in its phalanx frame
+        self._hall_pos = np.zeros((5, 2))
+        self._prox_site = []
+        self._finger_bodies: list[set[int]] = []
+        for i, name in enumerate(FINGERS):
+            f = fingers[name]
+            n = len(f.phalanges)
+            mid = f.phalanges[n - 2]
+            dist = f.phalanges[n - 1]
+            self._geom_zone[m.geom(f"{name}_p{n - 1}_g").id] = (i, 0)
+            self._geom_zone[m.geom(f"{name}_tip_g").id] = (i, 1)
+            seg = dist.length - dist.radius
+            self._baro_pos[i] = [
+                (mid.length * 0.5, 0.4 * mid.radius),
+                (mid.length * 0.5, -0.4 * mid.radius),
+                (seg * 0.25, 0.0),
+                (seg * 0.85, 0.0),
+            ]
+            self._hall_pos[i] = (seg * 0.5, 0.0)
+            self._prox_site.append((m.body(f"{name}_p{n}").id, dist.radius))
+            self._finger_bodies.append({m.body(f"{name}_p{k}").id for k in range(1, n + 1)})
+        self._geom_body = m.geom_bodyid
+        self._hand_qadr = plant.hand_qadr
+        self._obj_name = plant.config.object_name
+        self._rho = REFLECTANCE.get(self._obj_name or "", 1.0)
+        self._force = np.zeros(6)
+        self._geomid = np.zeros(1, dtype=np.int32)
+        self._acc_hist = np.zeros((5, 64, 3))  # 2 kHz samples, oldest first [m/s^2]
+        self._acc_fingers = [plant.accel_fingers.index(f) for f in FINGERS]
+        self._dt_phys = plant.dt
+        self.reset()
+
+    def reset(self) -> None:
+        self._acc_hist[:] = 0.0
+        self._acc_hist[:, :, 2] = 9.81
+
+    # ------------------------------------------------------------------ contacts
+    def _contact_loads(self) -> tuple[np.ndarray, np.ndarray]:
+        """Barometer normal loads (5, 4) [N] and Hall force (5, 3) [N], noiseless."""
+        m, d = self.plant.model, self.plant.data
+        baro = np.zeros((5, 4))
+        hall = np.zeros((5, 3))
+        zone_of = self._geom_zone
+        for k in range(d.ncon):
+            c = d.contact[k]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            z1, z2 = zone_of.get(g1), zone_of.get(g2)
+            if (z1 is None) == (z2 is None):
+                continue  # not a finger sensor zone, or finger against finger
+            zone, geom, sign = (z1, g1, -1.0) if z1 is not None else (z2, g2, 1.0)
+            assert zone is not None
+            mujoco.mj_contactForce(m, d, k, self._force)
+            frame = c.frame.reshape(3, 3)
+            f_world = sign * (frame.T @ self._force[:3])  # force on the finger [N]
+            body = self._geom_body[geom]
+            R = d.xmat[body].reshape(3, 3)
+            p = R.T @ (c.pos - d.xpos[body])
+            if p[2] < 0.0:
+                continue  # dorsal side: no sensor there
+            f_loc = R.T @ f_world
+            fn = max(-f_loc[2], 0.0)  # pressing into the pad
+            i, seg = zone
+            rows = (0, 1) if seg == 0 else (2, 3)
+            for b in rows:
+                dx, dy = p[0] - self._baro_pos[i, b, 0], p[1] - self._baro_pos[i, b, 1]
+                baro[i, b] += fn * math.exp(-(dx * dx + dy * dy) / (2 * BARO_SIGMA**2))
+            if seg == 1:
+                dx = p[0] - self._hall_pos[i, 0]
+                w = math.exp(-(dx * dx + p[1] * p[1]) / (2 * HALL_SIGMA**2))
+                hall[i] += w * np.array([f_loc[0], f_loc[1], fn])
+        return baro, hall
+
+    def _proximity(self) -> np.ndarray:
+        m, d = self.plant.model, self.plant.data
+        out = np.ones(5)
+        for i, (body, r) in enumerate(self._prox_site):
+            R = d.xmat[body].reshape(3, 3)
+            pnt = d.xpos[body] + R @ np.array([0.004, 0.0, r + 0.001])
+            dist = mujoco.mj_ray(m, d, pnt, R[:, 2].copy(), None, 1, body, self._geomid)
+            if dist >= 0.0 and self._geom_body[self._geomid[0]] not in self._finger_bodies[i]:
+                out[i] = min(max(1.0 - self._rho * (1.0 - dist / PROX_RANGE), 0.0), 1.0)
+        return out
+
+    def _accel_window(self, accel: np.ndarray) -> np.ndarray:
+        """Append the tick's 2 kHz samples and resample the last 20 ms to 32 at 1.6 kHz."""
+        new = accel[self._acc_fingers]  # (5, substeps, 3)
+        n = new.shape[1]
+        h = self._acc_hist
+        h[:, :-n] = h[:, n:]
+        h[:, -n:] = new
+        t_src = (np.arange(h.shape[1]) - (h.shape[1] - 1)) * self._dt_phys
+        t_dst = (np.arange(ACCEL_WINDOW) - (ACCEL_WINDOW - 1)) / ACCEL_RATE
+        idx = np.interp(t_dst, t_src, np.arange(h.shape[1]))
+        lo = np.floor(idx).astype(int)
+        hi = np.minimum(lo + 1, h.shape[1] - 1)
+        w = (idx - lo)[None, :, None]
+        return np.round(((1.0 - w) * h[:, lo] + w * h[:, hi]) * ACCEL_LSB)
+
+    # ------------------------------------------------------------------ read
+    def read(self, accel: np.ndarray) -> TactileFrame:
+        """The sensors now; `accel` is the plant frame's accelerometer block
+        (n_acc, substeps, 3) [m/s^2] of this tick (``SensorFrame.accel``)."""
+        baro_n, hall_n = self._contact_loads()
+        rng = self.rng
+        baro = BARO_GAIN * baro_n + BARO_NOISE * rng.standard_normal((5, 4))
+        baro = np.clip(np.round(baro / BARO_STEP) * BARO_STEP, 0.0, BARO_MAX)
+        hall = hall_n + HALL_NOISE * rng.standard_normal((5, 3))
+        hall = np.round(hall / HALL_STEP) * HALL_STEP
+        prox = self._proximity() + PROX_NOISE * rng.standard_normal(5)
+        prox = np.clip(np.round(prox / PROX_STEP) * PROX_STEP, 0.0, 1.0)
+        q = self.plant.data.qpos[self._hand_qadr]
+        q = np.round((q + JOINT_NOISE * rng.standard_normal(q.shape)) / JOINT_STEP) * JOINT_STEP
+        return TactileFrame(baro, hall, prox, self._accel_window(accel), q)
