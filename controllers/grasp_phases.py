@@ -34,6 +34,7 @@ for hosts without a PWM driver (``sim/kit_motor.py`` is the driver with back-EMF
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import replace
 from typing import Any
@@ -59,19 +60,37 @@ _STALL_GRACE = 0.1
 _STALL_BAND = 0.01
 
 
-def _interp(x: float, table: tuple[np.ndarray, np.ndarray]) -> float:
-    return float(np.interp(x, table[0], table[1]))
+def _interp(x: float, table: tuple[list[float], list[float]]) -> float:
+    """Piece-wise linear table lookup, clamped at the ends (np.interp semantics)."""
+    xs, ys = table
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    k = bisect.bisect_right(xs, x)
+    x0, x1 = xs[k - 1], xs[k]
+    return ys[k - 1] + (ys[k] - ys[k - 1]) * (x - x0) / (x1 - x0)
+
+
+#: Real DFT rows of the band's bins: cos and sin (2 n_bins, 32); DC is not in the band, so the
+#: window's mean (gravity) drops out without removing it.
+_K = np.arange(_BAND.start, _BAND.stop)
+_N = np.arange(ACCEL_WINDOW)
+_DFT = np.vstack(
+    [
+        np.cos(2 * np.pi * np.outer(_K, _N) / ACCEL_WINDOW),
+        np.sin(2 * np.pi * np.outer(_K, _N) / ACCEL_WINDOW),
+    ]
+)
 
 
 def band_energy(window: np.ndarray) -> np.ndarray:
-    """400-800 Hz energy of each finger's window (n, 32, 3) [LSB] -> (n,) [LSB^2]:
-    sum over the band's rfft bins and the 3 axes of |X_k|^2 / 32, mean removed."""
-    w = window - window.mean(axis=1, keepdims=True)
-    x = np.fft.rfft(w, axis=1)[:, _BAND]
-    return (
-        np.einsum("fkc,fkc->f", x.real, x.real) / ACCEL_WINDOW
-        + np.einsum("fkc,fkc->f", x.imag, x.imag) / ACCEL_WINDOW
-    )
+    """400-800 Hz energy of each finger's window (n, 32, 3) [LSB] -> (n,) [LSB^2]: the sum
+    over the band's FFT bins (8..16 of a 32-sample window at 1.6 kHz) and the 3 axes of
+    |X_k|^2 / 32."""
+    n = window.shape[0]
+    y = _DFT @ window.transpose(1, 0, 2).reshape(ACCEL_WINDOW, -1)
+    return np.square(y).reshape(-1, n, 3).sum(axis=(0, 2)) / ACCEL_WINDOW
 
 
 class GraspPhasesController:
@@ -115,8 +134,8 @@ class GraspPhasesController:
         new = replace(params or getattr(self, "params", GraspPhasesParams()), **changes)
         new.validate()
         self.params = new
-        self._fp = [(np.asarray(x, float), np.asarray(y, float)) for x, y in new.f_p]
-        self._ff = [(np.asarray(x, float), np.asarray(y, float)) for x, y in new.f_f]
+        self._fp = [([float(v) for v in x], [float(v) for v in y]) for x, y in new.f_p]
+        self._ff = [([float(v) for v in x], [float(v) for v in y]) for x, y in new.f_f]
         self._a_target = math.exp(-2.0 * math.pi * new.target_cutoff * self.dt)
 
     def set_mode(self, name: str) -> None:
@@ -252,15 +271,19 @@ class GraspPhasesController:
     def friction_target(self, tactile: TactileFrame) -> float:
         """f_mu of eq 3 [mbar] from the active Hall sensors (floored at 0)."""
         p = self.params
-        active = tactile.barometer[:, 2:].max(axis=1) >= p.theta_contact
-        if not active.any():
+        dist = tactile.barometer[:, 2:].max(axis=1).tolist()
+        hall = tactile.hall.tolist()
+        n_sum = s_sum = 0.0
+        k = 0
+        for i in range(5):
+            if dist[i] >= p.theta_contact:
+                h = hall[i]
+                n_sum += max(h[2], 0.0)
+                s_sum += math.hypot(h[0], h[1])
+                k += 1
+        if k == 0 or s_sum <= 1e-9:
             return 0.0
-        h = tactile.hall[active]
-        n = float(np.mean(np.maximum(h[:, 2], 0.0)))
-        s = float(np.mean(np.hypot(h[:, 0], h[:, 1])))
-        if s <= 1e-9:
-            return 0.0
-        return max(p.kp_s * (1.0 - p.mu * n / s), 0.0)
+        return max(p.kp_s * (1.0 - p.mu * n_sum / s_sum), 0.0)
 
     def _load(self, q: list[float], fbar: list[float], tactile: TactileFrame, pwm) -> None:
         p = self.params

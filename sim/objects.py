@@ -374,3 +374,7 @@ def get_object(name: str) -> ObjectSpec:
         raise ConfigError(
             f"object: unknown name {name!r}; choose one of {sorted(OBJECTS)}"
         ) from None
+
+
+# 004's objects (sim/objects_kit.py registers them into OBJECTS on import).
+import sim.objects_kit  # noqa: E402, F401

@@ -258,3 +258,27 @@ def test_max_force_baseline_is_full_pwm_until_release() -> None:
     b.step(0.3, np.zeros(3))
     assert b.phase == "open"
     assert get_controller("max_force").params[0].default == 100.0
+
+
+def test_band_energy_equals_the_fft_definition_on_random_windows() -> None:
+    w = np.random.default_rng(3).normal(0.0, 50.0, (5, ACCEL_WINDOW, 3)) + 1000.0
+    x = np.fft.rfft(w - w.mean(axis=1, keepdims=True), axis=1)[:, 8:17]
+    np.testing.assert_allclose(band_energy(w), (np.abs(x) ** 2).sum(axis=(1, 2)) / 32)
+
+
+def test_intents_drive_the_signals_through_tick() -> None:
+    from controllers.interfaces import ControlFrame, Intent
+
+    c = _ctrl()
+
+    def frame(t: float, action: str | None) -> ControlFrame:
+        it = Intent(action, t=t) if action else None
+        return ControlFrame(t=t, dt=DT, motor_angle=np.zeros(3), motor_current=np.zeros(3),
+                            intent=it)  # fmt: skip
+
+    cmd = c.tick(frame(0.0, "close"))
+    assert c.phase == "reach_close" and cmd.motor_current == pytest.approx([1.0] * 3)
+    c.tick(frame(0.1, "release"))
+    assert c.telemetry()["place"] is True
+    c.tick(frame(0.2, "open"))
+    assert c.phase in ("retreat", "open")
