@@ -21,6 +21,7 @@ EXPERIMENTS: dict[str, str] = {
     "identification": "server.experiments.identification",
     "texture": "server.experiments.texture",
     "cuff-grasp": "server.experiments.cuff_grasp",
+    "grasp-phases": "server.experiments.grasp_phases",
 }
 #: Default output folder of experiment NAME: docs/experiments/NAME/.
 DOCS_DIR = Path(__file__).resolve().parents[2] / "docs" / "experiments"

@@ -146,12 +146,15 @@ def experiment_main(argv: list[str]) -> int:
     p.add_argument("--quick", action="store_true", help="shortened configuration (tests)")
     p.add_argument("--workers", type=int, default=2, help="parallel runs, 1-16 (default 2)")
     p.add_argument(
-        "--hand", default=DEFAULT_HAND,
-        help=f"hand, one of {list(hand_names())} (each experiment lists the hands it supports)",
+        "--hand", default=None,
+        help=f"hand, one of {list(hand_names())} (each experiment lists the hands it supports; "
+        "default: its first)",
     )  # fmt: skip
     a = p.parse_args(argv)
     if a.name not in EXPERIMENTS:
         p.error(f"NAME: unknown experiment {a.name!r}; allowed {list(EXPERIMENTS)}")
+    if a.hand is None:
+        a.hand = experiment_hands(a.name)[0]
     if a.hand not in hand_names():
         p.error(f"--hand: got {a.hand!r}; allowed {list(hand_names())}")
     supported = experiment_hands(a.name)

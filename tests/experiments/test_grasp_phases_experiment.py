@@ -1,0 +1,56 @@
+"""``teleimpedance experiment grasp-phases --quick`` (004 §IV on three objects): the claims
+of 004 that the simulated trial reproduces, and the one it does not (strict xfail)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from server.experiments import run_experiment
+from sim.objects_kit import QUICK_OBJECTS
+
+#: Six 15-20 s trials on two workers: 2-3 min alone, more on a shared machine.
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
+
+
+@pytest.fixture(scope="module")
+def summary(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    out = tmp_path_factory.mktemp("grasp_phases")
+    return run_experiment("grasp-phases", out, quick=True, workers=2)
+
+
+def test_every_object_runs_with_both_controllers(summary: dict) -> None:
+    trials = summary["trials"]
+    assert {(t["object"], t["controller"]) for t in trials} == {
+        (o, c) for o in QUICK_OBJECTS for c in ("grasp_phases", "max_force")
+    }
+    for t in trials:
+        assert len(t["effort_pct"]) == 3 and all(0.0 <= e <= 100.0 for e in t["effort_pct"])
+    gp = [t for t in trials if t["controller"] == "grasp_phases"]
+    for t in gp:  # the phases run in order, synchronised, to the open hand
+        phases = [p for _, p in t["phases"] if ":" not in p]
+        assert phases[:2] == ["reach_close", "load"] and phases[-1] == "open", phases
+    assert {Path(p).name for p in summary["outputs"]} == {"effort.png", "trace.png", "README.md"}
+    assert summary["tick_us_median"] > 0.0
+
+
+def test_grasp_phases_uses_less_motor_effort_than_the_max_force_baseline(summary: dict) -> None:
+    """004 §IV-B a: the baseline always uses 100 %; the grasp-phases controller less, on
+    every motor."""
+    c, b = summary["controllers"]["grasp_phases"], summary["controllers"]["max_force"]
+    assert b["effort_mean_pct"] > 99.0
+    assert all(e < b["effort_mean_pct"] for e in c["effort_per_motor_pct"])
+    assert summary["claims"]["effort_lower_than_baseline"] is True
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="does not reproduce on the simulated KIT hand: the fingers' barometers (intermediate "
+    "and distal phalanges) miss most contacts of these grasps, so eq 2 runs on its "
+    "feed-forwards + c_cl and crushes the thin cup and can like the baseline "
+    "(docs/kit_hand.md, the 004 §IV trial)",
+)
+def test_grasp_phases_damages_fewer_objects_than_the_baseline(summary: dict) -> None:
+    c, b = summary["controllers"]["grasp_phases"], summary["controllers"]["max_force"]
+    assert len(c["damaged"]) < len(b["damaged"])
