@@ -41,7 +41,7 @@ def test_hands_lists_both_hands_and_controllers(capsys) -> None:
     hands = {h["name"]: h for h in out["hands"]}
     assert len(hands["ih2"]["motors"]) == 5 and len(hands["softhand"]["motors"]) == 1
     assert hands["ih2"]["default_controller"] == "position"
-    assert {c["name"] for c in out["controllers"]} == {"teleimpedance", "position"}
+    assert {c["name"] for c in out["controllers"]} >= {"teleimpedance", "position"}
 
 
 def test_ih2_lifts_the_mug() -> None:
@@ -53,3 +53,13 @@ def test_ih2_lifts_the_mug() -> None:
     assert s["hand"] == "ih2" and s["resets"] == 0
     assert st["lifted"] and not st["dropped"] and st["held_at_end"], st
     assert st["height_m"] > 0.1, st  # of the 15 cm lift
+
+
+def test_kit_hand_is_hosted_by_the_platform_run() -> None:
+    """`teleimpedance run --hand kit_soft`: the session builds its registered controller
+    (grasp_phases, no finger sensors through the platform frame: it idles until an intent)
+    and runs the approach without fault or reset."""
+    cfg = RunConfig(hand="kit_soft", object="mug", mode="grasp_phases", duration=2.0)
+    s = run_grasp(cfg, trace=False).summary
+    assert s["hand"] == "kit_soft" and s["mode"] == "grasp_phases" and s["resets"] == 0
+    assert s["timing"]["ticks"] == 2000

@@ -20,7 +20,7 @@ def test_softhand_panel_keeps_its_gains(running: RunningConsole):
     }
     assert ctl.gains["k_stiff"].handle.label == "K stiff [paper Nm/rad]"
     assert ctl.hand_panel.hand.value == "softhand"
-    assert set(ctl.hand_panel.hand.options) == {"softhand", "ih2"}
+    assert set(ctl.hand_panel.hand.options) >= {"softhand", "ih2"}
     assert running.console.replica.fingers == ("thumb", "index", "middle", "ring", "little")
 
 
