@@ -9,8 +9,8 @@ position -> PWM that holds it against the progressive spring return) and ``f_f``
 barometer pressure -> PWM that produces it). Their defaults were identified on the simulated
 KIT hand by the paper's procedures (§III-B: slowly ramping the PWM of the free hand and
 recording the position; pressing each motor's fingers, opened, against a flat surface with a
-rising PWM and recording f_Bar): ``teleimpedance experiment grasp-phases`` regenerates them
-with ``--identify`` (``server/experiments/grasp_phases_identify.py``).
+rising PWM and recording f_Bar): ``python -m server.experiments.grasp_phases_identify``
+prints them.
 """
 
 from __future__ import annotations
