@@ -17,6 +17,8 @@ CONTROLLERS: dict[str, str] = {
     "teleimpedance": "controllers.teleimpedance_spec",
     "position": "controllers.position",
     "ih2_force_slip": "controllers.ih2_force_slip",
+    "grasp_phases": "controllers.grasp_phases",
+    "max_force": "controllers.max_force",
 }
 
 

@@ -20,6 +20,9 @@ from server_helpers import (
     wait_http,
 )
 
+from controllers.registry import controller_names
+from sim.hands import hand_names
+
 
 @pytest.fixture(scope="module")
 def api(engine: EngineProc) -> Iterator[ConsoleProc]:
@@ -47,7 +50,7 @@ def _switch(engine: EngineProc, hand: str, ident: str) -> dict:
 def test_info_describes_the_hand_and_the_live_controller(engine: EngineProc) -> None:
     info = engine.client.info()
     assert info is not None
-    assert info["hand"]["name"] == "softhand" and info["hands"] == ["softhand", "ih2"]
+    assert info["hand"]["name"] == "softhand" and info["hands"] == list(hand_names())
     (motor,) = info["hand"]["motors"]
     assert motor["gear_ratio"] == 84.0 and motor["holding_torque"] == pytest.approx(2.0)
     ctl = info["controller"]
@@ -55,7 +58,7 @@ def test_info_describes_the_hand_and_the_live_controller(engine: EngineProc) -> 
     k = {p["name"]: p for p in ctl["params"]}["k_stiff"]
     assert (k["default"], k["min"], k["max"], k["unit"]) == (40.0, 5.0, 50.0, "paper Nm/rad")
     assert {t["name"] for t in ctl["telemetry"]} >= {"stiffness", "tau_int", "synergy_ref"}
-    assert info["controllers"] == ["teleimpedance", "position", "ih2_force_slip"]
+    assert info["controllers"] == list(controller_names())  # every registered one
 
 
 def test_live_switch_to_ih2_and_back_over_zenoh(engine: EngineProc) -> None:
