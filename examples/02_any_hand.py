@@ -4,9 +4,9 @@ the mug with a discrete intent, and read its registry entry and controller decla
 Run: .venv/bin/python examples/02_any_hand.py
 """
 
-from server.commands import parse_command
 from server.session import Session
 from sim.hands import get_hand, hand_names
+from wire.commands import parse_command
 
 print("hands:", hand_names())
 ih2 = get_hand("ih2")

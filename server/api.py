@@ -17,7 +17,7 @@ Routes (OpenAPI at ``/docs``)::
     PUT  /api/intent        = cmd/intent
 
 Mutating routes validate the body with the same schema as the Zenoh commands
-(``server/commands.py``; 422 names the field and its range; 413 above ``MAX_COMMAND_BYTES``,
+(``wire/commands.py``; 422 names the field and its range; 413 above ``MAX_COMMAND_BYTES``,
 read no further), send it with an ``id``, and wait for the engine's ``accepted``/``rejected``
 event (422 if the engine rejects it, 504 if it does not answer, 409 if a command with the same
 id is still waiting). With a token configured, mutating routes need
@@ -38,10 +38,10 @@ from fastapi.openapi.utils import get_openapi
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict, Field
 
-from server.bus import BusClient
-from server.commands import CommandError, command_schema, parse_command
-from server.messages import message_schemas
-from server.protocol import MAX_COMMAND_BYTES
+from wire.bus import BusClient
+from wire.commands import CommandError, command_schema, parse_command
+from wire.messages import message_schemas
+from wire.protocol import MAX_COMMAND_BYTES
 
 #: How long a mutating route waits for the engine's verdict [s].
 ACK_TIMEOUT = 2.0
@@ -131,7 +131,7 @@ class Scenarios(BaseModel):
 
 class MessageSchemas(BaseModel):
     """``GET /api/schema``: the schema version and a JSON Schema per message name (``state``,
-    ``info``, ``events``, ``haptics/cuff``, ..., ``cmd/<name>``; server/messages.py)."""
+    ``info``, ``events``, ``haptics/cuff``, ..., ``cmd/<name>``; wire/messages.py)."""
 
     model_config = ConfigDict(extra="allow")
 
@@ -324,7 +324,7 @@ def create_app(client: BusClient, acks: Acks, token: str | None = None) -> FastA
 
     @app.get("/api/schema", response_model=MessageSchemas, responses=_errors(500))
     def schema() -> JSONResponse:
-        """JSON Schema of every message (server/messages.py), schema version included."""
+        """JSON Schema of every message (wire/messages.py), schema version included."""
         return JSONResponse(message_schemas())
 
     @app.get("/api/scenarios", response_model=Scenarios, responses=_errors(503))

@@ -25,11 +25,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from server.bus import BusClient, BusConfig
-from server.commands import EmgActivations, ScenarioCommand
 from server.engine import loop_cpu
 from server.pacing import STALL_PERIODS
 from server.session import Session
+from wire.bus import BusClient, BusConfig
+from wire.commands import EmgActivations, ScenarioCommand
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -110,7 +110,7 @@ def bench_realtime(
         if not _wait(lambda: client.state() is not None, 60):
             raise RuntimeError("engine did not start")
         console = subprocess.Popen(
-            [py, "-m", "server.supervisor", "--headless", "--no-engine", "--instance", inst,
+            [py, "-m", "launcher.supervisor", "--headless", "--no-engine", "--instance", inst,
              "--connect", ep, "--port", str(hport)],
             cwd=ROOT, stdout=subprocess.DEVNULL,
         )  # fmt: skip

@@ -21,9 +21,9 @@ from typing import Any
 import httpx
 import numpy as np
 
+from launcher.supervisor import BACKOFF_RESET_S
 from server.bench_engine import ROOT, free_port, stop_process
-from server.bus import BusClient, BusConfig
-from server.supervisor import BACKOFF_RESET_S
+from wire.bus import BusClient, BusConfig
 
 #: Goal: a restarted engine is seen by connected clients within this [s] of the kill.
 RESTART_GOAL_S = 2.0
@@ -52,7 +52,7 @@ def bench_restart(kills: int = 5) -> dict[str, Any]:
     inst = f"restart{os.getpid()}"
     ep = f"tcp/127.0.0.1:{zport}"
     serve = subprocess.Popen(
-        [sys.executable, "-m", "server.supervisor", "--headless", "--instance", inst,
+        [sys.executable, "-m", "launcher.supervisor", "--headless", "--instance", inst,
          "--listen", ep, "--port", str(hport)],
         cwd=ROOT, stdout=subprocess.DEVNULL,
     )  # fmt: skip

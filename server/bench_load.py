@@ -29,8 +29,8 @@ from typing import Any
 import httpx
 
 from server.bench_engine import ROOT, free_port, stop_process
-from server.bus import BusClient, BusConfig
-from server.commands import MAX_EMG_BLOCK
+from wire.bus import BusClient, BusConfig
+from wire.commands import MAX_EMG_BLOCK
 
 #: Goals under load (issue 13).
 RTF_GOAL = 0.999
@@ -113,7 +113,7 @@ def bench_under_load(seconds: float = 10.0) -> list[dict[str, Any]]:
         if client.state() is None:
             raise RuntimeError("engine did not start")
         console = subprocess.Popen(
-            [py, "-m", "server.supervisor", "--headless", "--no-engine", "--instance", inst,
+            [py, "-m", "launcher.supervisor", "--headless", "--no-engine", "--instance", inst,
              "--connect", ep, "--port", str(hport)],
             cwd=ROOT, stdout=subprocess.DEVNULL,
         )  # fmt: skip

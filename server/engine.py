@@ -39,18 +39,25 @@ import numpy as np
 import zenoh
 
 from controllers.registry import controller_names
-from server.bus import BusConfig, EngineBus, Received
-from server.commands import (
+from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
+from server.engine_bus import EngineBus, Received
+from server.pacing import RT_SPIN_S, SPIN_S, Histogram, Pacer
+from server.recording import Recorder
+from server.session import Session
+from sim.hands import DEFAULT_HAND, hand_names
+from sim.objects import object_names
+from sim.scene import build_xml
+from sim.segments import SEGMENT_PARAMS
+from wire.bus import BusConfig
+from wire.commands import (
     HAPTICS_MODES,
     PROTOCOLS,
     CommandError,
     ScenarioCommand,
     parse_command,
 )
-from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
-from server.messages import message_schemas
-from server.pacing import RT_SPIN_S, SPIN_S, Histogram, Pacer
-from server.protocol import (
+from wire.messages import message_schemas
+from wire.protocol import (
     COMMANDS,
     CUFF_HZ,
     SCHEMA,
@@ -59,12 +66,6 @@ from server.protocol import (
     VIZ_HZ,
     encode,
 )
-from server.recording import Recorder
-from server.session import Session
-from sim.hands import DEFAULT_HAND, hand_names
-from sim.objects import object_names
-from sim.scene import build_xml
-from sim.segments import SEGMENT_PARAMS
 
 #: Most ``rejected`` events without an id published per second (the rest are counted as
 #: suppressed); a rejection with an id is always published.

@@ -31,9 +31,9 @@ from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
 from mcap.writer import CompressionType, Writer
 
-from server.messages import topic_schema
-from server.protocol import SCHEMA
 from server.recording_session import begin_part, part_of, recover_session
+from wire.messages import topic_schema
+from wire.protocol import SCHEMA
 
 #: Writer flush period [s] (the issue requires at least once a second).
 FLUSH_PERIOD = 0.5
@@ -108,7 +108,7 @@ class Recorder:
     def _channel(self, topic: str) -> int:
         cid = self._channels.get(topic)
         if cid is None:
-            typed = topic_schema(topic)  # server/messages.py: Foxglove shows typed fields
+            typed = topic_schema(topic)  # wire/messages.py: Foxglove shows typed fields
             sid = self._schema
             if typed is not None:
                 sid = self._writer.register_schema(

@@ -1,7 +1,7 @@
 """A recorded session across engine lives: its part files, their recovery and the index.
 
 Under ``teleimpedance serve --record FILE.mcap`` every engine life writes one part:
-``FILE.mcap``, then ``FILE-r1.mcap``, ``FILE-r2.mcap``, ... (server/supervisor.py). A part
+``FILE.mcap``, then ``FILE-r1.mcap``, ``FILE-r2.mcap``, ... (launcher/supervisor.py). A part
 left by a killed engine has no summary (the ``mcap`` package's default reader and the
 ``mcap`` CLI refuse it); :func:`recover` rewrites it, keeping every complete record, as a
 finalised MCAP. When a new part starts, :func:`begin_part` recovers the earlier parts,
@@ -31,7 +31,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from server.protocol import SCHEMA
+from wire.protocol import SCHEMA
 
 _PART = re.compile(r"^(?P<stem>.+)-r(?P<n>[0-9]+)$")
 #: A part not written for this long [s] belongs to no live recorder (they flush every 0.5 s).

@@ -12,7 +12,7 @@ registry (``controllers/registry.py``, built with that hand's motor constants); 
 parameter commands are checked against the live controller's declaration.
 
 Commands are applied between ticks by :meth:`Session.apply` with already-validated command
-objects (``server/commands.py``); runtime failures raise :class:`CommandError`. Both the
+objects (``wire/commands.py``); runtime failures raise :class:`CommandError`. Both the
 real-time engine (``server/engine.py``) and the unpaced ``teleimpedance run`` drive a session;
 for a given seed and command sequence it is deterministic. :meth:`snapshot` builds the
 ``state`` message of docs/protocol.md. Only the thread that ticks may call any method.
@@ -35,7 +35,15 @@ from controllers.errors import ParameterError
 from controllers.haptics import HapticsChain
 from controllers.interfaces import Intent
 from controllers.registry import get_controller
-from server.commands import (
+from server.disturbances import ObjectDisturbances
+from server.emg_input import EmgInput, WatchdogConfig
+from sim.adapters import actuator_limits, control_frame
+from sim.control_loop import control_step
+from sim.errors import ConfigError
+from sim.hands import DEFAULT_HAND, HandEntry, get_hand
+from sim.plant import Plant
+from sim.scene import SceneConfig
+from wire.commands import (
     PROTOCOLS,
     ArmCommand,
     Command,
@@ -54,15 +62,7 @@ from server.commands import (
     ResetCommand,
     ScenarioCommand,
 )
-from server.disturbances import ObjectDisturbances
-from server.emg_input import EmgInput, WatchdogConfig
-from server.protocol import SCHEMA
-from sim.adapters import actuator_limits, control_frame
-from sim.control_loop import control_step
-from sim.errors import ConfigError
-from sim.hands import DEFAULT_HAND, HandEntry, get_hand
-from sim.plant import Plant
-from sim.scene import SceneConfig
+from wire.protocol import SCHEMA
 
 #: Joint speed above which the physics counts as diverged [rad/s or m/s].
 MAX_QVEL = 1.0e3
@@ -354,7 +354,7 @@ class Session:
         self.event("haptic_gains", **self.haptic_gains())
 
     def haptic_gains(self) -> dict[str, float]:
-        """Current haptic gains (names of server.commands.HapticGains)."""
+        """Current haptic gains (names of wire.commands.HapticGains)."""
         p = self.haptics.params
         return {
             "vibro_gain": p.vibro.gain,

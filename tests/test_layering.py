@@ -7,9 +7,14 @@ Every absolute import of a package must be the standard library or on the packag
   packages; not even pydantic or mcap).
 - ``sim/``: the MuJoCo plant; may use controllers' data types; matplotlib for its experiment
   figures; never the server, console or bus.
-- ``server/``: engine, bus, REST API, recording, experiments; starts the console (web_ui).
-- ``web_ui/``: the viser console, a bus client; never the simulator, except the standalone
-  ``plant_demo.py`` (owns its own plant, no engine).
+- ``wire/``: the wire protocol (keys, codec, commands, typed messages, bus client), shared by
+  every side of the bus; validates commands against the registries of ``sim/`` and
+  ``controllers/``; never the server or the console.
+- ``server/``: engine, REST API, recording, experiments; never the console (web_ui).
+- ``web_ui/``: the viser console, a bus client through ``wire/``; never the server, never the
+  simulator, except the standalone ``plant_demo.py`` (owns its own plant, no engine).
+- ``launcher/``: the processes (CLI, ``serve``, the console process): the one package that
+  composes ``server/`` and ``web_ui/``.
 
 Imports are found statically with :mod:`ast`, so nothing here is imported.
 """
@@ -28,12 +33,24 @@ STDLIB = frozenset(sys.stdlib_module_names)
 ALLOWED: dict[str, frozenset[str]] = {
     "controllers": frozenset({"controllers", "numpy", "scipy"}),
     "sim": frozenset({"sim", "controllers", "numpy", "scipy", "mujoco", "matplotlib"}),
+    "wire": frozenset(
+        {
+            "wire",
+            "controllers",
+            "sim",
+            "numpy",
+            "zenoh",
+            "pydantic",
+            "pydantic_core",
+            "annotated_types",
+        }
+    ),  # fmt: skip
     "server": frozenset(
         {
             "server",
+            "wire",
             "controllers",
             "sim",
-            "web_ui",
             "numpy",
             "mujoco",
             "zenoh",
@@ -50,7 +67,7 @@ ALLOWED: dict[str, frozenset[str]] = {
     "web_ui": frozenset(
         {
             "web_ui",
-            "server",
+            "wire",
             "numpy",
             "mujoco",
             "viser",
@@ -61,13 +78,20 @@ ALLOWED: dict[str, frozenset[str]] = {
             "websockets",
         }
     ),  # fmt: skip
+    "launcher": frozenset(
+        {"launcher", "server", "web_ui", "wire", "sim", "controllers", "uvicorn"}
+    ),
 }
 #: Files allowed one more module than their package (path relative to the root -> modules).
 EXCEPTIONS: dict[str, frozenset[str]] = {
     "web_ui/plant_demo.py": frozenset({"sim"}),
     # the benchmarks' REST clients (make bench installs the test set, httpx among it)
-    "server/bench_faults.py": frozenset({"httpx"}),
+    "server/bench_faults.py": frozenset({"httpx", "launcher"}),
     "server/bench_load.py": frozenset({"httpx"}),
+    # the benchmarks still live in the runtime packages (issue 12 item 7, moved next)
+    "server/bench.py": frozenset({"web_ui"}),
+    "web_ui/bench_browser.py": frozenset({"server"}),
+    "web_ui/bench_console.py": frozenset({"server"}),
 }
 #: Kept for the checker's own tests: what controllers/ must never import.
 CONTROLLERS_FORBIDDEN = frozenset(
@@ -136,6 +160,24 @@ def test_package_imports_only_its_allow_list(package: str) -> None:
     assert files, f"{package}/ has no .py files to check"
     bad = violations(package)
     assert not bad, f"{package}/ imports outside its allow-list:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize(
+    ("package", "never"),
+    [("web_ui", "server"), ("server", "web_ui"), ("wire", "server"), ("wire", "web_ui")],
+)
+def test_server_and_console_meet_only_on_the_wire(package: str, never: str) -> None:
+    """The console and the server share the wire protocol (``wire/``), not each other's
+    modules; only ``launcher/`` composes the two."""
+    assert never not in ALLOWED[package]
+    bad = [
+        f"{path.relative_to(ROOT)}:{line}"
+        for path in _py_files(package)
+        if never not in EXCEPTIONS.get(path.relative_to(ROOT).as_posix(), frozenset())
+        for line, module in imported_modules(path.read_text(encoding="utf-8"))
+        if module == never
+    ]
+    assert not bad, f"{package}/ imports {never}/:\n" + "\n".join(bad)
 
 
 def test_every_package_is_covered() -> None:

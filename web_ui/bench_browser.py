@@ -54,7 +54,7 @@ def run(seconds: float, engine_args: list[str]) -> dict[str, Any]:
         cwd=ROOT, stdout=subprocess.DEVNULL,
     )  # fmt: skip
     console = subprocess.Popen(
-        [py, "-m", "server.supervisor", "--no-engine", "--instance", inst, "--connect", ep,
+        [py, "-m", "launcher.supervisor", "--no-engine", "--instance", inst, "--connect", ep,
          "--port", str(hport), "--viser-port", str(vport)],
         cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip

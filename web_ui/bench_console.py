@@ -24,8 +24,8 @@ import websockets.sync.client as ws_client
 from websockets.typing import Subprotocol
 
 from server.bench_engine import free_port, stop_process
-from server.bus import BusClient, BusConfig
 from web_ui.console import Console
+from wire.bus import BusClient, BusConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 

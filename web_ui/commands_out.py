@@ -1,6 +1,6 @@
 """Every GUI control's way to the engine: validate with the one schema, send, hear back.
 
-:class:`CommandSender` validates a payload with ``server.commands.parse_command`` (the same
+:class:`CommandSender` validates a payload with ``wire.commands.parse_command`` (the same
 schema the REST API and the engine use), refuses it locally with the schema's reason if it is
 invalid or if the engine is down, and otherwise puts it on ``cmd/<name>`` with an ``id`` of the
 form ``ui<pid>-<n>``. The engine answers each id with an ``accepted`` or ``rejected`` event;
@@ -17,8 +17,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from server.bus import BusClient
-from server.commands import CommandError, parse_command
+from wire.bus import BusClient
+from wire.commands import CommandError, parse_command
 
 #: Notification callback: (title, body, level) with level ``"info"``, ``"warn"``, ``"error"``.
 Notify = Callable[[str, str, str], None]

@@ -1,7 +1,7 @@
 """The viser console: a Zenoh client of the engine, run inside ``teleimpedance serve``.
 
-``server/console.py`` calls :func:`run` in a daemon thread with the bus client it shares with
-the REST API. The console
+``launcher/console_process.py`` calls :func:`run` in a daemon thread with the bus client it
+shares with the REST API. The console
 
 * fetches the engine's model once (``info`` queryable: MJCF) and compiles a kinematic
   :class:`~web_ui.replica.Replica`; it fetches it again when the object changes, the engine
@@ -11,7 +11,7 @@ the REST API. The console
   damaged colour, and the operator's virtual arm with cuff and vibration motors;
 * at :data:`PANEL_HZ` refreshes the status line, mirrors the state into the controls and
   pushes the live plots;
-* sends only ``server/commands.py`` commands (:mod:`web_ui.controls`), and shows the engine's
+* sends only ``wire/commands.py`` commands (:mod:`web_ui.controls`), and shows the engine's
   rejections.
 
 Threads: Zenoh callbacks only store the newest message or queue an event; viser callbacks
@@ -32,8 +32,6 @@ import numpy as np
 import viser
 import zenoh
 
-from server.bus import BusClient
-from server.protocol import decode
 from web_ui.commands_out import CommandSender
 from web_ui.controls import Controls
 from web_ui.haptic_arm import HapticArmView
@@ -41,6 +39,8 @@ from web_ui.plots import PLOT_HZ, LivePlots, plots_for
 from web_ui.replica import Replica, ReplicaError
 from web_ui.scene_view import SceneView
 from web_ui.status import engine_status
+from wire.bus import BusClient
+from wire.protocol import decode
 
 #: Scene refresh rate [Hz] (viz arrives at 50 Hz).
 RENDER_HZ = 30.0
@@ -331,7 +331,7 @@ class Console:
 
 
 def run(client: BusClient, host: str, port: int, stop: threading.Event) -> None:
-    """The hook of ``server/console.py``: serve the console until `stop` is set."""
+    """The hook of ``launcher/console_process.py``: serve the console until `stop` is set."""
     server = viser.ViserServer(host=host, port=port, verbose=False)
     console = None
     try:

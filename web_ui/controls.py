@@ -1,4 +1,4 @@
-"""The console's control panels; each control sends one command of ``server/commands.py``.
+"""The console's control panels; each control sends one command of ``wire/commands.py``.
 
 =================  ==========================================================================
 panel              command sent
@@ -32,11 +32,11 @@ from typing import Any
 
 import viser
 
-from server.commands import CONTROLLER_MODES, HAPTICS_MODES, PROTOCOLS
 from web_ui.commands_out import CommandSender
 from web_ui.hand_panel import HandPanel
 from web_ui.scene_view import CAMERA_PRESETS
 from web_ui.status import emg_readout, from_cocontraction
+from wire.commands import CONTROLLER_MODES, HAPTICS_MODES, PROTOCOLS
 
 #: A control moved by a user is not overwritten from the engine's state for this long [s].
 TOUCH_HOLD_S = 1.0
@@ -52,7 +52,7 @@ GAINS: dict[str, tuple[str, float, float, float, float, str]] = {
     "observer_cutoff": ("observer cut-off λ", 1.0, 200.0, 1.0, 20.0, "rad/s"),
 }
 
-#: Haptic gains: command field -> (label, min, max, step, default, unit); server/commands.py
+#: Haptic gains: command field -> (label, min, max, step, default, unit); wire/commands.py
 #: HapticGains, defaults of controllers/haptics.
 HAPTIC_GAINS: dict[str, tuple[str, float, float, float, float, str]] = {
     "vibro_gain": ("vibro gain A", 0.0, 4.0, 0.1, 2.0, "-"),

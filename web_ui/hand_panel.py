@@ -28,7 +28,7 @@ import viser
 
 from web_ui.commands_out import CommandSender
 
-#: Intent actions offered (server/commands.py IntentCommand).
+#: Intent actions offered (wire/commands.py IntentCommand).
 INTENTS = ("close", "hold", "open", "release")
 #: Console presentation of known parameters: name -> (label, step).
 PRESENTATION: dict[str, tuple[str, float]] = {

@@ -13,7 +13,7 @@ with no network and no viewer. One run::
     t = t_hold       hold       until ``duration``
 
 The operator's activations reach the controller as processed envelopes, one
-:class:`~server.commands.EmgActivations` sample per 1 ms tick (``emg_source="envelope"``:
+:class:`~wire.commands.EmgActivations` sample per 1 ms tick (``emg_source="envelope"``:
 what a Zenoh EMG client streams), or as the session's synthetic raw EMG through the causal
 processing chain (``emg_source="raw"``; calibrated at start-up, the processed level
 averages the slider value). For a given configuration and seed a run is deterministic.
@@ -34,10 +34,10 @@ from typing import Any
 import numpy as np
 
 from controllers.registry import get_controller
-from server.commands import ArmCommand, ControllerCommand, EmgActivations
 from server.session import Session
 from sim.hands import DEFAULT_HAND, get_hand, hand_names
 from sim.objects import object_names
+from wire.commands import ArmCommand, ControllerCommand, EmgActivations
 
 #: Hand modes a grasp-and-lift can use.
 GRASP_MODES = ("stiff", "compliant", "teleimpedance")

@@ -13,7 +13,7 @@ import time
 
 def cli(argv: list[str]) -> tuple[int, str, float]:
     """Run ``teleimpedance <argv>``; returns (exit code, stdout, wall seconds)."""
-    from server.cli import main
+    from launcher.cli import main
 
     buf = io.StringIO()
     t0 = time.perf_counter()

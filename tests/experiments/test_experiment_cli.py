@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from server.cli import main
+from launcher.cli import main
 
 
 @pytest.mark.parametrize(
@@ -45,7 +45,7 @@ def test_bad_input_exits_2_naming_field_and_range(argv, message, capsys) -> None
 def test_console_script_exit_code() -> None:
     """The installed entry point (a real process) exits 2 on bad EMG."""
     exe = Path(sys.executable).with_name("teleimpedance")
-    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "server.cli"]
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "launcher.cli"]
     p = subprocess.run(
         [*cmd, "run", "--emg", "fds=2,edc=0"], capture_output=True, text=True, timeout=60
     )

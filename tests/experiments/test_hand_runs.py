@@ -8,7 +8,7 @@ import re
 
 import pytest
 
-from server.cli import main
+from launcher.cli import main
 from server.experiments.grasp_and_lift import RunConfig, run_grasp
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from server.bus import BusClient, BusConfig
+from wire.bus import BusClient, BusConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Wall-clock budget for an engine to start publishing [s] (imports + plant build + Zenoh).
@@ -116,7 +116,7 @@ def start_serve(*args: str, stdout: Path | None = None) -> ConsoleProc:
     """``teleimpedance serve --headless`` on a free port with extra `args` (`stdout`: a file
     for its messages and its engines')."""
     port = free_port()
-    argv = [sys.executable, "-m", "server.supervisor", "--headless", "--port", str(port), *args]
+    argv = [sys.executable, "-m", "launcher.supervisor", "--headless", "--port", str(port), *args]
     out = None if stdout is None else open(stdout, "wb")  # noqa: SIM115 - the child owns it
     proc = subprocess.Popen(argv, cwd=ROOT, stdout=out)
     if out is not None:

@@ -134,7 +134,7 @@ def test_token_guards_mutating_routes(engine: EngineProc) -> None:
 
 def test_non_loopback_bind_needs_allow_remote() -> None:
     r = subprocess.run(
-        [sys.executable, "-m", "server.supervisor", "--headless", "--no-engine",
+        [sys.executable, "-m", "launcher.supervisor", "--headless", "--no-engine",
          "--host", "0.0.0.0", "--port", "1"],
         cwd=ROOT, capture_output=True, text=True, timeout=30,
     )  # fmt: skip

@@ -1,4 +1,4 @@
-"""Zenoh configuration of the engine and its clients (server/bus.py): loopback defaults,
+"""Zenoh configuration of the engine and its clients (wire/bus.py, server/engine_bus.py): loopback defaults,
 multicast scouting off, overrides by flag and by JSON5 file; protocols use valid segments;
 the engine bus's bounded drain on a real loopback pair."""
 
@@ -10,19 +10,16 @@ import time
 import pytest
 from server_helpers import free_port
 
-from server.bus import (
-    CONNECT_RETRY,
+from server.engine_bus import (
     CONTROL_PER_TICK,
     EMG_BYTES_PER_TICK,
     EMG_PER_TICK,
     EMG_RING,
-    BusClient,
-    BusConfig,
     EngineBus,
-    zenoh_config,
 )
-from server.commands import PROTOCOLS, parse_command
-from server.protocol import DEFAULT_ENDPOINT, encode
+from wire.bus import CONNECT_RETRY, BusClient, BusConfig, zenoh_config
+from wire.commands import PROTOCOLS, parse_command
+from wire.protocol import DEFAULT_ENDPOINT, encode
 
 
 def _get(conf, key: str):

@@ -1,4 +1,4 @@
-"""The one command schema (server/commands.py): valid payloads parse, bad ones are rejected
+"""The one command schema (wire/commands.py): valid payloads parse, bad ones are rejected
 with the offending field and its allowed range."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from server.commands import (
+from wire.commands import (
     MAX_EMG_BLOCK,
     ArmCommand,
     CommandError,
@@ -19,7 +19,7 @@ from server.commands import (
     command_schema,
     parse_command,
 )
-from server.protocol import COMMANDS, MAX_COMMAND_BYTES, Keys, decode, encode
+from wire.protocol import COMMANDS, MAX_COMMAND_BYTES, Keys, decode, encode
 
 
 def test_valid_payloads_parse_to_their_models() -> None:

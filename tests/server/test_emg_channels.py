@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from server.commands import CommandError, EmgChannels, parse_command
 from server.emg_input import EmgInput, WatchdogConfig
 from server.session import Session
+from wire.commands import CommandError, EmgChannels, parse_command
 
 SIX = {f"ch{i}": 0.1 * (i + 1) for i in range(6)}
 

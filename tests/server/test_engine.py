@@ -26,7 +26,7 @@ from server_helpers import (
 from controllers.emg import SyntheticEmg
 from controllers.synergy import SynergyParams, stiffness_command
 from server.pacing import RT_SPIN_S, SPIN_S
-from server.protocol import SCHEMA, decode
+from wire.protocol import SCHEMA, decode
 
 K_MIN = SynergyParams().k_min
 

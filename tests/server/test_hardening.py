@@ -26,7 +26,7 @@ from server_helpers import (
     wait_http,
 )
 
-from server.protocol import MAX_COMMAND_BYTES
+from wire.protocol import MAX_COMMAND_BYTES
 
 
 def _attach(engine: EngineProc, *extra: str) -> ConsoleProc:

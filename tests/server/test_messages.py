@@ -1,4 +1,4 @@
-"""Typed outbound messages (server/messages.py): every message a running engine publishes,
+"""Typed outbound messages (wire/messages.py): every message a running engine publishes,
 across a live hand switch, validates against its model; the schemas are served by the info
 queryable and GET /api/schema and written into the MCAP channels; every event the code emits
 is declared."""
@@ -14,9 +14,9 @@ from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader
 from server_helpers import EngineProc, start_serve, stop_proc, wait_event, wait_http
 
-from server.messages import EVENT_MODELS, StateMessage, message_schemas, validate_message
-from server.protocol import SCHEMA, decode
 from server.recording import FLUSH_PERIOD
+from wire.messages import EVENT_MODELS, StateMessage, message_schemas, validate_message
+from wire.protocol import SCHEMA, decode
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 import sim.hands
-from server.commands import parse_command
 from server.session import Session
+from wire.commands import parse_command
 
 MODULE = '''
 """A 3-motor test hand: thumb, index, and one cable through middle, ring and little."""

@@ -25,9 +25,9 @@ from server_helpers import (
     wait_http,
 )
 
-from server.protocol import SCHEMA
 from server.recording import FLUSH_PERIOD, export_csv, read_messages
 from server.recording_session import LIVE_S, finalised
+from wire.protocol import SCHEMA
 
 
 def _topics(path) -> dict[str, list]:
@@ -69,7 +69,7 @@ def test_export_csv(engine: EngineProc, tmp_path) -> None:
     assert "controller.stiffness" in rows[0] and "haptics.vibro.volts[3]" in rows[0]
     assert float(rows[-1]["sim_time_s"]) >= float(rows[0]["sim_time_s"])
     r = subprocess.run(
-        [sys.executable, "-m", "server.cli", "export", str(engine.record), "--csv",
+        [sys.executable, "-m", "launcher.cli", "export", str(engine.record), "--csv",
          str(tmp_path / "cli")],
         cwd=ROOT, capture_output=True, text=True, timeout=60,
     )  # fmt: skip
@@ -129,7 +129,7 @@ def test_killed_part_is_recovered_by_export(tmp_path) -> None:
     assert not finalised(e.record), "a killed recorder writes no summary"
     time.sleep(LIVE_S + 0.2)  # export leaves parts alone that may still be written
     r = subprocess.run(
-        [sys.executable, "-m", "server.cli", "export", str(e.record), "--csv", str(tmp_path / "csv")],
+        [sys.executable, "-m", "launcher.cli", "export", str(e.record), "--csv", str(tmp_path / "csv")],
         cwd=ROOT, capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr

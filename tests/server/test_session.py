@@ -9,9 +9,9 @@ import pytest
 
 from controllers.emg import SyntheticEmg
 from controllers.synergy import stiffness_command
-from server.commands import CommandError, parse_command
 from server.emg_input import WatchdogConfig
 from server.session import Session
+from wire.commands import CommandError, parse_command
 
 
 def cmd(name: str, **payload):

@@ -8,9 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from server.commands import PROTOCOLS, parse_command
 from server.session import SLIP_SPEED, Session
 from sim.segments import HOME_POSITION
+from wire.commands import PROTOCOLS, parse_command
 
 
 def cmd(name: str, **payload):

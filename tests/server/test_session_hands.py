@@ -7,8 +7,8 @@ from __future__ import annotations
 import pytest
 
 from controllers.disturbance import load_disturbance
-from server.commands import CommandError, parse_command
 from server.session import Session
+from wire.commands import CommandError, parse_command
 
 
 def cmd(name: str, **payload):

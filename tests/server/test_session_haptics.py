@@ -9,9 +9,9 @@ import math
 
 import pytest
 
-from server.commands import parse_command
 from server.session import Session, sensed_grasp_force
 from sim.adapters import control_frame
+from wire.commands import parse_command
 
 #: (object, mode, params, fds, edc): a light and a firm grasp of docs/haptics.md.
 GRASPS = {

@@ -14,7 +14,7 @@ import httpx
 import pytest
 from server_helpers import ROOT, free_port, start_serve, stop_proc, wait_http
 
-from server.supervisor import BACKOFF_RESET_S, MAX_RESTART_DELAY, RESTART_DELAY, restart_delay
+from launcher.supervisor import BACKOFF_RESET_S, MAX_RESTART_DELAY, RESTART_DELAY, restart_delay
 
 
 def test_engine_restarted_after_kill_and_clean_stop(tmp_path) -> None:
@@ -129,7 +129,7 @@ def test_serve_refuses_bad_engine_options_before_starting(args, message) -> None
     """Exit code 2 naming the option, at once (no engine is started, so none is restarted
     forever)."""
     out = subprocess.run(
-        [sys.executable, "-m", "server.supervisor", "--headless", "--port", str(free_port()),
+        [sys.executable, "-m", "launcher.supervisor", "--headless", "--port", str(free_port()),
          *args],
         cwd=ROOT, capture_output=True, text=True, timeout=60,
     )  # fmt: skip

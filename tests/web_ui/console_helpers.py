@@ -29,8 +29,8 @@ class RunningConsole:
     def __init__(self, engine: EngineProc) -> None:
         import viser
 
-        from server.bus import BusClient
         from web_ui.console import Console
+        from wire.bus import BusClient
 
         self.client = BusClient(engine.bus)
         self.server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)

@@ -31,7 +31,7 @@ class Serve:
     def __init__(self) -> None:
         self.zport, self.port, self.vport = free_port(), free_port(), free_port()
         self.instance = f"b{self.zport}"
-        argv = [sys.executable, "-m", "server.supervisor", "--instance", self.instance]
+        argv = [sys.executable, "-m", "launcher.supervisor", "--instance", self.instance]
         argv += ["--listen", f"tcp/127.0.0.1:{self.zport}", "--port", str(self.port)]
         argv += ["--viser-port", str(self.vport)]
         self.proc = subprocess.Popen(argv, cwd=ROOT)
@@ -166,7 +166,7 @@ def test_two_browsers_see_the_same_controls(playwright, page: Page, serve: Serve
 
 
 def test_disturbance_button_produces_its_event(page: Page, serve: Serve):
-    from server.bus import BusClient, BusConfig
+    from wire.bus import BusClient, BusConfig
 
     client = BusClient(BusConfig(serve.instance, connect=(f"tcp/127.0.0.1:{serve.zport}",)))
     try:

@@ -182,7 +182,7 @@ def _restart_on(tmp_path, port: int, instance: str):
 
     from server_helpers import ROOT, EngineProc
 
-    from server.bus import BusClient, BusConfig
+    from wire.bus import BusClient, BusConfig
 
     argv = [sys.executable, "-m", "server.engine", "--instance", instance, "--object", "egg"]
     argv += ["--listen", f"tcp/127.0.0.1:{port}"]

@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
 
         return engine_main(rest)
     if args.command == "serve":
-        from server.supervisor import main as serve_main
+        from launcher.supervisor import main as serve_main
 
         return serve_main(rest)
     if args.command == "export":

@@ -1,6 +1,6 @@
 """The console process: REST API (FastAPI/uvicorn) and, unless headless, the viser console.
 
-Both are plain Zenoh clients of one engine instance (:class:`server.bus.BusClient`).
+Both are plain Zenoh clients of one engine instance (:class:`wire.bus.BusClient`).
 
 Unless headless, ``web_ui.console.run(client, host, port, stop)`` is started in a daemon
 thread with the shared client and returns soon after ``stop`` is set (imported only then, so
@@ -19,7 +19,7 @@ from typing import Any
 import uvicorn
 
 from server.api import Acks, create_app
-from server.bus import BusClient, BusConfig
+from wire.bus import BusClient, BusConfig
 
 
 def is_loopback(host: str) -> bool:

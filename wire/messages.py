@@ -1,6 +1,6 @@
 """The typed outbound messages of the bus: ``state``, ``info``, ``events``, ``haptics/*``, ``viz``.
 
-Defined once, with the same library as the commands (pydantic, ``server/commands.py``), and
+Defined once, with the same library as the commands (pydantic, ``wire/commands.py``), and
 imported by the engine (schemas in ``info``), the REST edge (``GET /api/schema``), the
 recorder (one JSON Schema per MCAP channel) and the tests (every published message validates).
 The hot loop still builds plain dicts (``Session.snapshot``): validating a 100 Hz state with
@@ -18,8 +18,8 @@ from typing import Any, Literal
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
-from server.commands import command_schema
-from server.protocol import COMMANDS, SCHEMA
+from wire.commands import command_schema
+from wire.protocol import COMMANDS, SCHEMA
 
 Num = float | None
 

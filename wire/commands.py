@@ -21,11 +21,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 
 from controllers.interfaces import INTENT_ACTIONS as _INTENT_ACTIONS
 from controllers.registry import controller_names, get_controller
-from server.protocol import COMMANDS, MAX_COMMAND_BYTES
 from sim.hands import hand_names
 from sim.objects import object_names
 from sim.plant import MAX_ADDED_MASS
 from sim.segments import SEGMENT_NAMES, SEGMENT_PARAMS
+from wire.protocol import COMMANDS, MAX_COMMAND_BYTES
 
 #: Modes of the teleimpedance controller (TeleimpedanceController.set_mode).
 CONTROLLER_MODES = ("stiff", "compliant", "teleimpedance", "open", "hold")

@@ -24,12 +24,12 @@ import time
 from pathlib import Path
 
 from controllers.registry import controller_names
-from server.bus import BusConfig
-from server.console import is_loopback, run_console
+from launcher.console_process import is_loopback, run_console
 from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
 from server.engine import add_bus_args, bus_config, loop_cpu
-from server.protocol import DEFAULT_ENDPOINT
 from sim.hands import DEFAULT_HAND, hand_names
+from wire.bus import BusConfig
+from wire.protocol import DEFAULT_ENDPOINT
 
 #: Seconds between an engine's death and its restart; doubles (up to ``MAX_RESTART_DELAY``)
 #: while engines keep dying within ``BACKOFF_RESET_S`` of their start.
