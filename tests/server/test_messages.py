@@ -27,10 +27,15 @@ def test_schema_version_is_2_everywhere() -> None:
     assert message_schemas()["schema"] == SCHEMA
 
 
+#: The modules that emit events: session, its command dispatch and watchdog policy, engine.
+EMITTERS = ("session.py", "command_dispatch.py", "watchdog_policy.py", "engine.py")
+
+
 def test_every_emitted_event_type_is_declared() -> None:
-    src = (ROOT / "server" / "session.py").read_text() + (ROOT / "server" / "engine.py").read_text()
-    emitted = set(re.findall(r'event\("([a-z_]+)"', src))
+    src = "".join((ROOT / "server" / name).read_text() for name in EMITTERS)
+    emitted = set(re.findall(r'event\(\s*"([a-z_]+)"', src))
     emitted |= set(re.findall(r'"type": "([a-z_]+)"', src))
+    emitted |= set(re.findall(r'\("([a-z_]+)", \{', src))  # the watchdog policy's (type, fields)
     emitted |= {f"object_{k}" for k in ("lifted", "dropped", "damaged")}  # f-string names
     assert len(emitted) > 20
     assert emitted <= set(EVENT_MODELS), sorted(emitted - set(EVENT_MODELS))

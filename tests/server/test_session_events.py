@@ -8,8 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from server.session import SLIP_SPEED, Session
+from server.session import Session
 from sim.segments import HOME_POSITION
+from sim.watchers import SLIP_SPEED
 from wire.commands import PROTOCOLS, parse_command
 
 
