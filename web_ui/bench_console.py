@@ -89,12 +89,12 @@ def _control_latency(client: BusClient, console: Console, n: int = 10) -> list[f
     for k in range(n):
         v = round(0.05 + 0.04 * k, 2)
         t0 = time.perf_counter()
-        ctl.fds.handle.value = v
+        ctl.emg.fds.handle.value = v
         got = client.wait_state(functools.partial(_slider_is, v), timeout=2.0)
         if got is not None:
             out.append(time.perf_counter() - t0)
         time.sleep(0.05)
-    ctl.fds.handle.value = 0.0
+    ctl.emg.fds.handle.value = 0.0
     return out
 
 

@@ -268,7 +268,7 @@ class Console:
             self._draw_contacts(rep, obj)
 
     def _draw_contacts(self, rep: Replica, obj: dict[str, Any]) -> None:
-        show = self.controls is None or bool(self.controls.arrows.value)
+        show = self.controls is None or bool(self.controls.view.arrows.value)
         tips = rep.fingertip_contacts(obj.get("grip_force"), obj.get("tip_forces"))
         on = show and len(tips.fingers) > 0 and float(np.max(tips.forces, initial=0.0)) > 0.05
         if on:

@@ -65,7 +65,7 @@ class HandPanel:
         server: viser server (build inside the wanted GUI container).
         sender: Sends the commands.
         make_bounded: Builds a range-checked control ``(handle, lo, hi, apply, label)``
-            (``web_ui.controls.Bounded`` with the panel's refusal and gate).
+            (``web_ui.panels.widgets.PanelContext.bounded``: the console's refusal and gate).
     """
 
     def __init__(

@@ -31,61 +31,61 @@ def test_scene_built_from_engine_model_and_follows_viz(running: RunningConsole):
 
 def test_emg_sliders_send_synthetic_emg_and_stiffness_rises(running: RunningConsole):
     ctl = running.console.controls
-    ctl.fds.handle.value = 0.8
-    ctl.edc.handle.value = 0.8
+    ctl.emg.fds.handle.value = 0.8
+    ctl.emg.edc.handle.value = 0.8
     s = state_of(running, lambda s: s["emg"]["slider"] == [0.8, 0.8])
     assert s is not None, "the engine did not take the slider values"
     s = state_of(running, lambda s: (s["controller"]["stiffness"] or 0) > 15.0)
     assert s is not None, "co-contraction did not raise the stiffness"
-    ctl.fds.handle.value = 0.0
-    ctl.edc.handle.value = 0.0
+    ctl.emg.fds.handle.value = 0.0
+    ctl.emg.edc.handle.value = 0.0
     assert state_of(running, lambda s: s["emg"]["slider"] == [0.0, 0.0])
 
 
 def test_cocontraction_mode_maps_to_fds_edc(running: RunningConsole):
     ctl = running.console.controls
-    ctl.cc_mode.value = True
-    assert ctl.cc.handle.visible and ctl.fds.handle.disabled
-    ctl.cc.handle.value = 1.0
-    ctl.diff.handle.value = 0.4
+    ctl.emg.cc_mode.value = True
+    assert ctl.emg.cc.handle.visible and ctl.emg.fds.handle.disabled
+    ctl.emg.cc.handle.value = 1.0
+    ctl.emg.diff.handle.value = 0.4
     s = state_of(running, lambda s: s["emg"]["slider"] == pytest.approx([0.7, 0.3]))
     assert s is not None
-    assert ctl.fds.value == pytest.approx(0.7) and "difference +0.40" in ctl.readout.content
-    ctl.cc_mode.value = False
-    ctl.fds.handle.value = 0.0
-    ctl.edc.handle.value = 0.0
+    assert ctl.emg.fds.value == pytest.approx(0.7) and "difference +0.40" in ctl.emg.readout.content
+    ctl.emg.cc_mode.value = False
+    ctl.emg.fds.handle.value = 0.0
+    ctl.emg.edc.handle.value = 0.0
 
 
 def test_mode_and_haptics_and_gain(running: RunningConsole):
     ctl, sender = running.console.controls, running.console.sender
-    ctl.mode.value = "stiff"
+    ctl.controller.mode.value = "stiff"
     assert state_of(running, lambda s: s["controller"]["requested_mode"] == "stiff")
     assert state_of(running, lambda s: abs((s["controller"]["stiffness"] or 0) - 40.0) < 1.0)
     accepted = sender.accepted
     ctl.gains["k_stiff"].handle.value = 30.0
     assert state_of(running, lambda s: abs((s["controller"]["stiffness"] or 0) - 30.0) < 1.0)
-    ctl.haptics.value = "off"
+    ctl.controller.haptics.value = "off"
     assert wait_for(lambda: sender.accepted >= accepted + 2, 3.0)
-    ctl.haptics.value = "full"
+    ctl.controller.haptics.value = "full"
     ctl.gains["k_stiff"].handle.value = 40.0
-    ctl.mode.value = "teleimpedance"
+    ctl.controller.mode.value = "teleimpedance"
     assert state_of(running, lambda s: s["controller"]["requested_mode"] == "teleimpedance")
 
 
 def test_haptic_gains_and_calibration_reach_the_engine(running: RunningConsole):
     ctl, client = running.console.controls, running.client
-    ctl.haptic_gains["vibro_gain"].handle.value = 3.0
+    ctl.controller.haptic_gains["vibro_gain"].handle.value = 3.0
     s = state_of(running, lambda s: s["haptics"]["gains"]["vibro_gain"] == pytest.approx(3.0))
     assert s is not None, "the vibro gain did not reach the haptics chain"
-    ctl.haptic_gains["vibro_gain"].handle.value = 2.0
+    ctl.controller.haptic_gains["vibro_gain"].handle.value = 2.0
     assert state_of(running, lambda s: s["haptics"]["gains"]["vibro_gain"] == pytest.approx(2.0))
     client.events.clear()
-    assert ctl.calibrate_mvc()
+    assert ctl.emg.calibrate_mvc()
     assert wait_event(client, lambda e: e.get("type") == "emg_calibration") is not None
     client.put("controller", {"haptics": "half"})  # set elsewhere: mirrored into the control
-    assert wait_for(lambda: ctl.haptics.value == "half", 3.0)
+    assert wait_for(lambda: ctl.controller.haptics.value == "half", 3.0)
     client.put("controller", {"haptics": "full"})
-    assert wait_for(lambda: ctl.haptics.value == "full", 3.0)
+    assert wait_for(lambda: ctl.controller.haptics.value == "full", 3.0)
 
 
 def test_out_of_range_value_refused_at_the_control(running: RunningConsole):
@@ -96,8 +96,8 @@ def test_out_of_range_value_refused_at_the_control(running: RunningConsole):
     h.value = 99.0  # as if typed into the number field
     assert h.value == before and sender.sent == sent and sender.refused == refused + 1
     assert "outside [5, 50]" in running.console.message.content
-    ctl.mass.handle.value = -1.0
-    assert ctl.mass.value == pytest.approx(0.1) and sender.sent == sent
+    ctl.disturb.mass.handle.value = -1.0
+    assert ctl.disturb.mass.value == pytest.approx(0.1) and sender.sent == sent
 
 
 def test_engine_rejection_shows_its_reason(running: RunningConsole):
@@ -112,13 +112,13 @@ def test_engine_rejection_shows_its_reason(running: RunningConsole):
 def test_disturbance_buttons_produce_events(running: RunningConsole):
     ctl, client = running.console.controls, running.client
     client.events.clear()
-    ctl.mass.handle.value = 0.05
-    assert ctl.add_mass()
+    ctl.disturb.mass.handle.value = 0.05
+    assert ctl.disturb.add_mass()
     ev = wait_event(client, lambda e: e.get("type") == "disturbance" and e.get("kind") == "mass")
     assert ev is not None and ev["add"] == pytest.approx(0.05)
-    assert ctl.push(0.05)
+    assert ctl.disturb.push(0.05)
     assert wait_event(client, lambda e: e.get("type") == "disturbance" and e["kind"] == "force")
-    assert ctl.emg_dropout()
+    assert ctl.disturb.emg_dropout()
     assert wait_event(client, lambda e: e.get("kind") == "emg_dropout")
     client.put("reset", {})
     assert state_of(running, lambda s: s["disturbances"]["added_mass"] == 0.0)
@@ -130,11 +130,15 @@ def test_values_set_elsewhere_show_in_the_controls(running: RunningConsole):
     ctl = running.console.controls
     running.client.put("emg", {"fds": 0.25, "edc": 0.5, "source": "synthetic"})
     running.client.put("controller", {"mode": "compliant"})
-    assert wait_for(lambda: ctl.fds.handle.value == 0.25 and ctl.edc.handle.value == 0.5, 5.0)
-    assert wait_for(lambda: ctl.mode.value == "compliant", 5.0)
+    assert wait_for(
+        lambda: ctl.emg.fds.handle.value == 0.25 and ctl.emg.edc.handle.value == 0.5, 5.0
+    )
+    assert wait_for(lambda: ctl.controller.mode.value == "compliant", 5.0)
     running.client.put("emg", {"fds": 0.0, "edc": 0.0, "source": "synthetic"})
     running.client.put("controller", {"mode": "teleimpedance"})
-    assert wait_for(lambda: ctl.fds.handle.value == 0.0 and ctl.mode.value == "teleimpedance")
+    assert wait_for(
+        lambda: ctl.emg.fds.handle.value == 0.0 and ctl.controller.mode.value == "teleimpedance"
+    )
 
 
 def test_plots_fill_at_bounded_size(running: RunningConsole):
@@ -160,8 +164,8 @@ def test_engine_down_then_back(tmp_path):
         e.proc.kill()
         e.proc.wait()
         assert wait_for(lambda: "ENGINE DOWN" in rc.console.status.content, 5.0)
-        assert not rc.console.controls.fds.handle.disabled
-        rc.console.controls.fds.handle.value = 0.3  # not sent while down, and says so
+        assert not rc.console.controls.emg.fds.handle.disabled
+        rc.console.controls.emg.fds.handle.value = 0.3  # not sent while down, and says so
         assert "engine is down" in rc.console.message.content
         old_view = rc.console.view
         e2 = _restart_on(tmp_path, port, instance)

@@ -19,8 +19,8 @@ def test_softhand_panel_keeps_its_gains(running: RunningConsole):
         "observer_cutoff",
     }
     assert ctl.gains["k_stiff"].handle.label == "K stiff [paper Nm/rad]"
-    assert ctl.hand_panel.hand.value == "softhand"
-    assert set(ctl.hand_panel.hand.options) == {"softhand", "ih2"}
+    assert ctl.controller.hand_panel.hand.value == "softhand"
+    assert set(ctl.controller.hand_panel.hand.options) == {"softhand", "ih2"}
     assert running.console.replica.fingers == ("thumb", "index", "middle", "ring", "little")
 
 
@@ -28,12 +28,14 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
     c, client = running.console, running.client
     ctl = c.controls
     try:
-        ctl.hand_panel.hand.value = "ih2"
+        ctl.controller.hand_panel.hand.value = "ih2"
         s = client.wait_state(lambda s: s["hand"] == "ih2", timeout=10)
         assert s is not None, "the engine did not switch hand"
-        assert wait_for(lambda: tuple(c.controls.mode.options) == ("position", "open", "hold"), 10)
+        assert wait_for(
+            lambda: tuple(c.controls.controller.mode.options) == ("position", "open", "hold"), 10
+        )
         assert set(c.controls.gains) >= {"stiffness", "closure_rate"}
-        assert "5 motor(s)" in c.controls.hand_panel.about.content
+        assert "5 motor(s)" in c.controls.controller.hand_panel.about.content
         # plots from the position controller's telemetry declaration and the motor names
         assert wait_for(lambda: "Motor angles (measured)" in [p.title for p in c.plots.specs], 10)
         titles = [p.title for p in c.plots.specs]
@@ -50,16 +52,16 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
         c.controls.gains["closure_rate"].handle.value = 3.0
         assert wait_for(lambda: sender.accepted > accepted, 5), sender.last_reason
         assert sender.rejected == rejected
-        assert c.controls.hand_panel.intent.visible
-        assert c.controls.hand_panel.send_intent("close")
+        assert c.controls.controller.hand_panel.intent.visible
+        assert c.controls.controller.hand_panel.send_intent("close")
         closed = client.wait_state(lambda s: s["controller"]["telemetry"].get("intent") == "close")
         assert closed is not None
-        c.controls.mode.value = "open"
+        c.controls.controller.mode.value = "open"
         assert client.wait_state(lambda s: s["controller"]["mode"] == "open", timeout=5)
     finally:
-        ctl.hand_panel.hand.value = "softhand"
+        ctl.controller.hand_panel.hand.value = "softhand"
         assert client.wait_state(lambda s: s["hand"] == "softhand", timeout=10) is not None
-        assert wait_for(lambda: "teleimpedance" in c.controls.mode.options, 10)
+        assert wait_for(lambda: "teleimpedance" in c.controls.controller.mode.options, 10)
     assert set(c.controls.gains) == {
         "k_stiff",
         "k_compliant",

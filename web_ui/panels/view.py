@@ -1,0 +1,32 @@
+"""The View panel: camera presets and the fingertip contact-force arrows (local to the
+console; sends no command)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from web_ui.panels.widgets import PanelContext
+from web_ui.scene_view import CAMERA_PRESETS
+
+
+class ViewPanel:
+    """Camera preset and arrows toggle; built into the current GUI container.
+
+    Args:
+        ctx: The console's panel context.
+        on_camera: Called with a camera preset name.
+    """
+
+    def __init__(self, ctx: PanelContext, on_camera: Callable[[str], None]) -> None:
+        gui = ctx.server.gui
+        self.camera = gui.add_dropdown("Camera", tuple(CAMERA_PRESETS))
+        self.camera.on_update(lambda _: on_camera(self.camera.value))
+        self.arrows = gui.add_checkbox("Contact-force arrows", True)
+        gui.add_markdown(
+            "Arrows: fingertip–object contacts of the replica; length ∝ the engine's "
+            "fingertip normal force (3 mm/N)."
+        )
+
+    def sync(self, state: dict[str, Any], now: float | None = None) -> None:
+        """Nothing of the view comes from the engine's state."""
