@@ -26,7 +26,8 @@ from pathlib import Path
 from controllers.registry import controller_names
 from launcher.console_process import is_loopback, run_console
 from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
-from server.engine import add_bus_args, bus_config, loop_cpu
+from server.engine import add_bus_args, bus_config
+from server.scheduling import loop_cpu
 from sim.hands import DEFAULT_HAND, hand_names
 from wire.bus import BusConfig
 from wire.protocol import DEFAULT_ENDPOINT

@@ -25,8 +25,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from server.engine import loop_cpu
 from server.pacing import STALL_PERIODS
+from server.scheduling import loop_cpu
 from server.session import Session
 from wire.bus import BusClient, BusConfig
 from wire.commands import EmgActivations, ScenarioCommand

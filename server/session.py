@@ -53,7 +53,7 @@ from wire.commands import Command, CommandError
 from wire.protocol import SCHEMA
 
 #: Tick phases (seq mod 10) of the 100 Hz checks: object flags and slip, MuJoCo warnings.
-#: Kept off the engine's publishing phases (server/engine.py PHASES) to flatten the tick cost.
+#: Kept off the engine's publishing phases (server/engine_loop.py PHASES) to flatten the tick cost.
 FLAGS_PHASE = 3
 WARNINGS_PHASE = 8
 #: Default mode of the SoftHand's teleimpedance controller (each controller declares its own).

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from server_helpers import ROOT, EngineProc, wait_event
 
-from server.engine import REJECTED_PER_S
+from server.engine_loop import REJECTED_PER_S
 
 
 def documented_state_paths() -> list[str]:

@@ -27,8 +27,8 @@ def test_schema_version_is_2_everywhere() -> None:
     assert message_schemas()["schema"] == SCHEMA
 
 
-#: The modules that emit events: session, its command dispatch and watchdog policy, engine.
-EMITTERS = ("session.py", "command_dispatch.py", "watchdog_policy.py", "engine.py")
+#: The modules that emit events: session, its command dispatch and watchdog policy, the loop.
+EMITTERS = ("session.py", "command_dispatch.py", "watchdog_policy.py", "engine_loop.py")
 
 
 def test_every_emitted_event_type_is_declared() -> None:

@@ -1,0 +1,368 @@
+"""The engine's real-time loop: a paced session on the Zenoh bus (:class:`Engine`; the process
+around it, start-up and scheduling, is ``server/engine.py``).
+
+The engine is the single owner of the MuJoCo state. Each 1 ms tick it waits for its
+deadline (``server/pacing.py``), drains the command rings (bounded per key), validates and
+applies the commands, ticks the :class:`~server.session.Session`, and publishes:
+
+=====================  ===========  ==================================================
+key (under prefix)     rate         payload (docs/protocol.md)
+=====================  ===========  ==================================================
+``state``              100 Hz       snapshot + ``timing``
+``haptics/cuff``       250 Hz       cuff force [N], pressure [kPa], current [A]
+``haptics/vibro``      100 Hz       blocks of every 2 kHz vibration sample (4, 20) [V]
+``viz``                50 Hz        ``qpos`` for a kinematic replica of the model
+``events``             on change    phase, object, watchdog, reset, rejected, accepted
+=====================  ===========  ==================================================
+
+The periodic jobs (the streams above and the timing statistics) run at different phases of
+their periods (:data:`PHASES`), so that no tick carries all of them: the heaviest tick sets
+the lateness tail.
+
+It never raises in the loop: bad commands become ``rejected`` events, a controller or
+physics failure resets the scenario and publishes an event; :meth:`Engine.stop` ends it and
+:meth:`Engine.close` finalises the recording.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from typing import Any
+
+import numpy as np
+
+from controllers.registry import controller_names
+from server.engine_bus import EngineBus, Received
+from server.pacing import SPIN_S, Histogram, Pacer
+from server.recording import Recorder
+from server.session import Session
+from sim.hands import hand_names
+from sim.objects import object_names
+from sim.scene import build_xml
+from sim.segments import SEGMENT_PARAMS
+from wire.bus import BusConfig
+from wire.commands import (
+    HAPTICS_MODES,
+    PROTOCOLS,
+    CommandError,
+    ScenarioCommand,
+    parse_command,
+)
+from wire.messages import message_schemas
+from wire.protocol import (
+    COMMANDS,
+    CUFF_HZ,
+    SCHEMA,
+    STATE_HZ,
+    VIBRO_BLOCK_HZ,
+    VIZ_HZ,
+    encode,
+)
+
+#: Most ``rejected`` events without an id published per second (the rest are counted as
+#: suppressed); a rejection with an id is always published.
+REJECTED_PER_S = 50
+#: Timing statistics are recomputed every this many ticks.
+STATS_EVERY = 100
+#: Tick offset of each periodic job within its period. Chosen so that the 10-tick jobs of the
+#: engine (state at 5, vibro at 7) and of the session (object flags at 3, MuJoCo warnings at
+#: 8; server/session.py) never share a tick (the synthetic EMG block keeps its own 10-tick
+#: counter, which pauses while an external stream has control).
+PHASES = {"state": 5, "cuff": 1, "vibro": 7, "viz": 12, "stats": 46}
+
+
+class Engine:
+    """A session paced to the wall clock and connected to the bus.
+
+    Args:
+        session: The session to run (owned by the engine's loop thread from now on).
+        bus: Configuration of the engine's Zenoh session.
+        record: Optional MCAP file to record into.
+        spin: Busy-wait before each deadline [s] (server/pacing.py).
+    """
+
+    def __init__(
+        self,
+        session: Session,
+        bus: BusConfig,
+        record: str | None = None,
+        spin: float = SPIN_S,
+    ) -> None:
+        self.session = session
+        self.instance = bus.instance
+        self._info_cache = self._build_info()
+        self.bus = EngineBus(bus, lambda: self._info_cache)
+        self.recorder = Recorder(record, {"instance": bus.instance}) if record else None
+        self.keys = self.bus.keys
+        ctrl = session.control_dt
+        self.pacer = Pacer(ctrl, spin=min(spin, ctrl))  # at most the whole period
+        every = {
+            "state": max(1, round(1.0 / (STATE_HZ * ctrl))),
+            "cuff": max(1, round(1.0 / (CUFF_HZ * ctrl))),
+            "vibro": max(1, round(1.0 / (VIBRO_BLOCK_HZ * ctrl))),
+            "viz": max(1, round(1.0 / (VIZ_HZ * ctrl))),
+            "stats": STATS_EVERY,
+        }
+        #: (period, phase) in ticks of each periodic job.
+        self._every = {k: (n, PHASES[k] % n) for k, n in every.items()}
+        self._vibro: list[np.ndarray] = []
+        self._timing: dict[str, Any] = {}
+        self._latency = np.zeros(2000)
+        self._n_latency = 0
+        self.run_latency = Histogram()
+        self._rejected_window = (0.0, 0)
+        self.suppressed = 0
+        self.rejected = 0
+        self.accepted = 0
+        self.ticks = 0
+        self._stop = threading.Event()
+        self._t_start = time.monotonic()
+        self._seq = {"state": 0, "cuff": 0, "vibro": 0, "viz": 0, "events": 0}
+        #: How the loop thread is scheduled (``timing.scheduling``; set by server/engine.py).
+        self.scheduling: dict[str, Any] = {"policy": "normal", "cpu": None}
+
+    # ------------------------------------------------------------------ info
+    def _build_info(self) -> dict[str, Any]:
+        s = self.session
+        m = s.plant.model
+        keys = BusConfig(self.instance).keys
+        return {
+            "schema": SCHEMA,
+            "instance": self.instance,
+            "pid": os.getpid(),
+            "model": {
+                "object": s.object_name,
+                "nq": int(m.nq),
+                "nv": int(m.nv),
+                "nbody": int(m.nbody),
+                "timestep": s.plant.dt,
+                "control_period": s.control_dt,
+                "current_limit": float(s.plant.motor.current_limit),
+                "motors": list(s.hand.motor_names),
+                "xml": build_xml(s.plant.config),
+            },
+            "hand": s.hand.as_dict(),
+            "hands": list(hand_names()),
+            "controller": {
+                **s.controller_spec.as_dict(),
+                "haptics_modes": list(HAPTICS_MODES),
+            },
+            "controllers": list(controller_names()),
+            "objects": ["none", *object_names()],
+            "protocols": {k: [seg for seg, _ in v] for k, v in PROTOCOLS.items()},
+            "segments": {
+                name: {
+                    p: {"default": d, "min": lo, "max": hi, "unit": u}
+                    for p, (d, lo, hi, u) in spec.items()
+                }
+                for name, spec in SEGMENT_PARAMS.items()
+            },  # fmt: skip
+            "watchdog": {
+                "timeout": s.watchdog.timeout,
+                "ramp": s.watchdog.ramp,
+                "action": s.watchdog.action,
+            },
+            "rates_hz": {
+                "control": 1.0 / s.control_dt,
+                "physics": 1.0 / s.plant.dt,
+                "state": STATE_HZ,
+                "haptics/cuff": CUFF_HZ,
+                "haptics/vibro": VIBRO_BLOCK_HZ,
+                "viz": VIZ_HZ,
+            },
+            "keys": {
+                **keys.published(),
+                "info": keys.info,
+                "alive": keys.alive,
+                **{f"cmd/{c}": keys.cmd(c) for c in COMMANDS},
+            },
+            "schemas": message_schemas(),
+        }
+
+    # ------------------------------------------------------------------ publishing
+    def _publish(self, name: str, body: dict[str, Any]) -> None:
+        seq_key = name.split("/")[-1]
+        body.setdefault("schema", SCHEMA)
+        body.setdefault("t", round(self.session.time, 6))
+        body["seq"] = self._seq[seq_key]
+        self._seq[seq_key] += 1
+        payload = encode(body)
+        self.bus.publish(name, payload)
+        if self.recorder is not None:
+            self.recorder.record(name, payload, self.session.time)
+
+    def _publish_event(self, event: dict[str, Any]) -> None:
+        self._publish("events", event)
+
+    def _reject(self, r: Received, err: CommandError, ident: str | None = None) -> None:
+        self.rejected += 1
+        if self.recorder is not None:
+            self.recorder.record_command(
+                r.command, r.payload, self.session.time, False, err.as_dict()
+            )
+        now = time.monotonic()
+        t0, n = self._rejected_window
+        if now - t0 >= 1.0:
+            t0, n = now, 0
+        # a rejection with an id is always published: someone waits for it (the REST API
+        # answers 504 otherwise); the intake per tick bounds how many there can be
+        if n >= REJECTED_PER_S and ident is None:
+            self.suppressed += 1
+            self._rejected_window = (t0, n)
+            return
+        self._rejected_window = (t0, n + 1)
+        self._publish_event(
+            {
+                "type": "rejected",
+                "key": self.keys.cmd(r.command),
+                "command": r.command,
+                "field": err.field,
+                "reason": err.reason,
+                "id": ident,
+                "suppressed": self.suppressed,
+            }
+        )
+
+    def _handle(self, r: Received) -> None:
+        """Validate and apply one command; never raises."""
+        ident = None
+        try:
+            cmd = parse_command(r.command, r.payload)
+            ident = cmd.id
+            self.session.apply(cmd)
+        except CommandError as err:
+            self._reject(r, err, ident or err.ident)
+            return
+        except Exception as exc:  # noqa: BLE001 - the loop must survive anything
+            self._reject(r, CommandError(r.command, "", f"internal error: {exc!r}"), ident)
+            return
+        self.accepted += 1
+        if self.recorder is not None:
+            self.recorder.record_command(r.command, r.payload, self.session.time, True)
+        if ident is not None:
+            self._publish_event({"type": "accepted", "command": r.command, "id": ident})
+        if isinstance(cmd, ScenarioCommand) and (
+            cmd.object is not None or cmd.hand is not None or cmd.controller is not None
+        ):
+            self._info_cache = self._build_info()
+            self.pacer.reanchor()  # the plant rebuild is a deliberate pause, not a stall
+
+    # ------------------------------------------------------------------ loop
+    def stop(self) -> None:
+        self._stop.set()
+
+    def timing(self) -> dict[str, Any]:
+        """Timing statistics and counters (the ``timing`` field of ``state``)."""
+        return dict(self._timing)
+
+    def run_stats(self) -> dict[str, float]:
+        """Percentiles [ms] over the whole run (histograms with 10 us bins)."""
+        p = self.pacer
+        out = {
+            "lateness_p50_ms": p.run_lateness.percentile(50) * 1e3,
+            "lateness_p99_ms": p.run_lateness.percentile(99) * 1e3,
+            "lateness_p999_ms": p.run_lateness.percentile(99.9) * 1e3,
+            "tick_cost_p50_ms": p.run_cost.percentile(50) * 1e3,
+            "tick_cost_p99_ms": p.run_cost.percentile(99) * 1e3,
+        }
+        if self.run_latency.n:
+            out["emg_latency_p50_ms"] = self.run_latency.percentile(50) * 1e3
+            out["emg_latency_p99_ms"] = self.run_latency.percentile(99) * 1e3
+        return {k: round(v, 3) for k, v in out.items()}
+
+    def _update_timing(self) -> None:
+        st: dict[str, Any] = dict(self.pacer.stats().as_dict())
+        n = min(self._n_latency, len(self._latency))
+        if n:
+            p50, p99 = np.percentile(self._latency[:n], (50, 99))
+            st["emg_latency_p50_ms"] = round(float(p50) * 1e3, 4)
+            st["emg_latency_p99_ms"] = round(float(p99) * 1e3, 4)
+            st["emg_latency_n"] = int(self._n_latency)
+        st["uptime_s"] = round(time.monotonic() - self._t_start, 3)
+        st["run"] = self.run_stats()
+        st["rejected"] = self.rejected
+        st["accepted"] = self.accepted
+        st["scheduling"] = {**self.scheduling, "spin_us": round(self.pacer.spin * 1e6, 1)}
+        if self.recorder is not None:
+            gap = self.recorder.take_gap()
+            if gap is not None:  # this engine continues a session a dead one recorded
+                self._publish_event({"type": "recording_gap", **gap})
+            st["recording"] = {
+                "path": str(self.recorder.path),
+                "written": self.recorder.written,
+                "dropped": self.recorder.dropped,
+            }
+        self._timing = st
+
+    def run(self, duration: float | None = None) -> None:
+        """Run until :meth:`stop` (or `duration` [s] of wall time)."""
+        s = self.session
+        t_end = None if duration is None else time.monotonic() + duration
+        every = self._every
+        self._publish_event({"type": "engine_started", "pid": os.getpid()})
+        self.pacer.reanchor()
+        while not self._stop.is_set():
+            self.pacer.wait()
+            for r in self.bus.drain():
+                self._handle(r)
+            try:
+                s.tick()
+            except Exception as exc:  # noqa: BLE001
+                s.event("engine_error", reason=repr(exc))
+                try:
+                    s.reset("engine error")
+                except Exception:  # noqa: BLE001
+                    pass
+            stamp = s.emg_stamp
+            if stamp is not None:
+                lat = time.perf_counter() - stamp
+                self._latency[self._n_latency % len(self._latency)] = lat
+                self._n_latency += 1
+                self.run_latency.add(lat)
+            self.ticks += 1
+            k = self.ticks
+            block = s.vibro_block()
+            if block is not None:
+                self._vibro.append(block)
+            n, ph = every["cuff"]
+            if k % n == ph:
+                self._publish("haptics/cuff", s.cuff())
+            n, ph = every["vibro"]
+            if k % n == ph and self._vibro:
+                data = np.concatenate(self._vibro, axis=1)
+                self._vibro.clear()
+                self._publish(
+                    "haptics/vibro",
+                    {"fs": 1.0 / s.plant.dt, "volts": np.round(data, 5).tolist()},
+                )
+            n, ph = every["viz"]
+            if k % n == ph:
+                self._publish("viz", s.viz())
+            n, ph = every["stats"]
+            if k % n == ph:
+                self._update_timing()
+            n, ph = every["state"]
+            if k % n == ph:
+                snap = s.snapshot()
+                snap["timing"] = self._timing
+                snap["instance"] = self.instance
+                self._publish("state", snap)
+            for ev in s.pop_events():
+                self._publish_event(ev)
+            self.pacer.done()
+            if t_end is not None and time.monotonic() >= t_end:
+                break
+
+    def close(self) -> None:
+        """Undeclare the bus entities and finalise the recording."""
+        try:
+            self._publish_event({"type": "engine_stopping", "pid": os.getpid()})
+        except Exception:  # noqa: BLE001
+            pass
+        try:
+            self.bus.close()
+        finally:
+            if self.recorder is not None:
+                self.recorder.close()
