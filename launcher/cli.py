@@ -1,7 +1,6 @@
 """Command-line entry point: ``teleimpedance <command>``.
 
 Commands:
-    view    Start the browser view of the plant (http://127.0.0.1:8080 by default).
     engine  Run the real-time engine on the Zenoh bus (own process).
     serve   Start the engine (supervised) and the console: REST API, viser console.
     export  Export a recorded session (MCAP) to CSV files.
@@ -18,7 +17,6 @@ import argparse
 import sys
 
 _COMMANDS = {
-    "view": "browser view of the plant (viser)",
     "engine": "real-time engine on the Zenoh bus",
     "serve": "engine + REST API + console",
     "export": "export FILE.mcap --csv DIR",
@@ -38,10 +36,6 @@ def main(argv: list[str] | None = None) -> int:
     for name, text in _COMMANDS.items():
         sub.add_parser(name, help=text, add_help=False)
     args, rest = parser.parse_known_args(argv)
-    if args.command == "view":
-        from web_ui.plant_demo import main as view_main
-
-        return view_main(rest)
     if args.command == "engine":
         from server.engine import main as engine_main
 

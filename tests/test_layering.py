@@ -12,7 +12,7 @@ Every absolute import of a package must be the standard library or on the packag
   ``controllers/``; never the server or the console.
 - ``server/``: engine, REST API, recording, experiments; never the console (web_ui).
 - ``web_ui/``: the viser console, a bus client through ``wire/``; never the server, never the
-  simulator, except the standalone ``plant_demo.py`` (owns its own plant, no engine).
+  simulator (the engine is the one owner of ``MjData``).
 - ``launcher/``: the processes (CLI, ``serve``, the console process): the one package that
   composes ``server/`` and ``web_ui/``.
 
@@ -84,7 +84,6 @@ ALLOWED: dict[str, frozenset[str]] = {
 }
 #: Files allowed one more module than their package (path relative to the root -> modules).
 EXCEPTIONS: dict[str, frozenset[str]] = {
-    "web_ui/plant_demo.py": frozenset({"sim"}),
     # the benchmarks' REST clients (make bench installs the test set, httpx among it)
     "server/bench_faults.py": frozenset({"httpx", "launcher"}),
     "server/bench_load.py": frozenset({"httpx"}),
