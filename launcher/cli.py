@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
 
         entry = {"run": exp_cli.run_main, "identify": exp_cli.identify_main}
         return entry.get(args.command, exp_cli.experiment_main)(rest)
-    from server.bench import main as bench_main
+    from bench.suite import main as bench_main
 
     return bench_main(rest)
 

@@ -15,6 +15,9 @@ Every absolute import of a package must be the standard library or on the packag
   simulator (the engine is the one owner of ``MjData``).
 - ``launcher/``: the processes (CLI, ``serve``, the console process): the one package that
   composes ``server/`` and ``web_ui/``.
+- ``bench/``: the benchmarks (``make bench``); drives engine, console and REST API as their
+  users do, with the test set's clients (httpx, playwright, websockets); no runtime package
+  imports it (the CLI's ``bench`` command loads it on demand).
 
 Imports are found statically with :mod:`ast`, so nothing here is imported.
 """
@@ -73,6 +76,22 @@ ALLOWED: dict[str, frozenset[str]] = {
             "viser",
             "trimesh",
             "zenoh",
+            "playwright",
+        }
+    ),  # fmt: skip
+    # make bench installs the test set: httpx, playwright and websockets are its clients
+    "bench": frozenset(
+        {
+            "bench",
+            "launcher",
+            "server",
+            "web_ui",
+            "wire",
+            "sim",
+            "controllers",
+            "numpy",
+            "mujoco",
+            "viser",
             "httpx",
             "playwright",
             "websockets",
@@ -84,13 +103,8 @@ ALLOWED: dict[str, frozenset[str]] = {
 }
 #: Files allowed one more module than their package (path relative to the root -> modules).
 EXCEPTIONS: dict[str, frozenset[str]] = {
-    # the benchmarks' REST clients (make bench installs the test set, httpx among it)
-    "server/bench_faults.py": frozenset({"httpx", "launcher"}),
-    "server/bench_load.py": frozenset({"httpx"}),
-    # the benchmarks still live in the runtime packages (issue 12 item 7, moved next)
-    "server/bench.py": frozenset({"web_ui"}),
-    "web_ui/bench_browser.py": frozenset({"server"}),
-    "web_ui/bench_console.py": frozenset({"server"}),
+    # the CLI's `bench` command (launcher/ composes the processes; bench/ is loaded on demand)
+    "launcher/cli.py": frozenset({"bench"}),
 }
 #: Kept for the checker's own tests: what controllers/ must never import.
 CONTROLLERS_FORBIDDEN = frozenset(
@@ -177,6 +191,11 @@ def test_server_and_console_meet_only_on_the_wire(package: str, never: str) -> N
         if module == never
     ]
     assert not bad, f"{package}/ imports {never}/:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize("package", ["server", "web_ui", "wire", "sim", "controllers"])
+def test_runtime_packages_do_not_import_the_benchmarks(package: str) -> None:
+    assert "bench" not in ALLOWED[package]
 
 
 def test_every_package_is_covered() -> None:

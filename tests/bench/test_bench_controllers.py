@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from server.bench_controllers import (
+from bench.controllers import (
     SLIP_REFLEX_MODES,
     bench_controller_tick,
     bench_slip_reflex_tick,

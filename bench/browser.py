@@ -4,7 +4,7 @@ Starts an engine (with the given engine options), a console attached to it, and 
 Chromium (Debian's, as the browser tests use) on the console page; clicks *Pick and lift* and
 reads the engine's timing from ``GET /api/health`` over `--seconds`. Everything on loopback.
 
-    python -m web_ui.bench_browser [--seconds 20] [-- ENGINE OPTIONS, e.g. --rt-priority 50]
+    python -m bench.browser [--seconds 20] [-- ENGINE OPTIONS, e.g. --rt-priority 50]
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import Any
 
 import httpx
 
-from server.bench_engine import free_port, stop_process
+from bench.engine import free_port, stop_process
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     if "--" in argv:
         k = argv.index("--")
         argv, engine_args = argv[:k], argv[k + 1 :]
-    parser = argparse.ArgumentParser(prog="python -m web_ui.bench_browser", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.browser", description=__doc__)
     parser.add_argument("--seconds", type=float, default=20.0, help="measured wall time [s]")
     args = parser.parse_args(argv)
     if not 1.0 <= args.seconds <= 600.0:

@@ -28,7 +28,7 @@ from typing import Any
 
 import httpx
 
-from server.bench_engine import ROOT, free_port, stop_process
+from bench.engine import ROOT, free_port, stop_process
 from wire.bus import BusClient, BusConfig
 from wire.commands import MAX_EMG_BLOCK
 

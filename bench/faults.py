@@ -21,8 +21,8 @@ from typing import Any
 import httpx
 import numpy as np
 
+from bench.engine import ROOT, free_port, stop_process
 from launcher.supervisor import BACKOFF_RESET_S
-from server.bench_engine import ROOT, free_port, stop_process
 from wire.bus import BusClient, BusConfig
 
 #: Goal: a restarted engine is seen by connected clients within this [s] of the kill.

@@ -86,7 +86,8 @@ def write_markdown(res: dict[str, object], path: Path, sections: list[str] | Non
     rows = [
         "# Benchmarks",
         "",
-        "Written by `make bench` (`teleimpedance bench`). Goals from the issues in brackets.",
+        "Written by `make bench` (`teleimpedance bench`; the code is the `bench/` package). "
+        "Goals from the issues in brackets.",
         "",
         f"## Plant ({today})",
         "",
@@ -113,14 +114,14 @@ def write_markdown(res: dict[str, object], path: Path, sections: list[str] | Non
 
 
 def engine_sections(engine_seconds: float) -> list[str]:
-    """Engine, controller-tick and haptics sections (server/bench_engine.py and friends)."""
-    from server.bench_controllers import (
+    """Engine, controller-tick and haptics sections (bench/engine.py and friends)."""
+    from bench.controllers import (
         SLIP_REFLEX_MODES,
         bench_controller_tick,
         bench_slip_reflex_tick,
     )
-    from server.bench_engine import HEADLESS_SCENES, bench_headless, bench_realtime, markdown
-    from server.bench_haptics import bench_haptics_update
+    from bench.engine import HEADLESS_SCENES, bench_headless, bench_realtime, markdown
+    from bench.haptics import bench_haptics_update
 
     today = dt.date.today().isoformat()
     ctl = bench_controller_tick()
@@ -163,7 +164,7 @@ def engine_sections(engine_seconds: float) -> list[str]:
             "",
         ]
     lines += [
-        "Headless: the same session unpaced (server/bench_engine.py HEADLESS_SCENES: the hand "
+        "Headless: the same session unpaced (bench/engine.py HEADLESS_SCENES: the hand "
         "closing in the air above the mug, and the mug grasped and lifted).",
         "",
         *markdown(rt, hl, extra),
@@ -174,7 +175,7 @@ def engine_sections(engine_seconds: float) -> list[str]:
 
 def console_section(seconds: float) -> list[str]:
     """Console section: the viser console on a real engine with 0, 1 and 5 clients."""
-    from web_ui.bench_console import markdown, run_bench
+    from bench.console import markdown, run_bench
 
     res = run_bench(seconds, 5)
     print("console:", res["phases"])
@@ -191,8 +192,8 @@ def console_section(seconds: float) -> list[str]:
 
 
 def faults_section(kills: int) -> list[str]:
-    """Restart section (server/bench_faults.py): kill -9 -> first state at connected clients."""
-    from server.bench_faults import bench_restart, markdown_restart
+    """Restart section (bench/faults.py): kill -9 -> first state at connected clients."""
+    from bench.faults import bench_restart, markdown_restart
 
     res = bench_restart(kills)
     print("restart:", res)
@@ -202,7 +203,7 @@ def faults_section(kills: int) -> list[str]:
         f"`teleimpedance serve --headless`, {res['kills']} rounds: the engine runs >= 5.5 s "
         "(back-off at its short delay), SIGKILL, then the time until a Zenoh client connected "
         "before the kill receives the new engine's first state, and until the console's "
-        f"`/api/health` answers 200 (server/bench_faults.py). Load average at the end: "
+        f"`/api/health` answers 200 (bench/faults.py). Load average at the end: "
         f"{res['loadavg']} on {os.cpu_count()} cores.",
         "",
         *markdown_restart(res),
@@ -211,8 +212,8 @@ def faults_section(kills: int) -> list[str]:
 
 
 def load_section(seconds: float) -> list[str]:
-    """Under-load section (server/bench_load.py): RTF and lateness during floods."""
-    from server.bench_load import bench_under_load, markdown_load
+    """Under-load section (bench/load.py): RTF and lateness during floods."""
+    from bench.load import bench_under_load, markdown_load
 
     rows = bench_under_load(seconds)
     print("under load:", rows)
@@ -220,7 +221,7 @@ def load_section(seconds: float) -> list[str]:
         f"## Under load ({dt.date.today().isoformat()})",
         "",
         f"Engine + console process, {seconds:g} s per load from this process "
-        "(server/bench_load.py); RTF over the phase and the engine's 2 s windows sampled every "
+        "(bench/load.py); RTF over the phase and the engine's 2 s windows sampled every "
         f"second. Load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores.",
         "",
         *markdown_load(rows),

@@ -5,7 +5,7 @@ A real engine subprocess on a free loopback port, the console in this process, a
 clients that are plain websocket connections (the protocol a browser speaks, without the
 rendering, so the numbers are the server's and the wire's, not SwiftShader's).
 
-Run: ``python -m web_ui.bench_console [--seconds 8] [--clients 5]``.
+Run: ``python -m bench.console [--seconds 8] [--clients 5]``.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import viser
 import websockets.sync.client as ws_client
 from websockets.typing import Subprotocol
 
-from server.bench_engine import free_port, stop_process
+from bench.engine import free_port, stop_process
 from web_ui.console import Console
 from wire.bus import BusClient, BusConfig
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from server.bench_engine import HEADLESS_SCENES, bench_headless, markdown
+from bench.engine import HEADLESS_SCENES, bench_headless, markdown
 
 
 @pytest.fixture(scope="module")
@@ -38,8 +38,8 @@ def test_unknown_scene_is_refused() -> None:
 
 
 def test_fault_and_load_tables_have_their_rows() -> None:
-    from server.bench_faults import markdown_restart
-    from server.bench_load import markdown_load
+    from bench.faults import markdown_restart
+    from bench.load import markdown_load
 
     rows = markdown_restart(
         {"state_p50_s": 0.7, "state_max_s": 1.1, "health_p50_s": 0.9, "health_max_s": 1.3}
