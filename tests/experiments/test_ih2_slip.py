@@ -86,7 +86,7 @@ def test_what_reproduces_on_the_quick_run(summary: dict) -> None:
 
 
 def test_ih2_slip_runs_on_its_own_hand_by_default_and_rejects_another(capsys) -> None:
-    from server.cli import main
+    from launcher.cli import main
 
     with pytest.raises(SystemExit) as exc:
         main(["experiment", "ih2-slip", "--hand", "softhand"])

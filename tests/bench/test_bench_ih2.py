@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from server.bench_controllers import bench_ih2_force_slip_tick
+from bench.controllers import bench_ih2_force_slip_tick
 
 
 def test_ih2_force_slip_tick_benchmark_reports_median_and_p99() -> None:

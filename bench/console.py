@@ -5,7 +5,7 @@ A real engine subprocess on a free loopback port, the console in this process, a
 clients that are plain websocket connections (the protocol a browser speaks, without the
 rendering, so the numbers are the server's and the wire's, not SwiftShader's).
 
-Run: ``python -m web_ui.bench_console [--seconds 8] [--clients 5]``.
+Run: ``python -m bench.console [--seconds 8] [--clients 5]``.
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ import viser
 import websockets.sync.client as ws_client
 from websockets.typing import Subprotocol
 
-from server.bench_engine import free_port, stop_process
-from server.bus import BusClient, BusConfig
+from bench.engine import free_port, stop_process
 from web_ui.console import Console
+from wire.bus import BusClient, BusConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -89,12 +89,12 @@ def _control_latency(client: BusClient, console: Console, n: int = 10) -> list[f
     for k in range(n):
         v = round(0.05 + 0.04 * k, 2)
         t0 = time.perf_counter()
-        ctl.fds.handle.value = v
+        ctl.emg.fds.handle.value = v
         got = client.wait_state(functools.partial(_slider_is, v), timeout=2.0)
         if got is not None:
             out.append(time.perf_counter() - t0)
         time.sleep(0.05)
-    ctl.fds.handle.value = 0.0
+    ctl.emg.fds.handle.value = 0.0
     return out
 
 
