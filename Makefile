@@ -86,7 +86,7 @@ lock:
 	$(LOCK_VENV)/bin/python .ci/lock.py freeze $(LOCK_VENV)/bin/python > $(RUN_LOCK)
 	$(LOCK_VENV)/bin/pip install $(PIP_FLAGS) '.[test]'
 	$(LOCK_VENV)/bin/python .ci/lock.py freeze $(LOCK_VENV)/bin/python > $(TEST_LOCK)
-	rm -rf $(LOCK_VENV)
+	rm -rf $(LOCK_VENV) build *.egg-info
 	@echo "wrote $(RUN_LOCK) and $(TEST_LOCK); run make test, then commit them"
 
 # The upgrade check: the newest versions pyproject allows, ignoring the lock; prints what

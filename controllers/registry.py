@@ -16,6 +16,9 @@ from controllers.errors import ParameterError
 CONTROLLERS: dict[str, str] = {
     "teleimpedance": "controllers.teleimpedance_spec",
     "position": "controllers.position",
+    "ih2_force_slip": "controllers.ih2_force_slip",
+    "grasp_phases": "controllers.grasp_phases",
+    "max_force": "controllers.max_force",
     "slip_reflex": "controllers.slip_reflex_spec",
 }
 

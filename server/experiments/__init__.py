@@ -23,6 +23,8 @@ EXPERIMENTS: dict[str, str] = {
     "cuff-grasp": "server.experiments.cuff_grasp",
     "friction-estimation": "server.experiments.friction_estimation",
     "slip-reflexes": "server.experiments.slip_reflexes",
+    "ih2-slip": "server.experiments.ih2_slip",
+    "grasp-phases": "server.experiments.grasp_phases",
 }
 #: Default output folder of experiment NAME: docs/experiments/NAME/.
 DOCS_DIR = Path(__file__).resolve().parents[2] / "docs" / "experiments"

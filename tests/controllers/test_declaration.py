@@ -38,8 +38,9 @@ def frame(q, t: float = 0.0, **kw) -> ControlFrame:
 
 
 def test_registry_names_and_unknown() -> None:
-    assert controller_names() == ("teleimpedance", "position", "slip_reflex")
-    with pytest.raises(ParameterError, match=r"one of \['teleimpedance', 'position', 'slip"):
+    assert controller_names()[:2] == ("teleimpedance", "position")  # more may follow
+    assert "slip_reflex" in controller_names()
+    with pytest.raises(ParameterError, match=r"one of \['teleimpedance', 'position'"):
         get_controller("pid")
 
 

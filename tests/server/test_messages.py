@@ -1,4 +1,4 @@
-"""Typed outbound messages (server/messages.py): every message a running engine publishes,
+"""Typed outbound messages (wire/messages.py): every message a running engine publishes,
 across a live hand switch, validates against its model; the schemas are served by the info
 queryable and GET /api/schema and written into the MCAP channels; every event the code emits
 is declared."""
@@ -14,9 +14,9 @@ from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader
 from server_helpers import EngineProc, start_serve, stop_proc, wait_event, wait_http
 
-from server.messages import EVENT_MODELS, StateMessage, message_schemas, validate_message
-from server.protocol import SCHEMA, decode
 from server.recording import FLUSH_PERIOD
+from wire.messages import EVENT_MODELS, StateMessage, message_schemas, validate_message
+from wire.protocol import SCHEMA, decode
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -27,10 +27,15 @@ def test_schema_version_is_2_everywhere() -> None:
     assert message_schemas()["schema"] == SCHEMA
 
 
+#: The modules that emit events: session, its command dispatch and watchdog policy, the loop.
+EMITTERS = ("session.py", "command_dispatch.py", "watchdog_policy.py", "engine_loop.py")
+
+
 def test_every_emitted_event_type_is_declared() -> None:
-    src = (ROOT / "server" / "session.py").read_text() + (ROOT / "server" / "engine.py").read_text()
-    emitted = set(re.findall(r'event\("([a-z_]+)"', src))
+    src = "".join((ROOT / "server" / name).read_text() for name in EMITTERS)
+    emitted = set(re.findall(r'event\(\s*"([a-z_]+)"', src))
     emitted |= set(re.findall(r'"type": "([a-z_]+)"', src))
+    emitted |= set(re.findall(r'\("([a-z_]+)", \{', src))  # the watchdog policy's (type, fields)
     emitted |= {f"object_{k}" for k in ("lifted", "dropped", "damaged")}  # f-string names
     assert len(emitted) > 20
     assert emitted <= set(EVENT_MODELS), sorted(emitted - set(EVENT_MODELS))

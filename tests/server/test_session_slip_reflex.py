@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from controllers.registry import get_controller
-from server.commands import CommandError, parse_command
 from server.emg_input import WatchdogConfig
 from server.session import Session
+from wire.commands import CommandError, parse_command
 
 SPEC = get_controller("slip_reflex")
 REFLEXES = ("baseline", "current", "pose", "impedance")

@@ -8,6 +8,7 @@ from console_helpers import RunningConsole, wait_for
 
 from controllers.registry import get_controller
 from controllers.slip_reflex_spec import PANEL
+from sim.hands import hand_names
 from web_ui.plots import PLOTS
 
 TELEIMPEDANCE_GAINS = {"k_stiff", "k_compliant", "k_rate", "damping_ratio", "observer_cutoff"}
@@ -23,8 +24,8 @@ def test_softhand_panel_keeps_its_gains(running: RunningConsole):
         "observer_cutoff",
     }
     assert ctl.gains["k_stiff"].handle.label == "K stiff [paper Nm/rad]"
-    assert ctl.hand_panel.hand.value == "softhand"
-    assert set(ctl.hand_panel.hand.options) == {"softhand", "ih2"}
+    assert ctl.controller.hand_panel.hand.value == "softhand"
+    assert set(ctl.controller.hand_panel.hand.options) == set(hand_names())
     assert running.console.replica.fingers == ("thumb", "index", "middle", "ring", "little")
 
 
@@ -32,13 +33,15 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
     c, client = running.console, running.client
     ctl = c.controls
     try:
-        ctl.hand_panel.hand.value = "ih2"
+        ctl.controller.hand_panel.hand.value = "ih2"
         s = client.wait_state(lambda s: s["hand"] == "ih2", timeout=10)
         assert s is not None, "the engine did not switch hand"
-        assert wait_for(lambda: tuple(c.controls.mode.options) == ("position", "open", "hold"), 10)
-        # the mode list is set before the gain panel is rebuilt (web_ui/controls.py)
+        assert wait_for(
+            lambda: tuple(c.controls.controller.mode.options) == ("position", "open", "hold"), 10
+        )
+        # the mode list is set before the gain panel is rebuilt
         assert wait_for(lambda: set(c.controls.gains) >= {"stiffness", "closure_rate"}, 10)
-        assert "5 motor(s)" in c.controls.hand_panel.about.content
+        assert "5 motor(s)" in c.controls.controller.hand_panel.about.content
         # plots from the position controller's telemetry declaration and the motor names
         assert wait_for(lambda: "Motor angles (measured)" in [p.title for p in c.plots.specs], 10)
         titles = [p.title for p in c.plots.specs]
@@ -55,16 +58,16 @@ def test_hand_picker_switches_live_and_panels_follow(running: RunningConsole):
         c.controls.gains["closure_rate"].handle.value = 3.0
         assert wait_for(lambda: sender.accepted > accepted, 5), sender.last_reason
         assert sender.rejected == rejected
-        assert c.controls.hand_panel.intent.visible
-        assert c.controls.hand_panel.send_intent("close")
+        assert c.controls.controller.hand_panel.intent.visible
+        assert c.controls.controller.hand_panel.send_intent("close")
         closed = client.wait_state(lambda s: s["controller"]["telemetry"].get("intent") == "close")
         assert closed is not None
-        c.controls.mode.value = "open"
+        c.controls.controller.mode.value = "open"
         assert client.wait_state(lambda s: s["controller"]["mode"] == "open", timeout=5)
     finally:
-        ctl.hand_panel.hand.value = "softhand"
+        ctl.controller.hand_panel.hand.value = "softhand"
         assert client.wait_state(lambda s: s["hand"] == "softhand", timeout=10) is not None
-        assert wait_for(lambda: "teleimpedance" in c.controls.mode.options, 10)
+        assert wait_for(lambda: "teleimpedance" in c.controls.controller.mode.options, 10)
     assert wait_for(lambda: set(c.controls.gains) == TELEIMPEDANCE_GAINS, 10)
     assert wait_for(lambda: c.plots.specs == PLOTS, 10)  # the teleimpedance plots are back
 
@@ -75,10 +78,10 @@ def test_controller_picker_hosts_the_slip_reflex_from_its_declaration(running: R
     c, client = running.console, running.client
     spec = get_controller("slip_reflex")
     try:
-        c.controls.hand_panel.controller.value = "slip_reflex"
+        c.controls.controller.hand_panel.controller.value = "slip_reflex"
         s = client.wait_state(lambda s: s["controller"]["name"] == "slip_reflex", timeout=10)
         assert s is not None, "the engine did not switch controller"
-        assert wait_for(lambda: tuple(c.controls.mode.options) == spec.modes, 10)
+        assert wait_for(lambda: tuple(c.controls.controller.mode.options) == spec.modes, 10)
         assert wait_for(lambda: set(c.controls.gains) == set(PANEL), 10)
         assert wait_for(lambda: "slip_reflex telemetry" in [p.title for p in c.plots.specs], 10)
         plot = next(p for p in c.plots.specs if p.title == "slip_reflex telemetry")
@@ -93,9 +96,9 @@ def test_controller_picker_hosts_the_slip_reflex_from_its_declaration(running: R
         c.controls.gains["c_f"].handle.value = 0.3
         assert wait_for(lambda: sender.accepted > accepted, 5), sender.last_reason
         assert sender.rejected == rejected
-        c.controls.mode.value = "current"
+        c.controls.controller.mode.value = "current"
         assert client.wait_state(lambda s: s["controller"]["mode"] == "current", timeout=5)
     finally:
-        c.controls.hand_panel.controller.value = "teleimpedance"
+        c.controls.controller.hand_panel.controller.value = "teleimpedance"
         assert client.wait_state(lambda s: s["controller"]["name"] == "teleimpedance", timeout=10)
     assert wait_for(lambda: set(c.controls.gains) == TELEIMPEDANCE_GAINS, 10)

@@ -1,0 +1,270 @@
+"""Benchmarks of the plant (``make bench``); results go to docs/benchmarks.md.
+
+Measured: bare ``mj_step`` on the hand + arm + mug scene with the hand closed on the mug
+(dt = 0.5 ms), one full plant physics step (friction, texture, accelerometers, and every
+second step the arm's impedance and the object monitor), and one ``read_sensors`` call.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from sim.plant import Plant
+from sim.scene import SceneConfig
+
+
+def _timed(fn, n: int, repeats: int = 5) -> list[float]:
+    """Per-call cost in [us] of `fn` for each of `repeats` runs of `n` calls."""
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        out.append((time.perf_counter() - t0) / n * 1e6)
+    return out
+
+
+def grasp_scene() -> Plant:
+    """The benchmark state: mug on the table, hand in its side grasp, closed at 1.5 A."""
+    plant = Plant(SceneConfig(object_name="mug"))
+    plant.start_segment("approach")
+    plant.step(int(3.2 / plant.dt))
+    plant.set_motor_current(1.5)
+    plant.step(int(1.5 / plant.dt))
+    return plant
+
+
+def run(n: int = 4000) -> dict[str, object]:
+    plant = grasp_scene()
+    m, d = plant.model, plant.data
+    scene = {
+        "ncon": int(d.ncon),
+        "nefc": int(d.nefc),
+        "grip_force_N": round(plant.truth().object_grip_force, 1),
+    }
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    bare = []
+    for _ in range(5):  # restore the grasp before each run: the arm is uncontrolled here
+        mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        bare += _timed(lambda: mujoco.mj_step(m, d), n, repeats=1)
+    mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    full = _timed(lambda: plant.step(1), n)
+    read = _timed(plant.read_sensors, 1000)
+    return {
+        **scene,
+        "mj_step_us": statistics.median(bare),
+        "plant_step_us": statistics.median(full),
+        "read_sensors_us": statistics.median(read),
+    }
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    py, mj = platform.python_version(), mujoco.__version__
+    return f"{cpu}, {os.cpu_count()} cores, Python {py}, mujoco {mj}"
+
+
+def write_markdown(res: dict[str, object], path: Path, sections: list[str] | None = None) -> None:
+    today = dt.date.today().isoformat()
+    rows = [
+        "# Benchmarks",
+        "",
+        "Written by `make bench` (`teleimpedance bench`; the code is the `bench/` package). "
+        "Goals from the issues in brackets.",
+        "",
+        f"## Plant ({today})",
+        "",
+        f"Machine: {machine()}.",
+        "",
+        "Scene: hand + arm + mug, hand closed on the mug at 1.5 A, dt = 0.5 ms "
+        f"(ncon {res['ncon']}, nefc {res['nefc']}, grip force {res['grip_force_N']} N). "
+        "Median of 5 runs.",
+        "",
+        "| quantity | value |",
+        "|---|---|",
+        f"| bare `mj_step` [goal <= 60 us] | {res['mj_step_us']:.1f} us/step |",
+        f"| full plant step (friction, texture, accelerometers, arm impedance at 1 kHz) | "
+        f"{res['plant_step_us']:.1f} us/step |",
+        f"| one `read_sensors()` (encoder, current, 2 F/T with centroid, 2 FSR, 5 IMU) | "
+        f"{res['read_sensors_us']:.1f} us |",
+        f"| plant real-time factor at 2 kHz (physics only) | "
+        f"{500.0 / float(res['plant_step_us']):.1f}x |",  # type: ignore[arg-type]
+        "",
+        *(sections or []),
+    ]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(rows))
+
+
+def engine_sections(engine_seconds: float) -> list[str]:
+    """Engine, controller-tick and haptics sections (bench/engine.py and friends)."""
+    from bench.controllers import (
+        SLIP_REFLEX_MODES,
+        bench_controller_tick,
+        bench_ih2_force_slip_tick,
+        bench_slip_reflex_tick,
+    )
+    from bench.engine import HEADLESS_SCENES, bench_headless, bench_realtime, markdown
+    from bench.haptics import bench_haptics_update
+
+    today = dt.date.today().isoformat()
+    ctl = bench_controller_tick()
+    slip = {m: bench_slip_reflex_tick(m) for m in SLIP_REFLEX_MODES}
+    ih2 = bench_ih2_force_slip_tick()
+    hap = bench_haptics_update()
+    extra: dict[str, object] = {
+        "controller tick (EMG 2 samples + synergy + impedance + observer) median / p99 "
+        f"[<= {ctl['controller_tick_goal_us']} us]": (
+            f"{ctl['controller_tick_median_us']:.1f} / {ctl['controller_tick_p99_us']:.1f} us"
+        ),
+        **{
+            f"slip-reflex tick, {m} (000; S_w + law + impedance) median / p99 "
+            f"[<= {r['slip_reflex_tick_goal_us']} us]": (
+                f"{r['slip_reflex_tick_median_us']:.1f} / {r['slip_reflex_tick_p99_us']:.1f} us"
+            )
+            for m, r in slip.items()
+        },
+        "IH2 force/slip tick (002; slip detector + PI + virtual finger + slider PD) median / p99 "
+        f"[<= {ih2['ih2_force_slip_tick_goal_us']} us]": (
+            f"{ih2['ih2_force_slip_tick_median_us']:.1f} / "
+            f"{ih2['ih2_force_slip_tick_p99_us']:.1f} us"
+        ),
+        f"haptics update per physics step median / p99 [<= {hap['haptics_goal_us']} us]": (
+            f"{hap['haptics_update_median_us']:.1f} / {hap['haptics_update_p99_us']:.1f} us"
+        ),
+    }
+    hl = [bench_headless(scene=scene) for scene in HEADLESS_SCENES]
+    print("headless:", hl)
+    rt = [bench_realtime(engine_seconds, scene=sc) for sc in HEADLESS_SCENES] if (
+        engine_seconds > 0
+    ) else []  # fmt: skip
+    print("real time:", rt)
+    lines = [f"## Engine ({today})", ""]
+    if rt:
+        load = ", ".join(
+            f"{r['scene']} {r['loadavg_start_end'][0]} / {r['loadavg_start_end'][1]}" for r in rt
+        )
+        runs = ", ".join(f"{r['scene']} {r['seconds']} s" for r in rt)
+        lines += [
+            f"Engine process paced at 1 kHz ({runs}) with one console "
+            f"process (REST API, Zenoh client) and a Zenoh client injecting EMG at "
+            f"{rt[0]['emg_sent_hz']} Hz; percentiles over the whole run after 2 s (10 us bins; "
+            "100 ms = overflow). Host load average (1 min, all processes) at start / end: "
+            f"{load} on {os.cpu_count()} cores; the engine alone is ~1 (it spins its core).",
+            "",
+        ]
+    lines += [
+        "Headless: the same session unpaced (bench/engine.py HEADLESS_SCENES: the hand "
+        "closing in the air above the mug, and the mug grasped and lifted).",
+        "",
+        *markdown(rt, hl, extra),
+        "",
+    ]
+    return lines
+
+
+def console_section(seconds: float) -> list[str]:
+    """Console section: the viser console on a real engine with 0, 1 and 5 clients."""
+    from bench.console import markdown, run_bench
+
+    res = run_bench(seconds, 5)
+    print("console:", res["phases"])
+    return [
+        f"## Console ({dt.date.today().isoformat()})",
+        "",
+        "The viser console (web_ui/console.py) in this process on a real engine subprocess, "
+        f"{seconds:g} s per phase; clients are websocket connections speaking viser's protocol "
+        "(the server's and the wire's cost, not a browser's rendering).",
+        "",
+        *markdown(res),
+        "",
+    ]
+
+
+def faults_section(kills: int) -> list[str]:
+    """Restart section (bench/faults.py): kill -9 -> first state at connected clients."""
+    from bench.faults import bench_restart, markdown_restart
+
+    res = bench_restart(kills)
+    print("restart:", res)
+    return [
+        f"## Restart ({dt.date.today().isoformat()})",
+        "",
+        f"`teleimpedance serve --headless`, {res['kills']} rounds: the engine runs >= 5.5 s "
+        "(back-off at its short delay), SIGKILL, then the time until a Zenoh client connected "
+        "before the kill receives the new engine's first state, and until the console's "
+        f"`/api/health` answers 200 (bench/faults.py). Load average at the end: "
+        f"{res['loadavg']} on {os.cpu_count()} cores.",
+        "",
+        *markdown_restart(res),
+        "",
+    ]
+
+
+def load_section(seconds: float) -> list[str]:
+    """Under-load section (bench/load.py): RTF and lateness during floods."""
+    from bench.load import bench_under_load, markdown_load
+
+    rows = bench_under_load(seconds)
+    print("under load:", rows)
+    return [
+        f"## Under load ({dt.date.today().isoformat()})",
+        "",
+        f"Engine + console process, {seconds:g} s per load from this process "
+        "(bench/load.py); RTF over the phase and the engine's 2 s windows sampled every "
+        f"second. Load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores.",
+        "",
+        *markdown_load(rows),
+        "",
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="teleimpedance bench", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--out", default="docs/benchmarks.md", help="markdown file to write")
+    parser.add_argument("--steps", type=int, default=4000, help="steps per timing run")
+    parser.add_argument(
+        "--engine-seconds", type=float, default=30.0, help="real-time engine run [s] (0: skip)"
+    )
+    parser.add_argument(
+        "--console-seconds", type=float, default=8.0, help="console phase length [s] (0: skip)"
+    )
+    parser.add_argument(
+        "--kills", type=int, default=5, help="engine kills of the restart benchmark (0: skip)"
+    )
+    parser.add_argument(
+        "--load-seconds", type=float, default=10.0, help="under-load phase length [s] (0: skip)"
+    )
+    args = parser.parse_args(argv)
+    res = run(args.steps)
+    for k, v in res.items():
+        print(f"{k}: {v:.1f}" if isinstance(v, float) else f"{k}: {v}")
+    sections = engine_sections(args.engine_seconds)
+    if args.console_seconds > 0:
+        sections += console_section(args.console_seconds)
+    if args.load_seconds > 0:
+        sections += load_section(args.load_seconds)
+    if args.kills > 0:
+        sections += faults_section(args.kills)
+    write_markdown(res, Path(args.out), sections)
+    print(f"wrote {args.out}")
+    return 0
