@@ -91,6 +91,13 @@ class ParamSpec:
         }
 
 
+def check_all(params: Any, specs: tuple[ParamSpec, ...]) -> None:
+    """Check each of `specs` against the attribute of `params` it names (a frozen ``Params``
+    dataclass's ``validate``); DeclarationError names the first field out of its range."""
+    for spec in specs:
+        spec.check(getattr(params, spec.name))
+
+
 @dataclass(frozen=True)
 class SignalSpec:
     """One published telemetry value.

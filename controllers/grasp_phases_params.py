@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from controllers.declaration import ParamSpec
+from controllers.declaration import ParamSpec, check_all
 from controllers.errors import ParameterError
 
 #: Identified f_p tables per motor (thumb, index, mrl): (position [rad], PWM [%]); output of
@@ -105,8 +105,7 @@ class GraspPhasesParams:
 
     def validate(self) -> None:
         """ParameterError naming the field and its range (tables: increasing x, 3 motors)."""
-        for spec in PARAMS:
-            spec.check(getattr(self, spec.name))
+        check_all(self, PARAMS)
         if self.c_min > self.c_max:
             raise ParameterError(f"params.c_min: must be <= c_max ({self.c_max}), got {self.c_min}")
         for name in ("f_p", "f_f"):

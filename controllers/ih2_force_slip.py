@@ -45,10 +45,16 @@ from typing import Any
 
 import numpy as np
 
-from controllers.declaration import ControllerSpec, ParamSpec, SignalSpec
+from controllers.declaration import ControllerSpec, ParamSpec, SignalSpec, check_all
 from controllers.errors import ParameterError
 from controllers.errors import check_range as _check
-from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
+from controllers.interfaces import (
+    ActuatorCommand,
+    ActuatorLimits,
+    ControlFrame,
+    Telemetry,
+    motor_angles,
+)
 
 MODES: tuple[str, ...] = ("force_slip", "preshape", "hold", "open")
 #: Encoder counts of the slider's travel (002 §III-A: 0 open ... 255 closed).
@@ -213,8 +219,7 @@ class ForceSlipParams:
     slip_min_force: float = 0.3
 
     def validate(self) -> None:
-        for spec in PARAMS:
-            spec.check(getattr(self, spec.name))
+        check_all(self, PARAMS)
 
 
 _D = ForceSlipParams()
@@ -404,16 +409,10 @@ class ForceSlipController:
     # ------------------------------------------------------------------ control
     def reset(self, frame: ControlFrame) -> None:
         """Start from the measured sliders, integrals cleared."""
-        self._x = [float(v) for v in self.slider(self._read(frame))]
+        self._x = [float(v) for v in self.slider(motor_angles(frame, self.n))]
         self._reset_state()
         self._hold_x = list(self._x)
         self._intent_t = frame.intent.t if frame.intent is not None else None
-
-    def _read(self, frame: ControlFrame) -> np.ndarray:
-        q = np.asarray(frame.motor_angle, dtype=float)
-        if q.shape != (self.n,) or not np.all(np.isfinite(q)):
-            raise ParameterError(f"frame.motor_angle must be {self.n} finite angles [rad]")
-        return q
 
     def _take_intent(self, frame: ControlFrame) -> None:
         it = frame.intent
@@ -445,7 +444,7 @@ class ForceSlipController:
         )
 
     def tick(self, frame: ControlFrame) -> ActuatorCommand:
-        q = self._read(frame)
+        q = motor_angles(frame, self.n)
         p = self.params
         if not self._watchdog:
             self._take_intent(frame)

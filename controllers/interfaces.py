@@ -9,11 +9,14 @@ sees MuJoCo: the same class runs on the simulated SoftHand, a variant hand descr
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
 import numpy as np
+
+from controllers.errors import ParameterError
 
 Telemetry = Mapping[str, float | str | bool | list[float]]
 
@@ -68,6 +71,42 @@ class ControlFrame:
     accel_fingers: tuple[str, ...] = ()
     intent: Intent | None = None
     tip_contact: Mapping[str, TipContact] = field(default_factory=dict)
+
+
+def motor0_reading(frame: ControlFrame) -> tuple[float, float]:
+    """Motor 0's angle [rad] and current [A] in `frame` (one-motor controllers);
+    ParameterError unless both are finite."""
+    q = float(frame.motor_angle[0])
+    i = float(frame.motor_current[0])
+    if not (math.isfinite(q) and math.isfinite(i)):
+        raise ParameterError(
+            f"frame.motor_angle and frame.motor_current must be finite, got {q}, {i}"
+        )
+    return q, i
+
+
+def motor_angles(frame: ControlFrame, n: int) -> np.ndarray:
+    """The `n` motor angles [rad] of `frame`, shape (n,); ParameterError unless there are
+    `n` and all are finite."""
+    q = np.asarray(frame.motor_angle, dtype=float)
+    if q.shape != (n,) or not np.all(np.isfinite(q)):
+        raise ParameterError(f"frame.motor_angle must be {n} finite angles [rad]")
+    return q
+
+
+def fds_edc(emg: Mapping[str, float]) -> tuple[float, float]:
+    """The FDS and EDC activations [0-1] of a frame's EMG (missing: 0); ParameterError naming
+    the first one that is not a finite number in [0, 1] (the caller keeps its last valid
+    activations)."""
+    fds = emg.get("fds", 0.0)
+    edc = emg.get("edc", 0.0)
+    for name, v in (("fds", fds), ("edc", edc)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and 0.0 <= v <= 1.0):
+            raise ParameterError(
+                f"frame.emg[{name!r}] must be finite and in [0, 1], got {v!r}; "
+                f"keeping the last valid activations"
+            )
+    return float(fds), float(edc)
 
 
 #: Discrete intent actions (a classifier, a button or a script).

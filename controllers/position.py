@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.declaration import ControllerSpec, ParamSpec, SignalSpec
+from controllers.declaration import ControllerSpec, ParamSpec, SignalSpec, check_all
 from controllers.errors import ParameterError
 from controllers.errors import check_range as _check
 from controllers.interfaces import (
@@ -33,6 +33,7 @@ from controllers.interfaces import (
     ControlFrame,
     Intent,
     Telemetry,
+    motor_angles,
 )
 
 MODES: tuple[str, ...] = ("position", "open", "hold")
@@ -59,8 +60,7 @@ class PositionParams:
     velocity_cutoff: float = 50.0
 
     def validate(self) -> None:
-        for spec in PARAMS:
-            spec.check(getattr(self, spec.name))
+        check_all(self, PARAMS)
 
 
 _D = PositionParams()
@@ -163,7 +163,7 @@ class PositionController:
     # ------------------------------------------------------------------ control
     def reset(self, frame: ControlFrame) -> None:
         """Start from the measured angles (closure from their mean position)."""
-        q = self._read(frame)
+        q = motor_angles(frame, self.n)
         span = np.maximum(self.q_hi - self.q_lo, 1e-9)
         self._closure = float(np.clip(np.mean((q - self.q_lo) / span), 0.0, 1.0))
         self._q = q.copy()
@@ -172,12 +172,6 @@ class PositionController:
         self._i[:] = 0.0
         self._intent_target = None
         self._intent_t = frame.intent.t if frame.intent is not None else None
-
-    def _read(self, frame: ControlFrame) -> np.ndarray:
-        q = np.asarray(frame.motor_angle, dtype=float)
-        if q.shape != (self.n,) or not np.all(np.isfinite(q)):
-            raise ParameterError(f"frame.motor_angle must be {self.n} finite angles [rad]")
-        return q
 
     def _take_intent(self, intent: Intent | None) -> None:
         if intent is None or intent.t == self._intent_t:
@@ -195,7 +189,7 @@ class PositionController:
             self._intent_target = None
 
     def tick(self, frame: ControlFrame) -> ActuatorCommand:
-        q = self._read(frame)
+        q = motor_angles(frame, self.n)
         p = self.params
         if not self._watchdog:
             self._take_intent(frame.intent)

@@ -51,7 +51,14 @@ from controllers.disturbance import DisturbanceModel, DisturbanceParams
 from controllers.errors import ParameterError
 from controllers.errors import check_range as _check
 from controllers.hand_impedance import ImpedanceLoop
-from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
+from controllers.interfaces import (
+    ActuatorCommand,
+    ActuatorLimits,
+    ControlFrame,
+    Telemetry,
+    fds_edc,
+    motor0_reading,
+)
 from controllers.slip_reflex_params import SlipReflexParams, replace_params
 from controllers.slippage import (
     SENSED_FINGERS,
@@ -291,21 +298,12 @@ class SlipReflexController:
     def reset(self, frame: ControlFrame) -> None:
         """Start from `frame`, disarmed; I_FF starts at the measured current (bumpless) and
         ramps to its target at ``i_ff_rate``."""
-        q, i = self._read(frame)
+        q, i = motor0_reading(frame)
         self.loop.velocity.reset(q)
         self.slip.reset()
         self._clear(q, min(max(i, 0.0), self.i_max))
         self._cmd[:] = 0.0
         self._cmd[0] = self._i_cmd
-
-    def _read(self, frame: ControlFrame) -> tuple[float, float]:
-        q = float(frame.motor_angle[0])
-        i = float(frame.motor_current[0])
-        if not (math.isfinite(q) and math.isfinite(i)):
-            raise ParameterError(
-                f"frame.motor_angle and frame.motor_current must be finite, got {q}, {i}"
-            )
-        return q, i
 
     def _read_contacts(self, frame: ControlFrame) -> Mapping[str, TipContact]:
         given = frame.tip_contact
@@ -327,26 +325,18 @@ class SlipReflexController:
             return self._i_ff
         if p.i_ff_source == "param":
             return p.i_ff
-        emg = frame.emg
-        fds = emg.get("fds", 0.0)
-        edc = emg.get("edc", 0.0)
-        for name, v in (("fds", fds), ("edc", edc)):
-            if not (isinstance(v, int | float) and math.isfinite(v) and 0.0 <= v <= 1.0):
-                self.last_error = ParameterError(
-                    f"frame.emg[{name!r}] must be finite and in [0, 1], got {v!r}; "
-                    f"keeping the last valid activations"
-                )
-                self.rejected_inputs += 1
-                break
-        else:
-            self._fds, self._edc = float(fds), float(edc)
+        try:
+            self._fds, self._edc = fds_edc(frame.emg)
+        except ParameterError as err:
+            self.last_error = err
+            self.rejected_inputs += 1
         k_s = stiffness_synergy(self._fds, self._edc, p.synergy)  # 001 eq 5
         return p.i_ff_emg_max * min(max(k_s, 0.0), 1.0)
 
     def tick(self, frame: ControlFrame) -> ActuatorCommand:
         """One period. Out-of-range EMG is rejected (last valid values kept, ``last_error``
         set); non-finite motor readings raise ParameterError before any state changes."""
-        q, _ = self._read(frame)
+        q, _ = motor0_reading(frame)
         p = self.params
         dt = self.dt
         s_w = self.slip.update(self._read_contacts(frame))

@@ -30,7 +30,14 @@ from controllers.disturbance import DisturbanceModel, DisturbanceParams
 from controllers.errors import ParameterError
 from controllers.errors import check_range as _check
 from controllers.hand_impedance import ImpedanceLoop, ImpedanceParams
-from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
+from controllers.interfaces import (
+    ActuatorCommand,
+    ActuatorLimits,
+    ControlFrame,
+    Telemetry,
+    fds_edc,
+    motor0_reading,
+)
 from controllers.observer import InteractionObserver, ObserverParams
 from controllers.synergy import SynergyParams, SynergyReference
 
@@ -309,7 +316,7 @@ class TeleimpedanceController:
     def reset(self, frame: ControlFrame) -> None:
         """Start from `frame`: the reference is placed so that the first command equals the
         measured current (bumpless), the synergy starts at the matching closure."""
-        q, i_meas = self._read(frame)
+        q, i_meas = motor0_reading(frame)
         p = self.params
         self._q = q
         self.loop.velocity.reset(q)
@@ -326,28 +333,12 @@ class TeleimpedanceController:
         self._cmd[:] = 0.0
         self._cmd[0] = self._i_cmd
 
-    def _read(self, frame: ControlFrame) -> tuple[float, float]:
-        q = float(frame.motor_angle[0])
-        i = float(frame.motor_current[0])
-        if not (math.isfinite(q) and math.isfinite(i)):
-            raise ParameterError(
-                f"frame.motor_angle and frame.motor_current must be finite, got {q}, {i}"
-            )
-        return q, i
-
     def _read_emg(self, frame: ControlFrame) -> None:
-        emg = frame.emg
-        fds = emg.get("fds", 0.0)
-        edc = emg.get("edc", 0.0)
-        for name, v in (("fds", fds), ("edc", edc)):
-            if not (isinstance(v, int | float) and math.isfinite(v) and 0.0 <= v <= 1.0):
-                self.last_error = ParameterError(
-                    f"frame.emg[{name!r}] must be finite and in [0, 1], got {v!r}; "
-                    f"keeping the last valid activations"
-                )
-                self.rejected_inputs += 1
-                return
-        self._fds, self._edc = float(fds), float(edc)
+        try:
+            self._fds, self._edc = fds_edc(frame.emg)
+        except ParameterError as err:
+            self.last_error = err
+            self.rejected_inputs += 1
 
     def _k_target(self) -> float:
         m = self.mode
@@ -363,7 +354,7 @@ class TeleimpedanceController:
     def tick(self, frame: ControlFrame) -> ActuatorCommand:
         """One period. Out-of-range EMG is rejected (last valid values kept, ``last_error``
         set); non-finite motor readings raise ParameterError before any state changes."""
-        q, _ = self._read(frame)
+        q, _ = motor0_reading(frame)
         self._read_emg(frame)
         p = self.params
         q_s = self.synergy.step(self._fds, self._edc)
