@@ -110,7 +110,24 @@ def write_markdown(res: dict[str, object], path: Path, sections: list[str] | Non
         *(sections or []),
     ]
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(rows))
+    path.write_text("\n".join(rows) + kept_sections(path))
+
+
+#: Heading from which an existing benchmarks file is kept by :func:`write_markdown`: the
+#: hand-written before/after comparisons (`make bench-compare`), which `make bench` does not
+#: produce.
+KEPT_FROM = "## Before/after"
+
+
+def kept_sections(path: Path) -> str:
+    """The part of `path` from :data:`KEPT_FROM` on ("" if the file or the heading is
+    missing), with the blank line that separates it from the generated sections."""
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        return ""
+    i = text.find("\n" + KEPT_FROM)
+    return "" if i < 0 else "\n" + text[i:]
 
 
 def engine_sections(engine_seconds: float) -> list[str]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from sim.sensors import FTReading
+from sim.sensors import FTReading, sensor_adr
 
 
 def _skew(a: np.ndarray) -> np.ndarray:
@@ -45,7 +45,7 @@ class FingertipFT:
         self._tip_geom = tip_geom
         self._tip_site = tip_site
         adr = {
-            f: (self._sensor_adr(f"{f}_force"), self._sensor_adr(f"{f}_torque"))
+            f: (sensor_adr(self.model, f"{f}_force"), sensor_adr(self.model, f"{f}_torque"))
             for f in self.fingers
         }
         self._force_adr = {f: a for f, (a, _) in adr.items()}
@@ -62,9 +62,6 @@ class FingertipFT:
                 _skew(com),
                 (a, b, radius),
             )
-
-    def _sensor_adr(self, name: str) -> int:
-        return int(self.model.sensor_adr[self.model.sensor(name).id])
 
     def geometry(self, finger: str) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, float]:
         """(shell mass [kg], its COM, capsule ends a, b [m], radius [m]) in the sensor frame."""

@@ -37,7 +37,7 @@ from sim.hand_extensions import HandSensors, MotorDrive
 from sim.object_monitor import ObjectMonitor
 from sim.scene import SceneConfig, build_model
 from sim.segments import HOME_POSITION, SEGMENT_NAMES
-from sim.sensors import GroundTruth, ObjectStatus, SensorFrame, fsr_model, quantise
+from sim.sensors import GroundTruth, ObjectStatus, SensorFrame, fsr_model, quantise, sensor_adr
 from sim.statics import FreeHandStatics
 from sim.transmission import Motor, Transmission
 from sim.vibration import ACCEL_NOISE, Accelerometers
@@ -74,7 +74,7 @@ class Plant:
         self.hand_qadr = np.array([m.jnt_qposadr[m.joint(j.name).id] for j in self.hand.joints])
         self.arm = ArmDriver(m, d, arm_params or ArmImpedanceParams())
         s = self.hand.sensors
-        self._fsr = {f: int(m.sensor_adr[m.sensor(f"{f}_touch").id]) for f in s.fsr}
+        self._fsr = {f: sensor_adr(m, f"{f}_touch") for f in s.fsr}
         self.accel_fingers = tuple(s.accelerometer)
         tip_geom = {f.name: m.geom(f"{f.name}_tip_g").id for f in self.hand.fingers}
         tip_site = {f.name: m.site(f"{f.name}_ft").id for f in self.hand.fingers}

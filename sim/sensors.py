@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -162,6 +163,11 @@ class ObjectStatus:
     dropped: bool
     damaged: bool
     peak_grip_force: float
+
+
+def sensor_adr(model: Any, name: str) -> int:
+    """Index of sensor `name`'s first value in ``MjData.sensordata`` (`model`: an ``MjModel``)."""
+    return int(model.sensor_adr[model.sensor(name).id])
 
 
 def quantise(x: float, step: float) -> float:

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from sim.objects import Surface
+from sim.sensors import sensor_adr
 from sim.texture import TextureVibration
 
 #: Accelerometer noise, ADXL327 (250 ug/sqrt(Hz) over ~1 kHz) [m/s^2 RMS].
@@ -53,7 +54,7 @@ class Accelerometers:
         self.fingers = fingers
         self.substeps = substeps
         self.accel_range = accel_range
-        adr = np.array([int(model.sensor_adr[model.sensor(f"{f}_acc").id]) for f in fingers])
+        adr = np.array([sensor_adr(model, f"{f}_acc") for f in fingers])
         # geom -> index of accelerometer finger whose tip shell it is (-1 otherwise)
         self._finger_of_geom = [-1] * model.ngeom
         for i, f in enumerate(fingers):
