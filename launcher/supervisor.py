@@ -27,7 +27,7 @@ from controllers.registry import controller_names
 from launcher.console_process import is_loopback, run_console
 from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
 from server.engine import add_bus_args, bus_config
-from server.scheduling import loop_cpu
+from server.scheduling import AUTO_PRIORITY, RT_PRIORITY_VALUES, loop_cpu, parse_rt_priority
 from sim.hands import DEFAULT_HAND, hand_names
 from wire.bus import BusConfig
 from wire.protocol import DEFAULT_ENDPOINT
@@ -198,8 +198,7 @@ def check_engine_options(args: argparse.Namespace) -> None:
             f"--object {args.object!r} unknown; choose one of {['none', *object_names()]}"
         )
     WatchdogConfig(timeout=args.watchdog_timeout, action=args.watchdog_action).validate()
-    if not 0 <= args.rt_priority <= 99:
-        raise ValueError(f"--rt-priority must be in [0, 99], got {args.rt_priority}")
+    parse_rt_priority(args.rt_priority)
     if args.spin_us is not None and not 0.0 <= args.spin_us <= 1e3:
         raise ValueError(f"--spin-us must be in [0, 1000] us, got {args.spin_us:g}")
     loop_cpu(args.cpu)
@@ -245,8 +244,9 @@ def main(argv: list[str] | None = None) -> int:
         help="engine: safe state",
     )  # fmt: skip
     parser.add_argument(
-        "--rt-priority", type=int, default=0,
-        help="engine: SCHED_FIFO priority of the loop, if permitted (docs/engine.md)",
+        "--rt-priority", default="auto",
+        help=f"engine: scheduling of the loop, {RT_PRIORITY_VALUES}; auto: SCHED_FIFO "
+        f"{AUTO_PRIORITY} if permitted and >= 2 CPUs are usable (docs/engine.md)",
     )  # fmt: skip
     parser.add_argument("--spin-us", type=float, help="engine: busy-wait before each tick [us]")
     parser.add_argument("--cpu", type=int, help="engine: pin the loop to this CPU (-1: last)")

@@ -4,9 +4,10 @@ options, build the session, schedule the control loop and run it.
 Start-up: options are checked (exit code 2 naming the bad one), ``--standby`` (a warm spare of
 ``teleimpedance serve``) waits for one line of extra arguments on stdin after the imports, the
 :class:`~server.session.Session` and the :class:`~server.engine_loop.Engine` are built, then
-the loop thread is scheduled (server/scheduling.py: ``--cpu``, ``--rt-priority``,
-``--spin-us``), the garbage collector frozen, and the loop runs until SIGINT/SIGTERM (the
-recording is finalised) or ``--duration``. The loop itself is server/engine_loop.py.
+the loop thread is scheduled (server/scheduling.py: ``--cpu``, ``--rt-priority`` (``auto``:
+SCHED_FIFO 50 when permitted on >= 2 CPUs), ``--spin-us``), the garbage collector frozen,
+and the loop runs until SIGINT/SIGTERM (the recording is finalised) or ``--duration``. The
+loop itself is server/engine_loop.py.
 """
 
 from __future__ import annotations
@@ -25,7 +26,17 @@ from controllers.registry import controller_names
 from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
 from server.engine_loop import Engine
 from server.pacing import RT_SPIN_S, SPIN_S
-from server.scheduling import loop_cpu, loop_spin, pin_loop, pin_threads, set_fifo
+from server.scheduling import (
+    AUTO_PRIORITY,
+    RT_PRIORITY_VALUES,
+    loop_cpu,
+    loop_spin,
+    parse_rt_priority,
+    pin_loop,
+    pin_threads,
+    schedule_loop,
+    usable_cpus,
+)
 from server.session import Session
 from sim.hands import DEFAULT_HAND, hand_names
 from wire.bus import BusConfig
@@ -77,9 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         help="safe state when the external EMG goes stale",
     )  # fmt: skip
     parser.add_argument(
-        "--rt-priority", type=int, default=0,
-        help="SCHED_FIFO priority 1-99 of the control loop, if permitted (0: normal scheduling; "
-        "docs/engine.md)",
+        "--rt-priority", default="auto",
+        help=f"scheduling of the control loop: {RT_PRIORITY_VALUES}; auto: SCHED_FIFO "
+        f"{AUTO_PRIORITY} if permitted and >= 2 CPUs are usable, else normal (docs/engine.md)",
     )  # fmt: skip
     parser.add_argument(
         "--spin-us", type=float, default=None,
@@ -105,9 +116,9 @@ def main(argv: list[str] | None = None) -> int:
         given = sys.argv[1:] if argv is None else argv
         args = parser.parse_args([a for a in given if a != "--standby"] + json.loads(line))
     try:
+        cpus = usable_cpus()  # before any pinning narrows this thread's mask
         pinned = loop_cpu(args.cpu)
-        if not 0 <= args.rt_priority <= 99:
-            raise ValueError(f"--rt-priority must be in [0, 99], got {args.rt_priority}")
+        rt_priority = parse_rt_priority(args.rt_priority)
         if args.spin_us is not None and not 0.0 <= args.spin_us <= 1e3:
             raise ValueError(f"--spin-us must be in [0, 1000] us, got {args.spin_us:g}")
     except ValueError as exc:
@@ -143,13 +154,10 @@ def main(argv: list[str] | None = None) -> int:
         pin_loop(pinned)  # this thread only: the control loop
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: engine.stop())
-    fifo = args.rt_priority > 0 and set_fifo(args.rt_priority)
-    spin = loop_spin(fifo, args.spin_us)
+    sched = schedule_loop(rt_priority, cpus)
+    spin = loop_spin(sched.fifo, args.spin_us)
     engine.pacer.spin = min(spin, engine.pacer.period)
-    engine.scheduling = {
-        "policy": f"fifo {args.rt_priority}" if fifo else "normal",
-        "cpu": pinned,
-    }
+    engine.scheduling = {**sched.as_dict(), "cpu": pinned}
     sys.setswitchinterval(0.0005)  # the writer/zenoh threads yield the GIL quickly
     gc.collect()
     gc.freeze()  # long-lived objects out of the collector's way

@@ -160,7 +160,8 @@ class Engine:
         self._stop = threading.Event()
         self._t_start = time.monotonic()
         self._seq = {"state": 0, "cuff": 0, "vibro": 0, "viz": 0, "events": 0}
-        #: How the loop thread is scheduled (``timing.scheduling``; set by server/engine.py).
+        #: How the loop thread is scheduled, and why (``timing.scheduling`` and the
+        #: ``engine_started`` event; set by server/engine.py).
         self.scheduling: dict[str, Any] = {"policy": "normal", "cpu": None}
 
     # ------------------------------------------------------------------ info
@@ -428,7 +429,8 @@ class Engine:
         s = self.session
         t_end = None if duration is None else time.monotonic() + duration
         every = self._every
-        self._publish_event({"type": "engine_started", "pid": os.getpid()})
+        sched = {**self.scheduling, "spin_us": round(self.pacer.spin * 1e6, 1)}
+        self._publish_event({"type": "engine_started", "pid": os.getpid(), "scheduling": sched})
         self.pacer.reanchor()
         while not self._stop.is_set():
             self.pacer.wait()

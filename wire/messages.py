@@ -349,7 +349,7 @@ class InfoMessage(_Head):
 #: Event type -> its fields (name -> type); ``extra``: further fields allowed (their names
 #: depend on the disturbance kind or the controller).
 EVENT_FIELDS: dict[str, tuple[dict[str, Any], bool]] = {
-    "engine_started": ({"pid": int}, False),
+    "engine_started": ({"pid": int, "scheduling": dict[str, Any]}, False),
     "engine_stopping": ({"pid": int}, False),
     "accepted": ({"command": str, "id": str}, False),
     "rejected": (

@@ -25,12 +25,24 @@ START_TIMEOUT = 30.0
 #: host the spin took a core from the test process, Chromium and the other engine of a
 #: ``serve``; the tests assert behaviour, not lateness (that is ``make bench``).
 TEST_ENGINE_ARGS: tuple[str, ...] = ("--spin-us", "0")
+#: And normal scheduling instead of the engine's default ``--rt-priority auto`` (SCHED_FIFO
+#: 50 where permitted): the suite runs several engines at once on 2 cores, and FIFO loops
+#: there would starve pytest, Chromium and each other.
+TEST_PRIORITY_ARGS: tuple[str, ...] = ("--rt-priority", "0")
 
 
-def with_test_args(args: tuple[str, ...] | list[str]) -> list[str]:
-    """`args` plus :data:`TEST_ENGINE_ARGS` unless they set ``--spin-us`` themselves."""
+def with_test_args(
+    args: tuple[str, ...] | list[str], *, spin: bool = True, priority: bool = True
+) -> list[str]:
+    """`args` plus :data:`TEST_ENGINE_ARGS` (`spin`) and :data:`TEST_PRIORITY_ARGS`
+    (`priority`), each unless `args` set that option themselves (False: the engine's own
+    default for it)."""
     args = list(args)
-    return args if "--spin-us" in args else [*args, *TEST_ENGINE_ARGS]
+    if spin and "--spin-us" not in args:
+        args += TEST_ENGINE_ARGS
+    if priority and "--rt-priority" not in args:
+        args += TEST_PRIORITY_ARGS
+    return args
 
 
 def free_port() -> int:
@@ -59,16 +71,17 @@ def start_engine(
     record: bool = True,
     stderr: int | None = None,
     default_spin: bool = False,
+    default_priority: bool = False,
 ) -> EngineProc:
     """An engine subprocess publishing on a free loopback port (`stderr`: e.g.
-    ``subprocess.PIPE`` to read its messages; `default_spin`: the engine's own spin policy
-    instead of :data:`TEST_ENGINE_ARGS`)."""
+    ``subprocess.PIPE`` to read its messages; `default_spin`, `default_priority`: the
+    engine's own spin and scheduling defaults instead of :func:`with_test_args`')."""
     port = free_port()
     instance = f"t{os.getpid()}x{port}"
     rec = tmp / "session.mcap" if record else None
     argv = [sys.executable, "-m", "server.engine", "--instance", instance]
     argv += ["--listen", f"tcp/127.0.0.1:{port}"]
-    argv += list(extra) if default_spin else with_test_args(extra)
+    argv += with_test_args(extra, spin=not default_spin, priority=not default_priority)
     if rec is not None:
         argv += ["--record", str(rec)]
     proc = subprocess.Popen(argv, cwd=ROOT, stderr=stderr)

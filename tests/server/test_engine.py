@@ -360,7 +360,8 @@ def test_rt_priority_runs_the_loop_under_sched_fifo_or_says_why_not(tmp_path: Pa
             assert os.sched_getparam(pid).sched_priority == 5
             others = [int(t) for t in os.listdir(f"/proc/{pid}/task") if int(t) != pid]
             assert all(os.sched_getscheduler(t) != os.SCHED_FIFO for t in others)
-            assert sched == {"policy": "fifo 5", "cpu": None, "spin_us": RT_SPIN_S * 1e6}
+            assert sched == {"policy": "fifo 5", "requested": "5", "reason": "--rt-priority 5",
+                             "cpu": None, "spin_us": RT_SPIN_S * 1e6}  # fmt: skip
         else:
             assert sched["policy"] == "normal" and sched["spin_us"] == SPIN_S * 1e6
         assert e.client.wait_state(lambda s: s["timing"]["ticks"] > 1000) is not None

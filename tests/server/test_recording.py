@@ -96,7 +96,7 @@ def test_clean_stop_writes_a_summary(tmp_path) -> None:
     path = tmp_path / "short.mcap"
     r = subprocess.run(
         [sys.executable, "-m", "server.engine", "--listen", "tcp/127.0.0.1:0", "--instance",
-         "shortrun", "--duration", "1.0", "--record", str(path)],
+         "shortrun", "--duration", "1.0", "--record", str(path), "--rt-priority", "0"],
         cwd=ROOT, capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr

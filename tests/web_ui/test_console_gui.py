@@ -241,7 +241,7 @@ def _restart_on(tmp_path, port: int, instance: str):
     from wire.bus import BusClient, BusConfig
 
     argv = [sys.executable, "-m", "server.engine", "--instance", instance, "--object", "egg"]
-    argv += ["--listen", f"tcp/127.0.0.1:{port}"]
+    argv += ["--listen", f"tcp/127.0.0.1:{port}", "--rt-priority", "0"]
     proc = subprocess.Popen(argv, cwd=ROOT)
     client = BusClient(BusConfig(instance, connect=(f"tcp/127.0.0.1:{port}",)))
     assert client.wait_state(lambda s: True, timeout=30.0)

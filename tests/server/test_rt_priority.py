@@ -1,0 +1,203 @@
+"""``--rt-priority`` (server/scheduling.py, docs/engine.md "Pacing"): the default ``auto``
+runs the loop under SCHED_FIFO 50 where it may (permitted, >= 2 usable CPUs) and says so,
+``0`` is normal scheduling, ``auto`` on one CPU falls back to normal with the reason, and bad
+values are refused naming the flag and the values allowed. Real engine processes; the
+choice is read from ``state.timing.scheduling``, from the kernel (``sched_getscheduler``) and
+from the ``engine_started`` event in the engine's recording."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+from server_helpers import (
+    ROOT,
+    START_TIMEOUT,
+    EngineProc,
+    free_port,
+    with_test_args,
+)
+
+from launcher.supervisor import main as serve_main
+from server.engine import main as engine_main
+from server.pacing import RT_SPIN_S, SPIN_S
+from server.recording import read_messages
+from server.scheduling import (
+    AUTO_MIN_CPUS,
+    AUTO_PRIORITY,
+    parse_rt_priority,
+    schedule_loop,
+    usable_cpus,
+)
+from wire.bus import BusClient, BusConfig
+
+pytestmark = pytest.mark.skipif(
+    not hasattr(os, "sched_setaffinity"), reason="Linux scheduling and CPU affinity"
+)
+
+
+def _fifo_permitted() -> bool:
+    """Whether a process started from here may switch a thread to SCHED_FIFO 50 (tried in a
+    throwaway process, never in the test process)."""
+    out = subprocess.run(
+        [sys.executable, "-c",
+         f"import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param({AUTO_PRIORITY}))"],
+        capture_output=True, timeout=30,
+    )  # fmt: skip
+    return out.returncode == 0
+
+
+def _start(
+    tmp: Path, *args: str, spin: bool = True, preexec: Callable[[], None] | None = None
+) -> EngineProc:
+    """An engine recording to `tmp`/session.mcap with `args` as given: the scheduling option
+    left to `args`, the spin too unless `spin` (the tests' ``--spin-us 0``); `preexec`: run
+    in the child before the engine starts."""
+    port = free_port()
+    instance = f"rt{os.getpid()}x{port}"
+    rec = tmp / "session.mcap"
+    argv = [sys.executable, "-m", "server.engine", "--instance", instance, "--record", str(rec)]
+    argv += ["--listen", f"tcp/127.0.0.1:{port}", *with_test_args(args, spin=spin, priority=False)]
+    proc = subprocess.Popen(argv, cwd=ROOT, stderr=subprocess.PIPE, preexec_fn=preexec)
+    client = BusClient(BusConfig(instance, connect=(f"tcp/127.0.0.1:{port}",)))
+    return EngineProc(proc, port, instance, client, rec)
+
+
+def _one_cpu() -> None:
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+
+class Run:
+    """What one engine reported about its scheduling, and what the kernel said."""
+
+    def __init__(self, e: EngineProc) -> None:
+        st = e.client.wait_state(lambda s: "scheduling" in s["timing"], timeout=START_TIMEOUT)
+        #: ``state.timing.scheduling``
+        self.sched: dict | None = None if st is None else st["timing"]["scheduling"]
+        #: The loop thread's (the main thread's) policy and priority, from the kernel.
+        self.kernel = (os.sched_getscheduler(e.proc.pid), os.sched_getparam(e.proc.pid))
+        #: ``os.sched_getaffinity`` of the engine process's main thread.
+        self.affinity = os.sched_getaffinity(e.proc.pid)
+        e.client.close()
+        e.proc.send_signal(signal.SIGTERM)
+        _, err = e.proc.communicate(timeout=30)
+        self.returncode = e.proc.returncode
+        self.stderr = err.decode(errors="replace")
+        assert e.record is not None
+        #: The ``engine_started`` events of the recording.
+        self.started = [
+            m for topic, _, _, m in read_messages(e.record)
+            if topic == "events" and m.get("type") == "engine_started"
+        ]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Run]]:
+    """Three engines started together: the defaults (no option: under FIFO the loop sleeps
+    all but 100 us of each period), ``--rt-priority 0``, and the default on one CPU (these
+    two with the tests' ``--spin-us 0``, not spinning a core each)."""
+    engines = {
+        "auto": _start(tmp_path_factory.mktemp("auto"), spin=False),
+        "zero": _start(tmp_path_factory.mktemp("zero"), "--rt-priority", "0"),
+        "one_cpu": _start(tmp_path_factory.mktemp("one"), preexec=_one_cpu),
+    }
+    try:
+        yield {k: Run(e) for k, e in engines.items()}
+    finally:
+        for e in engines.values():
+            if e.proc.poll() is None:
+                e.proc.kill()
+                e.proc.wait()
+
+
+def _check_started_event(run: Run) -> None:
+    assert run.returncode == 0, run.stderr
+    assert run.sched is not None, "the engine did not publish its timing"
+    assert len(run.started) == 1
+    # the event says what the state says (the state's windows add nothing to it)
+    assert run.started[0]["scheduling"] == run.sched
+
+
+def test_auto_is_the_default_and_runs_fifo_50_where_permitted(runs: dict[str, Run]) -> None:
+    run = runs["auto"]
+    _check_started_event(run)
+    assert run.sched is not None
+    assert run.sched["requested"] == "auto"
+    if usable_cpus() >= AUTO_MIN_CPUS and _fifo_permitted():  # root on the 2-vCPU VM
+        assert run.sched["policy"] == f"fifo {AUTO_PRIORITY}"
+        assert run.sched["reason"] == f"auto: SCHED_FIFO permitted and {usable_cpus()} CPUs usable"
+        assert run.kernel[0] == os.SCHED_FIFO and run.kernel[1].sched_priority == AUTO_PRIORITY
+        assert run.sched["spin_us"] == RT_SPIN_S * 1e6  # the spin follows the policy
+        assert "SCHED_FIFO" not in run.stderr
+    else:
+        assert run.sched["policy"] == "normal" and run.kernel[0] == os.SCHED_OTHER
+        assert run.sched["reason"].startswith("auto: ")
+        assert run.sched["spin_us"] == SPIN_S * 1e6
+
+
+def test_zero_runs_normal_scheduling(runs: dict[str, Run]) -> None:
+    run = runs["zero"]
+    _check_started_event(run)
+    assert run.sched is not None
+    assert run.sched["policy"] == "normal" and run.sched["requested"] == "0"
+    assert run.sched["reason"] == "--rt-priority 0: normal scheduling requested"
+    assert run.kernel[0] == os.SCHED_OTHER
+    assert "SCHED_FIFO" not in run.stderr  # asked for: no warning
+
+
+def test_auto_on_one_cpu_falls_back_to_normal_with_the_reason(runs: dict[str, Run]) -> None:
+    run = runs["one_cpu"]
+    _check_started_event(run)
+    assert len(run.affinity) == 1  # the restriction reached the engine
+    assert run.sched is not None
+    assert run.sched["policy"] == "normal" and run.sched["requested"] == "auto"
+    assert run.sched["reason"] == (
+        "auto: 1 CPU usable by the engine; SCHED_FIFO needs >= 2 so that the other threads "
+        "and processes keep one"
+    )
+    assert run.kernel[0] == os.SCHED_OTHER
+    assert "SCHED_FIFO" not in run.stderr  # a deliberate choice, not a refusal
+
+
+BAD_VALUES = ["fast", "-1", "100", "5.5", ""]
+
+
+@pytest.mark.parametrize("value", BAD_VALUES)
+def test_bad_values_are_refused_naming_the_flag_and_the_values(
+    value: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``teleimpedance engine`` exits 2 before building anything, naming the flag and what
+    it accepts (the real entry point, in this process)."""
+    assert engine_main(["--rt-priority", value, "--duration", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--rt-priority must be in [0, 99] or 'auto'" in err
+    assert repr(value) in err or value in err
+
+
+def test_serve_refuses_a_bad_value_before_starting_an_engine(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert serve_main(["--headless", "--port", str(free_port()), "--rt-priority", "max"]) == 2
+    out = capsys.readouterr()
+    assert "--rt-priority must be in [0, 99] or 'auto'" in out.err and "'max'" in out.err
+    assert "engine" not in out.out  # nothing started
+
+
+@pytest.mark.parametrize(
+    ("text", "value"), [("auto", None), ("AUTO", None), ("0", 0), ("1", 1), ("99", 99)]
+)
+def test_parse_accepts_auto_and_0_to_99(text: str, value: int | None) -> None:
+    assert parse_rt_priority(text) == value
+
+
+def test_policy_without_a_system_call() -> None:
+    """The two choices that make no system call (the others are the engines above)."""
+    zero = schedule_loop(0, 2)
+    assert (zero.fifo, zero.as_dict()["policy"], zero.requested) == (False, "normal", "0")
+    one = schedule_loop(None, 1)
+    assert (one.fifo, one.as_dict()["policy"], one.requested) == (False, "normal", "auto")
