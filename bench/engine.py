@@ -76,13 +76,14 @@ def _check_scene(scene: str) -> None:
 def bench_realtime(
     seconds: float = 30.0,
     warmup: float = 3.0,
-    rt_priority: int = 0,
+    rt_priority: str = "auto",
     cpu: int | None = None,
     spin_us: float | None = None,
     scene: str = "free",
 ) -> dict[str, Any]:
     """Engine + console process + 1 kHz EMG injector for `seconds` [s] of wall time
-    (`rt_priority` > 0: the engine loop under SCHED_FIFO, if permitted; `cpu`: the engine's
+    (`rt_priority`: the engine's ``--rt-priority``, by default ``auto`` as for a user: SCHED_FIFO
+    50 where permitted; the policy it got is returned as ``scheduling``; `cpu`: the engine's
     ``--cpu``, with the console and the injector kept off that CPU).
 
     `scene` "free": the injected flexor activation ramps 0.2 -> 0.7 every 2 s with the hand
@@ -166,12 +167,26 @@ def bench_realtime(
         "emg_latency_p99_ms": run.get("emg_latency_p99_ms"),
         "loadavg_start_end": (round(load0, 2), round(os.getloadavg()[0], 2)),
         "rt_priority": rt_priority,
+        "scheduling": t1.get("scheduling", {}),
         "cpu": cpu,
         "spin_us": spin_us,
         "scene": scene,
         "grip_force_at_end_N": s1["object"]["grip_force"],
         "lifted_at_end": s1["object"]["lifted"],
     }
+
+
+def scheduling_text(sched: dict[str, Any]) -> str:
+    """One line for a section's header: the engine's ``timing.scheduling`` (policy, spin and
+    why), e.g. ``fifo 50, 100 us spin (--rt-priority auto: SCHED_FIFO permitted ...)``."""
+    if not sched:
+        return "unknown (the engine did not report it)"
+    spin = sched.get("spin_us")
+    spin_text = "" if spin is None else f", {spin:g} us spin"
+    return (
+        f"{sched.get('policy')}{spin_text} (--rt-priority {sched.get('requested')}: "
+        f"{sched.get('reason')})"
+    )
 
 
 def _time_ticks(s: Session, ticks: int) -> float:

@@ -43,7 +43,7 @@ from typing import Any
 
 import httpx
 
-from bench.engine import ROOT, free_port, stop_process
+from bench.engine import ROOT, free_port, scheduling_text, stop_process
 from wire.bus import BusClient, BusConfig
 from wire.commands import MAX_EMG_BLOCK
 
@@ -151,7 +151,9 @@ def bench_under_load(
 ) -> list[dict[str, Any]]:
     """One row per phase (`phases`: names of :data:`PHASES`): name, sent/s, RTF over the
     phase, window RTF min, lateness p99 max, the loop split of the last window and the CPU
-    per process. `engine_args` are passed to the engine (e.g. ``--rt-priority 50``)."""
+    per process, and the engine's ``timing.scheduling`` (``scheduling``). `engine_args` are
+    passed to the engine (none: its defaults, as for a user, i.e. ``--rt-priority auto``;
+    e.g. ``--rt-priority 0`` for normal scheduling)."""
     unknown = sorted(set(phases) - set(PHASES) - set(EXTRA_PHASES))
     if unknown:
         raise ValueError(f"unknown phases {unknown}; choose from {list(PHASES + EXTRA_PHASES)}")
@@ -249,6 +251,7 @@ def bench_under_load(
                     "loadavg": round(loadavg, 2),
                     "rejected": s1["timing"]["rejected"] - s0["timing"]["rejected"],
                     "alive": engine.poll() is None,
+                    "scheduling": s1["timing"].get("scheduling", {}),
                 }
             )
             time.sleep(2.0)  # let the windows forget this phase
@@ -322,11 +325,16 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--json", help="also write the rows to this file")
     parser.add_argument(
-        "--engine-args", default="", help='options of the engine, e.g. "--rt-priority 50"'
+        "--engine-args",
+        default="",
+        help='options of the engine (default none: --rt-priority auto), e.g. "--rt-priority 0"',
     )
     args = parser.parse_args(argv)
     phases = tuple(p for p in args.phases.split(",") if p)
     rows = bench_under_load(args.seconds, phases, tuple(args.engine_args.split()))
+    if rows:
+        print(f"engine scheduling: {scheduling_text(rows[0]['scheduling'])}")
+        print(f"load average at the end: {os.getloadavg()}")
     print("\n".join(markdown_load(rows)))
     print()
     print("\n".join(markdown_loop(rows)))

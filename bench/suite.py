@@ -113,15 +113,22 @@ def write_markdown(res: dict[str, object], path: Path, sections: list[str] | Non
     path.write_text("\n".join(rows))
 
 
-def engine_sections(engine_seconds: float) -> list[str]:
-    """Engine, controller-tick and haptics sections (bench/engine.py and friends)."""
+def engine_sections(engine_seconds: float, rt_priority: str = "auto") -> list[str]:
+    """Engine, controller-tick and haptics sections (bench/engine.py and friends; the real-time
+    engine with ``--rt-priority`` `rt_priority`)."""
     from bench.controllers import (
         SLIP_REFLEX_MODES,
         bench_controller_tick,
         bench_ih2_force_slip_tick,
         bench_slip_reflex_tick,
     )
-    from bench.engine import HEADLESS_SCENES, bench_headless, bench_realtime, markdown
+    from bench.engine import (
+        HEADLESS_SCENES,
+        bench_headless,
+        bench_realtime,
+        markdown,
+        scheduling_text,
+    )
     from bench.haptics import bench_haptics_update
 
     today = dt.date.today().isoformat()
@@ -152,7 +159,8 @@ def engine_sections(engine_seconds: float) -> list[str]:
     }
     hl = [bench_headless(scene=scene) for scene in HEADLESS_SCENES]
     print("headless:", hl)
-    rt = [bench_realtime(engine_seconds, scene=sc) for sc in HEADLESS_SCENES] if (
+    rt = [bench_realtime(engine_seconds, rt_priority=rt_priority, scene=sc)
+          for sc in HEADLESS_SCENES] if (
         engine_seconds > 0
     ) else []  # fmt: skip
     print("real time:", rt)
@@ -167,7 +175,12 @@ def engine_sections(engine_seconds: float) -> list[str]:
             f"process (REST API, Zenoh client) and a Zenoh client injecting EMG at "
             f"{rt[0]['emg_sent_hz']} Hz; percentiles over the whole run after 2 s (10 us bins; "
             "100 ms = overflow). Host load average (1 min, all processes) at start / end: "
-            f"{load} on {os.cpu_count()} cores; the engine alone is ~1 (it spins its core).",
+            f"{load} on {os.cpu_count()} cores; the engine alone is ~1 at normal priority "
+            "(it spins its core), ~0.5 under SCHED_FIFO (100 us spin).",
+            "",
+            "Engine scheduling: "
+            + "; ".join(f"{r['scene']} {scheduling_text(r['scheduling'])}" for r in rt)
+            + ".",
             "",
         ]
     lines += [
@@ -218,11 +231,14 @@ def faults_section(kills: int) -> list[str]:
     ]
 
 
-def load_section(seconds: float) -> list[str]:
-    """Under-load section (bench/load.py): RTF and lateness during floods."""
+def load_section(seconds: float, rt_priority: str = "auto") -> list[str]:
+    """Under-load section (bench/load.py): RTF and lateness during floods (the engine with
+    ``--rt-priority`` `rt_priority`)."""
+    from bench.engine import scheduling_text
     from bench.load import bench_under_load, markdown_load, markdown_loop
 
-    rows = bench_under_load(seconds)
+    rows = bench_under_load(seconds, engine_args=("--rt-priority", rt_priority))
+    sched = scheduling_text(rows[0]["scheduling"]) if rows else "n/a"
     print("under load:", rows)
     return [
         f"## Under load ({dt.date.today().isoformat()})",
@@ -230,6 +246,7 @@ def load_section(seconds: float) -> list[str]:
         f"Engine + console process, {seconds:g} s per load from this process "
         "(bench/load.py); RTF over the phase and the engine's 2 s windows sampled every "
         f"second. Load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores.",
+        f"Engine scheduling: {sched}.",
         "",
         *markdown_load(rows),
         "",
@@ -258,15 +275,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--load-seconds", type=float, default=10.0, help="under-load phase length [s] (0: skip)"
     )
+    parser.add_argument(
+        "--rt-priority", default="auto",
+        help="--rt-priority of the Engine and Under-load sections' engines (default auto, as "
+        "for a user; 0: normal scheduling)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     res = run(args.steps)
     for k, v in res.items():
         print(f"{k}: {v:.1f}" if isinstance(v, float) else f"{k}: {v}")
-    sections = engine_sections(args.engine_seconds)
+    sections = engine_sections(args.engine_seconds, args.rt_priority)
     if args.console_seconds > 0:
         sections += console_section(args.console_seconds)
     if args.load_seconds > 0:
-        sections += load_section(args.load_seconds)
+        sections += load_section(args.load_seconds, args.rt_priority)
     if args.kills > 0:
         sections += faults_section(args.kills)
     write_markdown(res, Path(args.out), sections)
