@@ -109,11 +109,17 @@ def pin_loop(cpu: int) -> None:
 
 def try_fifo(priority: int) -> str | None:
     """SCHED_FIFO at `priority` (1-99) for the calling thread only (the control loop); None
-    when done, else why not (the kernel's refusal)."""
+    when done, else why not (the kernel's refusal).
+
+    With ``SCHED_RESET_ON_FORK``: a thread the loop starts later (the MCAP writer of a
+    ``cmd/record``) gets normal scheduling instead of inheriting the loop's FIFO priority,
+    which would let its compression and I/O delay the loop.
+    """
     if not hasattr(os, "sched_setscheduler"):
         return "os.sched_setscheduler is not available on this platform"
+    policy = os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0)
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(0, policy, os.sched_param(priority))
     except OSError as exc:  # PermissionError without the privilege
         return str(exc)
     return None

@@ -356,7 +356,7 @@ def test_rt_priority_runs_the_loop_under_sched_fifo_or_says_why_not(tmp_path: Pa
         sched = st["timing"]["scheduling"]
         if permitted:
             pid = e.proc.pid
-            assert os.sched_getscheduler(pid) == os.SCHED_FIFO
+            assert os.sched_getscheduler(pid) & ~os.SCHED_RESET_ON_FORK == os.SCHED_FIFO
             assert os.sched_getparam(pid).sched_priority == 5
             others = [int(t) for t in os.listdir(f"/proc/{pid}/task") if int(t) != pid]
             assert all(os.sched_getscheduler(t) != os.SCHED_FIFO for t in others)

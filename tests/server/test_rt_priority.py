@@ -20,6 +20,8 @@ from server_helpers import (
     START_TIMEOUT,
     EngineProc,
     free_port,
+    stop_engine,
+    wait_event,
     with_test_args,
 )
 
@@ -53,15 +55,20 @@ def _fifo_permitted() -> bool:
 
 
 def _start(
-    tmp: Path, *args: str, spin: bool = True, preexec: Callable[[], None] | None = None
+    tmp: Path,
+    *args: str,
+    spin: bool = True,
+    record: bool = True,
+    preexec: Callable[[], None] | None = None,
 ) -> EngineProc:
-    """An engine recording to `tmp`/session.mcap with `args` as given: the scheduling option
-    left to `args`, the spin too unless `spin` (the tests' ``--spin-us 0``); `preexec`: run
-    in the child before the engine starts."""
+    """An engine recording to `tmp`/session.mcap (unless not `record`) with `args` as given:
+    the scheduling option left to `args`, the spin too unless `spin` (the tests' ``--spin-us
+    0``); `preexec`: run in the child before the engine starts."""
     port = free_port()
     instance = f"rt{os.getpid()}x{port}"
-    rec = tmp / "session.mcap"
-    argv = [sys.executable, "-m", "server.engine", "--instance", instance, "--record", str(rec)]
+    rec = tmp / "session.mcap" if record else None
+    argv = [sys.executable, "-m", "server.engine", "--instance", instance]
+    argv += [] if rec is None else ["--record", str(rec)]
     argv += ["--listen", f"tcp/127.0.0.1:{port}", *with_test_args(args, spin=spin, priority=False)]
     proc = subprocess.Popen(argv, cwd=ROOT, stderr=subprocess.PIPE, preexec_fn=preexec)
     client = BusClient(BusConfig(instance, connect=(f"tcp/127.0.0.1:{port}",)))
@@ -76,9 +83,15 @@ class Run:
     """What one engine reported about its scheduling, and what the kernel said."""
 
     def __init__(self, e: EngineProc) -> None:
-        st = e.client.wait_state(lambda s: "scheduling" in s["timing"], timeout=START_TIMEOUT)
+        # three engines start at once: twice the budget of one
+        st = e.client.wait_state(lambda s: "scheduling" in s["timing"], timeout=2 * START_TIMEOUT)
+        if st is None:
+            e.client.close()
+            e.proc.kill()
+            _, err = e.proc.communicate(timeout=30)
+            pytest.fail(f"engine did not publish its timing; stderr: {err.decode()[-2000:]}")
         #: ``state.timing.scheduling``
-        self.sched: dict | None = None if st is None else st["timing"]["scheduling"]
+        self.sched: dict | None = st["timing"]["scheduling"]
         #: The loop thread's (the main thread's) policy and priority, from the kernel.
         self.kernel = (os.sched_getscheduler(e.proc.pid), os.sched_getparam(e.proc.pid))
         #: ``os.sched_getaffinity`` of the engine process's main thread.
@@ -128,10 +141,12 @@ def test_auto_is_the_default_and_runs_fifo_50_where_permitted(runs: dict[str, Ru
     _check_started_event(run)
     assert run.sched is not None
     assert run.sched["requested"] == "auto"
-    if usable_cpus() >= AUTO_MIN_CPUS and _fifo_permitted():  # root on the 2-vCPU VM
+    if _fifo_expected():  # root on the 2-vCPU VM
         assert run.sched["policy"] == f"fifo {AUTO_PRIORITY}"
         assert run.sched["reason"] == f"auto: SCHED_FIFO permitted and {usable_cpus()} CPUs usable"
-        assert run.kernel[0] == os.SCHED_FIFO and run.kernel[1].sched_priority == AUTO_PRIORITY
+        # SCHED_RESET_ON_FORK: threads the loop starts do not inherit it (test below)
+        assert run.kernel[0] == os.SCHED_FIFO | os.SCHED_RESET_ON_FORK
+        assert run.kernel[1].sched_priority == AUTO_PRIORITY
         assert run.sched["spin_us"] == RT_SPIN_S * 1e6  # the spin follows the policy
         assert "SCHED_FIFO" not in run.stderr
     else:
@@ -162,6 +177,38 @@ def test_auto_on_one_cpu_falls_back_to_normal_with_the_reason(runs: dict[str, Ru
     )
     assert run.kernel[0] == os.SCHED_OTHER
     assert "SCHED_FIFO" not in run.stderr  # a deliberate choice, not a refusal
+
+
+def _fifo_expected() -> bool:
+    return usable_cpus() >= AUTO_MIN_CPUS and _fifo_permitted()
+
+
+def test_a_thread_the_fifo_loop_starts_later_does_not_inherit_its_priority(
+    tmp_path: Path,
+) -> None:
+    """``cmd/record`` starts the MCAP writer thread from the loop thread: it must not run at
+    the loop's priority (SCHED_RESET_ON_FORK), or its compression would delay the loop."""
+    if not _fifo_expected():
+        pytest.skip("SCHED_FIFO is not permitted here (or only 1 CPU)")
+    e = _start(tmp_path, "--recordings-dir", str(tmp_path), spin=False, record=False)
+    try:
+        assert e.client.wait_state(lambda s: True, timeout=START_TIMEOUT) is not None
+        pid = e.proc.pid
+        before = set(os.listdir(f"/proc/{pid}/task"))
+        e.client.put("record", {"action": "start", "name": "later"})
+        ev = wait_event(e.client, lambda ev: ev["type"] == "recording_started", timeout=10.0)
+        assert ev is not None, "no recording_started event"
+        priorities = {}
+        for tid in set(os.listdir(f"/proc/{pid}/task")) - before:
+            try:
+                priorities[tid] = os.sched_getparam(int(tid)).sched_priority
+            except ProcessLookupError:  # a short-lived thread ended meanwhile
+                pass
+        assert priorities, "the recording started no thread"
+        assert all(p < AUTO_PRIORITY for p in priorities.values()), priorities
+        assert os.sched_getparam(pid).sched_priority == AUTO_PRIORITY  # the loop's own
+    finally:
+        stop_engine(e)
 
 
 BAD_VALUES = ["fast", "-1", "100", "5.5", ""]
