@@ -1,6 +1,7 @@
 """Benchmarks of the engine (issue 5), for ``make bench``.
 
-1. **Real time.** An engine subprocess on a loopback port, one console process attached to it
+1. **Real time.** An engine subprocess on a loopback port (``--rt-priority auto`` by default,
+   as a user starts it; the policy it got is reported), one console process attached to it
    (``serve --headless --no-engine``: REST API, a Zenoh client of the state) and, in this
    process, an EMG injector putting stamped activations on ``cmd/emg`` at 1 kHz (hybrid
    paced). Reported from the engine's run-long histograms: real-time factor, tick lateness

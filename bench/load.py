@@ -1,7 +1,9 @@
 """Real time under load (issue 13), for ``make bench``.
 
-An engine subprocess with a console process attached (``serve --headless --no-engine``), and
-in this process one load generator per phase, each for ``seconds``:
+An engine subprocess with its defaults, as a user starts it (``--rt-priority auto``: SCHED_FIFO
+50 where permitted; ``--engine-args`` to change them, the policy it got is in each row's
+``scheduling``), with a console process attached (``serve --headless --no-engine``), and in
+this process one load generator per phase, each for ``seconds``:
 
 * ``idle`` — no load (the baseline);
 * ``malformed flood`` — 1000 malformed messages/s over Zenoh, alternating ``cmd/emg`` and
