@@ -140,6 +140,9 @@ def bench_realtime(
             t_next += period
             if time.perf_counter() > t_next + 5 * period:
                 t_next = time.perf_counter() + period
+        # a starved engine (normal priority on a loaded machine) may publish nothing for a
+        # while: wait for its next state rather than fail the whole bench
+        _wait(lambda: client.state(max_age=0.05) is not None, 30)
         s1, w1 = client.state(), time.monotonic()
     finally:
         if console is not None:
@@ -179,15 +182,12 @@ def bench_realtime(
 
 def scheduling_text(sched: dict[str, Any]) -> str:
     """One line for a section's header: the engine's ``timing.scheduling`` (policy, spin and
-    why), e.g. ``fifo 50, 100 us spin (--rt-priority auto: SCHED_FIFO permitted ...)``."""
+    why), e.g. ``fifo 50, 100 us spin (auto: SCHED_FIFO permitted and 2 CPUs usable)``."""
     if not sched:
         return "unknown (the engine did not report it)"
     spin = sched.get("spin_us")
     spin_text = "" if spin is None else f", {spin:g} us spin"
-    return (
-        f"{sched.get('policy')}{spin_text} (--rt-priority {sched.get('requested')}: "
-        f"{sched.get('reason')})"
-    )
+    return f"{sched.get('policy')}{spin_text} ({sched.get('reason')})"
 
 
 def _time_ticks(s: Session, ticks: int) -> float:

@@ -7,7 +7,9 @@ from the ``engine_started`` event in the engine's recording."""
 
 from __future__ import annotations
 
+import ctypes
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -79,11 +81,25 @@ def _one_cpu() -> None:
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
 
+def _no_rt_privilege() -> None:
+    """In the child: no CAP_SYS_NICE after the exec (dropped from the bounding set) and
+    RLIMIT_RTPRIO 0, so that even root is refused SCHED_FIFO."""
+    libc = ctypes.CDLL("libc.so.6", use_errno=True)
+    if libc.prctl(PR_CAPBSET_DROP, CAP_SYS_NICE, 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP, CAP_SYS_NICE)")
+    resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0))
+
+
+#: prctl option and capability number (linux/prctl.h, linux/capability.h).
+PR_CAPBSET_DROP = 24
+CAP_SYS_NICE = 23
+
+
 class Run:
     """What one engine reported about its scheduling, and what the kernel said."""
 
     def __init__(self, e: EngineProc) -> None:
-        # three engines start at once: twice the budget of one
+        # four engines start at once: twice the budget of one
         st = e.client.wait_state(lambda s: "scheduling" in s["timing"], timeout=2 * START_TIMEOUT)
         if st is None:
             e.client.close()
@@ -111,13 +127,15 @@ class Run:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Run]]:
-    """Three engines started together: the defaults (no option: under FIFO the loop sleeps
-    all but 100 us of each period), ``--rt-priority 0``, and the default on one CPU (these
-    two with the tests' ``--spin-us 0``, not spinning a core each)."""
+    """Four engines started together: the defaults (no option: under FIFO the loop sleeps
+    all but 100 us of each period), ``--rt-priority 0``, the default on one CPU and the
+    default without the privilege (these three with the tests' ``--spin-us 0``, not
+    spinning a core each)."""
     engines = {
         "auto": _start(tmp_path_factory.mktemp("auto"), spin=False),
         "zero": _start(tmp_path_factory.mktemp("zero"), "--rt-priority", "0"),
         "one_cpu": _start(tmp_path_factory.mktemp("one"), preexec=_one_cpu),
+        "refused": _start(tmp_path_factory.mktemp("refused"), preexec=_no_rt_privilege),
     }
     try:
         yield {k: Run(e) for k, e in engines.items()}
@@ -209,6 +227,22 @@ def test_a_thread_the_fifo_loop_starts_later_does_not_inherit_its_priority(
         assert os.sched_getparam(pid).sched_priority == AUTO_PRIORITY  # the loop's own
     finally:
         stop_engine(e)
+
+
+def test_auto_without_the_privilege_falls_back_to_normal_saying_why(
+    runs: dict[str, Run],
+) -> None:
+    run = runs["refused"]
+    _check_started_event(run)
+    assert run.sched is not None
+    assert run.sched["policy"] == "normal" and run.sched["requested"] == "auto"
+    if usable_cpus() >= AUTO_MIN_CPUS:  # else the 1-CPU reason, tested above
+        assert run.sched["reason"] == (
+            f"auto: SCHED_FIFO {AUTO_PRIORITY} refused ([Errno 1] Operation not permitted)"
+        )
+        assert f"SCHED_FIFO {AUTO_PRIORITY} not permitted" in run.stderr  # and how to get it
+        assert "ulimit -r 50" in run.stderr
+    assert run.kernel[0] == os.SCHED_OTHER
 
 
 BAD_VALUES = ["fast", "-1", "100", "5.5", ""]
