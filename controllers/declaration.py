@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from controllers.errors import ParameterError
+from controllers.grip_spec import GripError, GripSpec, default_grip
 from controllers.interfaces import INTENT_ACTIONS, ActuatorLimits, HandController
 
 #: Operator inputs a controller may read (``ControlFrame`` fields): processed EMG channels by
@@ -223,6 +224,9 @@ class ControllerSpec:
         laws: The active control laws as display templates (:class:`LawSpec`; may be empty).
         intents: What each intent the controller reacts to does (:class:`IntentSpec`; only
             for controllers whose ``inputs`` include ``intent``; may be empty).
+        grip: How an operator closes the hand at grip g in [0, 1] and opens it
+            (:class:`~controllers.grip_spec.GripSpec`, checked against `inputs` and `intents`;
+            None: :func:`~controllers.grip_spec.default_grip`, FDS = g).
     """
 
     name: str
@@ -239,6 +243,7 @@ class ControllerSpec:
     uses_disturbance_model: bool = False
     laws: tuple[LawSpec, ...] = ()
     intents: tuple[IntentSpec, ...] = ()
+    grip: GripSpec | None = None
 
     def __post_init__(self) -> None:
         if self.default_mode not in self.modes:
@@ -261,6 +266,25 @@ class ControllerSpec:
             raise ParameterError(
                 f"controller {self.name}: intents {actions} must be distinct of {INTENT_ACTIONS}"
             )
+        if self.grip is not None:
+            try:
+                self.grip.check(self.emg_channels, self._intent_actions(), self.modes)
+            except GripError as exc:
+                raise DeclarationError(exc.field, f"controller {self.name}: {exc.reason}") from None
+
+    def _intent_actions(self) -> tuple[str, ...] | None:
+        """Intents the controller reacts to (its declared ones, else every action if it reads
+        ``intent``); None if it reads no intent."""
+        if INTENT_INPUT not in self.inputs:
+            return None
+        return tuple(it.action for it in self.intents) or INTENT_ACTIONS
+
+    @property
+    def grip_spec(self) -> GripSpec:
+        """The declared grip, else the default one (:func:`~controllers.grip_spec.default_grip`)."""
+        if self.grip is not None:
+            return self.grip
+        return default_grip(self.emg_channels, self._intent_actions())
 
     @property
     def emg_channels(self) -> tuple[str, ...]:
@@ -330,4 +354,5 @@ class ControllerSpec:
             "motors": list(self.motors),
             "laws": [law.as_dict() for law in self.laws],
             "intents": [it.as_dict() for it in self.intents],
+            "grip": self.grip_spec.as_dict(),
         }

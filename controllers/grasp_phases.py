@@ -46,6 +46,7 @@ import numpy as np
 from controllers.declaration import ControllerSpec, IntentSpec, LawSpec, SignalSpec
 from controllers.errors import ParameterError
 from controllers.grasp_phases_params import PARAM_NAMES, PARAMS, GraspPhasesParams
+from controllers.grip_spec import GripSpec
 from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
 from controllers.kit_tactile import ACCEL_RATE, ACCEL_WINDOW, MOTOR_FINGERS, TactileFrame
 
@@ -412,5 +413,13 @@ SPEC = ControllerSpec(
             "%",
             "004 eq 2, 5",
         ),
+    ),
+    grip=GripSpec(
+        (),
+        (),
+        "close",
+        None,
+        "open",
+        doc="the start signal: reach & close to the force targets (g not used)",
     ),
 )

@@ -55,6 +55,7 @@ from controllers.declaration import (
 )
 from controllers.errors import ParameterError
 from controllers.errors import check_range as _check
+from controllers.grip_spec import GripSpec
 from controllers.interfaces import (
     ActuatorCommand,
     ActuatorLimits,
@@ -596,5 +597,13 @@ SPEC = ControllerSpec(
             "count",
             "002 eq 3",
         ),
+    ),
+    grip=GripSpec(
+        (),
+        (),
+        "close",
+        "power",
+        "open",
+        doc="the force/slip grip on close (power grasp; g not used)",
     ),
 )

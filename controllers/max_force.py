@@ -13,6 +13,7 @@ import numpy as np
 
 from controllers.declaration import ControllerSpec, IntentSpec, LawSpec, ParamSpec, SignalSpec
 from controllers.errors import ParameterError
+from controllers.grip_spec import GripSpec
 from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
 from controllers.kit_tactile import TactileFrame
 
@@ -136,4 +137,5 @@ SPEC = ControllerSpec(
         IntentSpec("open", "open", "open the hand"),
     ),
     laws=(LawSpec("closing", "PWM = {pwm} from close until release", "pwm", "%", "004 §IV"),),
+    grip=GripSpec((), (), "close", None, "open", doc="100 % PWM on close (g not used)"),
 )

@@ -27,6 +27,7 @@ import numpy as np
 from controllers.declaration import ControllerSpec, LawSpec, ParamSpec, SignalSpec, check_all
 from controllers.errors import ParameterError
 from controllers.errors import check_range as _check
+from controllers.grip_spec import GripSpec
 from controllers.interfaces import (
     ActuatorCommand,
     ActuatorLimits,
@@ -268,5 +269,8 @@ SPEC = ControllerSpec(
             "-",
             "two-site proportional velocity myocontrol (docs/controllers.md)",
         ),
+    ),
+    grip=GripSpec(
+        (), (), "close", "power", "open", doc="closure 1 on close, power grasp (g not used)"
     ),
 )

@@ -16,6 +16,7 @@ from typing import Any
 
 from controllers.declaration import ControllerSpec, LawSpec, ParamSpec, SignalSpec
 from controllers.errors import ParameterError
+from controllers.grip_spec import GripSpec
 from controllers.hand_impedance import ImpedanceParams
 from controllers.interfaces import ActuatorLimits
 from controllers.slip_reflex import MODES, SlipReflexController
@@ -114,5 +115,13 @@ SPEC = ControllerSpec(
             K,
             "000 eq 11",
         ),
+    ),
+    grip=GripSpec(
+        close_emg=(("fds", 2.5), ("edc", 2.5)),
+        open_emg=(),
+        open_mode="open",
+        doc="FDS = EDC = 2.5·g: I_FF = i_ff_emg_max·K_s(5·g) (001 eq 5), 1.05 A at g = 0.2 (the "
+        "current teleimpedance holds a block with at FDS 0.2), 1.95 A from g = 0.4; opened by "
+        "mode open (I_FF cannot be negative)",
     ),
 )

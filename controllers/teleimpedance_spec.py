@@ -12,6 +12,7 @@ from typing import Any
 
 from controllers.declaration import ControllerSpec, LawSpec, ParamSpec, SignalSpec
 from controllers.errors import ParameterError
+from controllers.grip_spec import GripSpec
 from controllers.hand_impedance import ImpedanceParams
 from controllers.interfaces import ActuatorLimits
 from controllers.synergy import SynergyParams
@@ -127,4 +128,5 @@ SPEC = ControllerSpec(
     build=build,
     uses_disturbance_model=True,
     laws=LAWS,
+    grip=GripSpec(doc="FDS activation g, EDC 0 (the postural synergy closes, 001 eq 4)"),
 )

@@ -18,7 +18,6 @@ import numpy as np
 from controllers.declaration import DeclarationError
 from controllers.emg import CALIBRATION_SECONDS
 from controllers.errors import ParameterError
-from controllers.interfaces import Intent
 from server.friction_run import NO_FT, FrictionRun, no_estimate
 from server.friction_run import PROTOCOL as FRICTION_PROTOCOL
 from sim.errors import ConfigError
@@ -101,15 +100,7 @@ def _apply_channels(s: Session, cmd: EmgChannels) -> None:
 
 
 def _apply_intent(s: Session, cmd: IntentCommand) -> None:
-    spec = s.controller_spec
-    if "intent" not in spec.inputs:
-        raise CommandError(
-            "intent",
-            "action",
-            f"controller {spec.name} reads no intent (inputs {list(spec.inputs)})",
-        )
-    s._intent = Intent(cmd.action, cmd.grasp, s.plant.time)
-    s.event("intent", action=cmd.action, grasp=cmd.grasp)
+    s.send_intent(cmd.action, cmd.grasp)
 
 
 def _check_controller(s: Session, cmd: ControllerCommand) -> None:

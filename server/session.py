@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.declaration import ControllerSpec, DeclarationError
+from controllers.declaration import INTENT_INPUT, ControllerSpec, DeclarationError
 from controllers.disturbance import load_disturbance
 from controllers.errors import ParameterError
 from controllers.haptics import HapticsChain
@@ -281,7 +281,7 @@ class Session:
         plant.step(plant.substeps)
         self._protocol_step()
         if self.friction_run is not None:
-            self._friction_step(frame)
+            self._friction_step(self.friction_run, frame)
         self._haptics_step(frame)
         self._watch_flags()
         self.seq += 1
@@ -304,11 +304,11 @@ class Session:
             self._segment = seg
             self.event("phase", segment=seg, protocol=self.protocol_name)
 
-    def _friction_step(self, frame: Any) -> None:
-        """Feed the ``friction`` protocol's estimator; at the protocol's end emit its
-        ``friction_estimate`` (dropped unread if another protocol or arm command replaced it)."""
-        run = self.friction_run
-        if run is None or self.protocol_name != FRICTION_PROTOCOL:
+    def _friction_step(self, run: FrictionRun, frame: Any) -> None:
+        """Feed the running ``friction`` protocol's estimator `run`; at the protocol's end
+        emit its ``friction_estimate`` (dropped unread if another protocol or arm command
+        replaced it)."""
+        if self.protocol_name != FRICTION_PROTOCOL:
             self.friction_run = None
             return
         run.update(self.plant, frame.tip_contact)
@@ -341,9 +341,22 @@ class Session:
         action = PROTOCOL_INTENTS.get(self.protocol_name, {}).get(self._protocol_index)
         self._protocol_index += 1
         self.plant.start_segment(name, **params)
-        if action is not None and "intent" in self.controller_spec.inputs:
-            self._intent = Intent(action, None, self.plant.time)
-            self.event("intent", action=action, grasp=None, protocol=self.protocol_name)
+        if action is not None and INTENT_INPUT in self.controller_spec.inputs:
+            self.send_intent(action, None, protocol=self.protocol_name)
+
+    def send_intent(self, action: str, grasp: str | None, **extra: Any) -> None:
+        """Hand the controller a discrete intent (stamped now) and emit event ``intent``
+        {action, grasp, **extra}; CommandError naming ``action`` if the live controller reads
+        no intent (nothing changes). The one path of ``cmd/intent`` and of the protocol steps."""
+        spec = self.controller_spec
+        if INTENT_INPUT not in spec.inputs:
+            raise CommandError(
+                "intent",
+                "action",
+                f"controller {spec.name} reads no intent (inputs {list(spec.inputs)})",
+            )
+        self._intent = Intent(action, grasp, self.plant.time)
+        self.event("intent", action=action, grasp=grasp, **extra)
 
     def _watch_flags(self) -> None:
         """Slip and object flags (sim/watchers.py), every 10 ticks at :data:`FLAGS_PHASE`."""

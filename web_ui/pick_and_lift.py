@@ -2,14 +2,18 @@
 
 Stages (driven by the engine's ``state`` and events on the console's render thread):
 
-1. ``opening``: FDS 0 and EDC :data:`OPEN_EDC` (co-contraction mode off) and wait until
+1. ``opening``: open the hand as the live controller declares (``info.controller.grip``,
+   :class:`Grip`: its EMG opening activations on the sliders, co-contraction mode off, then
+   its open intent; without a declaration FDS 0 and EDC :data:`OPEN_EDC`) and wait until
    every motor is open (``state.motor.q`` within :data:`OPEN_TOL_FRAC` of the travel from
    its open limit, ``info.hand.motors[i].angle_range[0]``) and has stayed open for
    :data:`OPEN_SETTLE_S`, at most :data:`OPEN_TIMEOUT_S`;
-2. ``approach``: run the arm protocol ``lift_and_hold`` (EDC still open);
-3. ``hold``: at the protocol's hold segment close the hand with FDS = the chosen grip, EDC 0
-   (Scenario panel; without one, the hand's recommended grip for the object,
-   ``info.hand.grasp_grips``, else :data:`PICK_FDS`: :func:`default_grip`);
+2. ``approach``: run the arm protocol ``lift_and_hold`` (the opening inputs held);
+3. ``hold``: at the protocol's hold segment close the hand at the chosen grip g as the
+   controller declares (teleimpedance: FDS = g, EDC 0; the slip reflex: FDS = EDC = g; the
+   intent controllers: their close intent) (g from the Scenario panel; without one, the
+   hand's recommended grip for the object, ``info.hand.grasp_grips``, else :data:`PICK_FDS`:
+   :func:`default_grip`);
 4. at the end of the protocol: **success** if the object was lifted (``object_lifted`` or
    ``state.object.lifted``) and is still held, otherwise **failure** naming why: nothing was
    lifted, a drop, damage, an engine rejection, a reset, another protocol, a timeout
@@ -50,8 +54,79 @@ OPEN_SETTLE_S = 0.5
 OPEN_TIMEOUT_S = 8.0
 #: Longest whole run (the protocol takes ~7 s of simulated time) [s].
 RUN_TIMEOUT_S = 40.0
+#: Commands the script sends; a rejection of one ends the pick.
+SENT_COMMANDS = ("scenario", "emg", "arm", "intent", "controller")
 #: Title of the report notice.
 TITLE = "Pick and lift"
+
+
+@dataclasses.dataclass(frozen=True)
+class Grip:
+    """How the live controller closes at grip g and opens (``info.controller.grip``, declared
+    by ``controllers/grip_spec.py``).
+
+    Attributes:
+        close_emg: Channel -> gain: closing at g sets clip(gain·g, 0, 1), other channels 0.
+        open_emg: Channel -> activation [0-1] that opens the hand, other channels 0.
+        close_intent: Intent sent after the EMG to close (None: none).
+        grasp: Grasp type with `close_intent` (None: the controller's default).
+        open_intent: Intent sent after the EMG to open (None: none).
+        open_mode: Mode that opens the hand (None: none); closing restores the operator's.
+        default_mode: The controller's default mode (restored if the operator's was
+            `open_mode`).
+    """
+
+    close_emg: dict[str, float]
+    open_emg: dict[str, float]
+    close_intent: str | None = None
+    grasp: str | None = None
+    open_intent: str | None = None
+    open_mode: str | None = None
+    default_mode: str | None = None
+
+    def close(self, g: float) -> dict[str, float]:
+        """FDS and EDC [0-1] of a close at grip `g` [0-1]."""
+        return {c: min(max(self.close_emg.get(c, 0.0) * g, 0.0), 1.0) for c in ("fds", "edc")}
+
+    def open(self) -> dict[str, float]:
+        """FDS and EDC [0-1] that open the hand."""
+        return {c: min(max(self.open_emg.get(c, 0.0), 0.0), 1.0) for c in ("fds", "edc")}
+
+
+#: The grip of a console whose engine publishes none (before ``info.controller.grip``).
+DEFAULT_GRIP = Grip({"fds": 1.0}, {"edc": OPEN_EDC})
+
+
+def _gains(raw: Any, hi: float) -> dict[str, float] | None:
+    if not isinstance(raw, dict):
+        return None
+    out = {}
+    for k, v in raw.items():
+        if not (isinstance(v, int | float) and math.isfinite(v) and 0.0 <= v <= hi):
+            return None
+        out[str(k)] = float(v)
+    return out
+
+
+def _name(raw: Any) -> str | None:
+    return raw if isinstance(raw, str) and raw else None
+
+
+def grip_of(info: dict[str, Any]) -> Grip:
+    """The live controller's :class:`Grip` (``info.controller.grip``); :data:`DEFAULT_GRIP`
+    when the info has none or a malformed one (gains outside [0, 10], activations outside
+    [0, 1])."""
+    ctl = info.get("controller") or {}
+    raw = ctl.get("grip")
+    if not isinstance(raw, dict):
+        return DEFAULT_GRIP
+    close, opening = _gains(raw.get("close_emg"), 10.0), _gains(raw.get("open_emg"), 1.0)
+    if close is None or opening is None:
+        return DEFAULT_GRIP
+    return Grip(
+        close, opening, _name(raw.get("close_intent")), _name(raw.get("grasp")),
+        _name(raw.get("open_intent")), _name(raw.get("open_mode")), _name(ctl.get("default_mode")),
+    )  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True)
@@ -130,6 +205,10 @@ class PickAndLift:
         self.grip = PICK_FDS
         self.ranges: list[tuple[float, float]] = []
         self.grips: dict[str, float] = {}
+        self.hand_grip = DEFAULT_GRIP
+        #: The controller's mode in the newest state; the one the pick restores to close.
+        self.mode: str | None = None
+        self._restore: str | None = None
         self.object: str | None = None
         self.result: PickResult | None = None
         self._t0 = 0.0
@@ -138,9 +217,11 @@ class PickAndLift:
 
     def apply_info(self, info: dict[str, Any]) -> None:
         """The hand's motor travel (``info.hand.motors``), its recommended grips
-        (``info.hand.grasp_grips``) and the object on the table (``info.model.object``)."""
+        (``info.hand.grasp_grips``), how its controller closes (``info.controller.grip``) and
+        the object on the table (``info.model.object``)."""
         self.ranges = motor_ranges(info)
         self.grips = grasp_grips(info)
+        self.hand_grip = grip_of(info)
         obj = (info.get("model") or {}).get("object")
         if isinstance(obj, str):
             self.object = obj
@@ -166,11 +247,32 @@ class PickAndLift:
         emg = self._emg
         if emg.cc_mode.value:
             emg.cc_mode.value = False  # type: ignore[misc]  # viser types it read-only
-        emg.fds.set_quietly(0.0)
-        emg.edc.set_quietly(OPEN_EDC)
-        emg.send_emg()
         self.stage = "opening"
+        hg = self.hand_grip
+        found = self.mode if self.mode != hg.open_mode else None
+        self._restore = (found or hg.default_mode) if hg.open_mode is not None else None
+        if not self._drive(hg.open_mode, hg.open(), hg.open_intent, None):
+            return
         self._sender.notify(TITLE, f"opening the hand (grip {self.grip:.2f})", "info")
+
+    def _drive(
+        self, mode: str | None, emg: dict[str, float], intent: str | None, grasp: str | None
+    ) -> bool:
+        """`mode` if any, the EMG sliders to `emg` (sent), then `intent` (with `grasp`) if
+        any; False (and the pick failed) if the mode or the intent could not be sent."""
+        if mode is not None and not self._sender.send("controller", {"mode": mode}):
+            self._finish(False, f"mode {mode} not sent ({self._sender.last_reason})")
+            return False
+        self._emg.fds.set_quietly(emg["fds"])
+        self._emg.edc.set_quietly(emg["edc"])
+        self._emg.send_emg()
+        if intent is None:
+            return True
+        payload = {"action": intent} if grasp is None else {"action": intent, "grasp": grasp}
+        if self._sender.send("intent", payload):
+            return True
+        self._finish(False, f"intent {intent} not sent ({self._sender.last_reason})")
+        return False
 
     def _finish(self, ok: bool, reason: str) -> None:
         self.stage = None
@@ -181,6 +283,9 @@ class PickAndLift:
     def on_state(self, state: dict[str, Any]) -> None:
         """The newest state (panel refresh): which object is on the table; the hand open yet?
         timed out?"""
+        mode = (state.get("controller") or {}).get("mode")
+        if isinstance(mode, str):
+            self.mode = mode
         if "object" in state:  # the object on the table (None: the empty table)
             name = (state["object"] or {}).get("name")
             self.object = name if isinstance(name, str) else None
@@ -217,7 +322,7 @@ class PickAndLift:
         kind = event.get("type")
         if kind == "reset" and self.stage != "opening":  # while opening, a reset is harmless
             self._finish(False, "the scenario was reset")
-        elif kind == "rejected" and event.get("command") in ("scenario", "emg", "arm"):
+        elif kind == "rejected" and event.get("command") in SENT_COMMANDS:
             self._finish(False, f"rejected by the engine: {event.get('command')}: "
                          f"{event.get('field') or 'payload'}: {event.get('reason')}")  # fmt: skip
         elif kind == "object_dropped" and self.stage != "opening":
@@ -236,9 +341,8 @@ class PickAndLift:
             self._finish(False, f"another protocol ({proto}) started")
         elif seg == "hold" and self.stage == "approach":
             self.stage = "hold"
-            self._emg.fds.set_quietly(self.grip)
-            self._emg.edc.set_quietly(0.0)
-            self._emg.send_emg()
+            g = self.hand_grip
+            self._drive(self._restore, g.close(self.grip), g.close_intent, g.grasp)
         elif seg == "lift" and self.stage == "hold":
             self.stage = "lift"
         elif seg is None:

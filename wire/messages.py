@@ -13,7 +13,7 @@ Units are those of docs/protocol.md, which documents every field.
 from __future__ import annotations
 
 import json
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field
@@ -285,6 +285,27 @@ class IntentInfo(_Msg):
     doc: str
 
 
+class GripInfo(_Msg):
+    """How an operator closes the hand at grip g in [0, 1] and opens it
+    (``controllers.grip_spec.GripSpec``)."""
+
+    close_emg: dict[str, Annotated[float, Field(ge=0.0, le=10.0)]]
+    """Channel -> gain: closing at grip g sets the activation to clip(gain·g, 0, 1); the
+    controller's other channels 0."""
+    open_emg: dict[str, Annotated[float, Field(ge=0.0, le=1.0)]]
+    """Channel -> activation [0-1] that opens the hand (other channels 0)."""
+    close_intent: str | None
+    """Intent sent after the EMG to close (None: none)."""
+    grasp: str | None
+    """Grasp type sent with ``close_intent`` (None: the controller's default)."""
+    open_intent: str | None
+    """Intent sent after the EMG to open (None: none)."""
+    open_mode: str | None = None
+    """Mode that opens the hand (None: none); closing returns to the operator's mode."""
+    doc: str
+    """What g means for this controller."""
+
+
 class ControllerInfo(_Msg):
     name: str
     description: str
@@ -302,6 +323,8 @@ class ControllerInfo(_Msg):
     intents: list[IntentInfo] = []
     """What each intent does (``controllers.declaration.IntentSpec``); consoles label their
     intent buttons with it."""
+    grip: GripInfo | None = None
+    """How the one-click pick closes and opens the hand at grip g."""
 
 
 class ObjectInfo(_Msg):
