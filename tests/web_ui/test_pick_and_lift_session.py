@@ -121,3 +121,81 @@ def test_the_default_pick_still_lifts_the_mug():
     r = mug["result"]
     assert r is not None and r.ok, r
     assert all(o["height"] >= MIN_HEIGHT and o["lifted"] for o in mug["held"])
+
+
+# ---------------------------------------------------------------- per-controller grips
+# The pick closes and opens each controller as it declares (``info.controller.grip``,
+# controllers/grip_spec.py); the state reaches the script before the click, as in the console.
+
+
+class _RecordingSender(_Sender):
+    """:class:`_Sender` that also keeps every command it applied (name, payload)."""
+
+    def __init__(self, session: Session) -> None:
+        super().__init__(session)
+        self.sent: list[tuple[str, dict[str, Any]]] = []
+
+    def send(self, name: str, payload: dict[str, Any]) -> bool:
+        self.sent.append((name, dict(payload)))
+        return super().send(name, payload)
+
+
+def _controller_pick(obj: str, hand: str, controller: str, mode: str | None = None) -> dict:
+    """One one-click pick of `obj` by `hand` under `controller` (in `mode`) at the default
+    grip, with the controller's declaration in the script's info; result, events, the last
+    state and the commands the script sent."""
+    s = Session(obj, seed=1, hand=hand, controller=controller)
+    if mode is not None:
+        s.apply(parse_command("controller", {"mode": mode}))
+    for _ in range(STATE_EVERY):
+        s.tick()
+    sender = _RecordingSender(s)
+    script = PickAndLift(_Emg(s), sender, clock=lambda: s.time)  # type: ignore[arg-type]
+    info = {"hand": s.hand.as_dict(), "model": {"object": obj}}
+    script.apply_info({**info, "controller": s.controller_spec.as_dict()})
+    script.on_state(s.snapshot())
+    script.start()
+    events: list[dict[str, Any]] = []
+    state: dict[str, Any] = {}
+    for k in range(int(PICK_S / s.control_dt)):
+        s.tick()
+        for ev in s.pop_events():
+            events.append(ev)
+            script.on_event(ev)
+        if k % STATE_EVERY == 0:
+            state = s.snapshot()
+            script.on_state(state)
+            if script.result is not None:
+                break
+    return {"result": script.result, "events": events, "state": state, "sent": sender.sent,
+            "grip": script.grip}  # fmt: skip
+
+
+@pytest.mark.parametrize("mode", ["baseline", "current", "pose", "impedance"])
+def test_the_pick_lifts_the_block_under_every_slip_reflex_mode(mode: str) -> None:
+    """Opened by mode ``open`` (I_FF cannot be negative), closed with FDS = EDC = 2.5 g in the
+    operator's mode: I_FF ~1.05 A at the default grip (teleimpedance's FDS = g, EDC 0 left
+    I_FF at 0.22 A and the hand half-closed on the approach)."""
+    run = _controller_pick("block_tape", "softhand", "slip_reflex", mode)
+    r = run["result"]
+    assert r is not None and r.ok, r
+    st = run["state"]
+    assert st["object"]["lifted"] and st["object"]["height"] >= MIN_HEIGHT
+    assert st["controller"]["mode"] == mode  # the operator's mode is back
+    modes = [p["mode"] for name, p in run["sent"] if name == "controller"]
+    assert modes == ["open", mode]
+    g = run["grip"]
+    assert st["emg"]["slider"] == [pytest.approx(2.5 * g), pytest.approx(2.5 * g)]
+    assert 0.9 < st["controller"]["telemetry"]["i_ff"] < 1.3  # ~1.05 A (docs/controllers.md)
+
+
+@pytest.mark.parametrize(("hand", "controller"), [("ih2", "position"), ("kit_soft", "max_force")])
+def test_the_pick_lifts_the_mug_by_intent(hand: str, controller: str) -> None:
+    run = _controller_pick("mug", hand, controller)
+    r = run["result"]
+    assert r is not None and r.ok, r
+    assert run["state"]["object"]["height"] >= MIN_HEIGHT
+    intents = [(e["action"], e["grasp"]) for e in run["events"] if e["type"] == "intent"]
+    grasp = "power" if controller == "position" else None
+    assert intents == [("open", None), ("close", grasp)]
+    assert all(p["fds"] == 0.0 for name, p in run["sent"] if name == "emg")
