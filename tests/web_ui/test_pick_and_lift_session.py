@@ -13,8 +13,9 @@ from typing import Any
 
 import pytest
 
+from controllers.registry import get_controller
 from server.session import Session
-from web_ui.pick_and_lift import PICK_FDS, PickAndLift
+from web_ui.pick_and_lift import DEFAULT_GRIP, PICK_FDS, PickAndLift, grip_of
 from wire.commands import parse_command
 
 #: The lift must raise the object at least this far above its rest height [m] (issue 18).
@@ -199,3 +200,18 @@ def test_the_pick_lifts_the_mug_by_intent(hand: str, controller: str) -> None:
     grasp = "power" if controller == "position" else None
     assert intents == [("open", None), ("close", grasp)]
     assert all(p["fds"] == 0.0 for name, p in run["sent"] if name == "emg")
+
+
+def test_the_script_reads_the_grip_from_info_and_falls_back_to_fds_g() -> None:
+    ctl = get_controller("slip_reflex").as_dict()
+    g = grip_of({"controller": ctl})
+    assert (g.open_mode, g.default_mode) == ("open", "impedance")
+    assert g.close(0.2) == {"fds": pytest.approx(0.5), "edc": pytest.approx(0.5)}
+    assert g.close(0.6) == {"fds": 1.0, "edc": 1.0} and g.open() == {"fds": 0.0, "edc": 0.0}
+    assert DEFAULT_GRIP.close(0.2) == {"fds": 0.2, "edc": 0.0}  # today's FDS = g
+    assert DEFAULT_GRIP.open() == {"fds": 0.0, "edc": 0.5}
+    assert grip_of({}) == DEFAULT_GRIP  # an engine without info.controller.grip
+    for bad in ({"fds": float("nan")}, {"fds": 11.0}, {"fds": "1"}, [1.0]):
+        assert grip_of({"controller": {**ctl, "grip": {**ctl["grip"], "close_emg": bad}}}) == (
+            DEFAULT_GRIP
+        )

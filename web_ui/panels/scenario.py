@@ -66,9 +66,7 @@ class ScenarioPanel:
             max=hi,
             step=0.01,
             initial_value=default_grip(self._grips, current),
-            hint="FDS activation the pick closes the hand with; set to the hand's "
-            "recommendation (info.hand.grasp_grips) whenever the object changes "
-            "(docs/model.md: grip force)",
+            hint=grip_hint(info),
         )
         self._grip_slider = grip
         self.grip = ctx.bounded(grip, lo, hi, None, "Pick grip (FDS)")
@@ -96,6 +94,7 @@ class ScenarioPanel:
         and the library behind the object line."""
         objects = tuple(info.get("objects") or self._names)
         library = info.get("object_library")
+        self._grip_slider.hint = grip_hint(info)
         grips = grasp_grips(info)
         if grips != self._grips:
             self._grips, self._grip_for = grips, ""  # re-apply at the next sync
@@ -174,6 +173,17 @@ def _mass_size(entry: dict[str, Any]) -> list[str]:
     if isinstance(size, list | tuple) and size:
         parts.append("×".join(f"{float(v) * 1e3:.0f}" for v in size) + " mm")
     return parts
+
+
+def grip_hint(info: dict[str, Any]) -> str:
+    """The Pick grip slider's tooltip: what grip g means for the live controller
+    (``info.controller.grip.doc``; FDS activation without it)."""
+    doc = ((info.get("controller") or {}).get("grip") or {}).get("doc")
+    what = doc if isinstance(doc, str) and doc else "FDS activation g, EDC 0"
+    return (
+        f"grip g the pick closes the hand at ({what}); set to the hand's recommendation "
+        "(info.hand.grasp_grips) whenever the object changes (docs/model.md: grip force)"
+    )
 
 
 def picker_label(name: str, library: Any) -> str:
