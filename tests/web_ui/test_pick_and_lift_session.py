@@ -4,7 +4,9 @@ MuJoCo plant), in-process: the egg is lifted >= 10 cm and held 3 s without ``obj
 at the Scenario panel's default grip and at the hand's recommended one
 (``info.hand.grasp_grips``, used by a pick started without a grip), and the mug still lifts. The EMG panel stand-in sends what ``EmgPanel.send_emg`` sends (the
 sliders as a synthetic ``emg`` command); the engine's state and events reach the script as the
-console's render thread passes them (docs/console.md, "Pick and lift")."""
+console's render thread passes them (docs/console.md, "Pick and lift"). Per controller
+(``info.controller.grip``): the slip reflex lifts the tape block in every mode, the IH2's
+position controller and the KIT hand's max_force baseline lift the mug by intent."""
 
 from __future__ import annotations
 
