@@ -275,6 +275,11 @@ class PickAndLift:
         return False
 
     def _finish(self, ok: bool, reason: str) -> None:
+        """End the pick; a pick that opened the hand by a mode and never closed it gives the
+        operator's mode back (best effort)."""
+        mode, self._restore = self._restore, None
+        if mode is not None:
+            self._sender.send("controller", {"mode": mode})
         self.stage = None
         self.result = PickResult(ok, reason)
         self._sender.notify(TITLE, ("succeeded: " if ok else "failed: ") + reason,
@@ -321,6 +326,7 @@ class PickAndLift:
             return
         kind = event.get("type")
         if kind == "reset" and self.stage != "opening":  # while opening, a reset is harmless
+            self._restore = None  # the reset chose the controller's mode
             self._finish(False, "the scenario was reset")
         elif kind == "rejected" and event.get("command") in SENT_COMMANDS:
             self._finish(False, f"rejected by the engine: {event.get('command')}: "
@@ -342,7 +348,8 @@ class PickAndLift:
         elif seg == "hold" and self.stage == "approach":
             self.stage = "hold"
             g = self.hand_grip
-            self._drive(self._restore, g.close(self.grip), g.close_intent, g.grasp)
+            mode, self._restore = self._restore, None
+            self._drive(mode, g.close(self.grip), g.close_intent, g.grasp)
         elif seg == "lift" and self.stage == "hold":
             self.stage = "lift"
         elif seg is None:

@@ -17,7 +17,7 @@ import pytest
 
 from controllers.registry import get_controller
 from server.session import Session
-from web_ui.pick_and_lift import DEFAULT_GRIP, PICK_FDS, PickAndLift, grip_of
+from web_ui.pick_and_lift import DEFAULT_GRIP, PICK_FDS, RUN_TIMEOUT_S, PickAndLift, grip_of
 from wire.commands import parse_command
 
 #: The lift must raise the object at least this far above its rest height [m] (issue 18).
@@ -217,3 +217,33 @@ def test_the_script_reads_the_grip_from_info_and_falls_back_to_fds_g() -> None:
         assert grip_of({"controller": {**ctl, "grip": {**ctl["grip"], "close_emg": bad}}}) == (
             DEFAULT_GRIP
         )
+
+
+def test_a_pick_that_fails_before_closing_gives_the_operators_mode_back() -> None:
+    """The slip reflex opened by mode ``open``; the pick times out on the approach (its clock
+    jumps past RUN_TIMEOUT_S): the operator's mode ``pose`` is back."""
+    s = Session("block_tape", seed=1, hand="softhand", controller="slip_reflex")
+    s.apply(parse_command("controller", {"mode": "pose"}))
+    for _ in range(STATE_EVERY):
+        s.tick()
+    jump = [0.0]
+    sender = _RecordingSender(s)
+    script = PickAndLift(_Emg(s), sender, clock=lambda: s.time + jump[0])  # type: ignore[arg-type]
+    script.apply_info({"hand": s.hand.as_dict(), "controller": s.controller_spec.as_dict()})
+    script.on_state(s.snapshot())
+    script.start()
+    for k in range(int(PICK_S / s.control_dt)):
+        s.tick()
+        for ev in s.pop_events():
+            script.on_event(ev)
+        if k % STATE_EVERY == 0:
+            script.on_state(s.snapshot())
+            if script.stage == "approach":
+                break
+    assert script.stage == "approach" and s.snapshot()["controller"]["mode"] == "open"
+    jump[0] = RUN_TIMEOUT_S + 1.0
+    script.on_state(s.snapshot())
+    assert script.result is not None and "timed out" in script.result.reason
+    s.tick()
+    assert s.snapshot()["controller"]["mode"] == "pose"
+    assert [p["mode"] for n, p in sender.sent if n == "controller"] == ["open", "pose"]
