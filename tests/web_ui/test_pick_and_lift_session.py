@@ -4,7 +4,9 @@ MuJoCo plant), in-process: the egg is lifted >= 10 cm and held 3 s without ``obj
 at the Scenario panel's default grip and at the hand's recommended one
 (``info.hand.grasp_grips``, used by a pick started without a grip), and the mug still lifts. The EMG panel stand-in sends what ``EmgPanel.send_emg`` sends (the
 sliders as a synthetic ``emg`` command); the engine's state and events reach the script as the
-console's render thread passes them (docs/console.md, "Pick and lift")."""
+console's render thread passes them (docs/console.md, "Pick and lift"). Per controller
+(``info.controller.grip``): the slip reflex lifts the tape block in every mode, the IH2's
+position controller and the KIT hand's max_force baseline lift the mug by intent."""
 
 from __future__ import annotations
 
@@ -13,8 +15,9 @@ from typing import Any
 
 import pytest
 
+from controllers.registry import get_controller
 from server.session import Session
-from web_ui.pick_and_lift import PICK_FDS, PickAndLift
+from web_ui.pick_and_lift import DEFAULT_GRIP, PICK_FDS, RUN_TIMEOUT_S, PickAndLift, grip_of
 from wire.commands import parse_command
 
 #: The lift must raise the object at least this far above its rest height [m] (issue 18).
@@ -121,3 +124,126 @@ def test_the_default_pick_still_lifts_the_mug():
     r = mug["result"]
     assert r is not None and r.ok, r
     assert all(o["height"] >= MIN_HEIGHT and o["lifted"] for o in mug["held"])
+
+
+# ---------------------------------------------------------------- per-controller grips
+# The pick closes and opens each controller as it declares (``info.controller.grip``,
+# controllers/grip_spec.py); the state reaches the script before the click, as in the console.
+
+
+class _RecordingSender(_Sender):
+    """:class:`_Sender` that also keeps every command it applied (name, payload)."""
+
+    def __init__(self, session: Session) -> None:
+        super().__init__(session)
+        self.sent: list[tuple[str, dict[str, Any]]] = []
+
+    def send(self, name: str, payload: dict[str, Any]) -> bool:
+        self.sent.append((name, dict(payload)))
+        return super().send(name, payload)
+
+
+def _controller_pick(obj: str, hand: str, controller: str, mode: str | None = None) -> dict:
+    """One one-click pick of `obj` by `hand` under `controller` (in `mode`) at the default
+    grip, with the controller's declaration in the script's info; result, events, the last
+    state and the commands the script sent."""
+    s = Session(obj, seed=1, hand=hand, controller=controller)
+    if mode is not None:
+        s.apply(parse_command("controller", {"mode": mode}))
+    for _ in range(STATE_EVERY):
+        s.tick()
+    sender = _RecordingSender(s)
+    script = PickAndLift(_Emg(s), sender, clock=lambda: s.time)  # type: ignore[arg-type]
+    info = {"hand": s.hand.as_dict(), "model": {"object": obj}}
+    script.apply_info({**info, "controller": s.controller_spec.as_dict()})
+    script.on_state(s.snapshot())
+    script.start()
+    events: list[dict[str, Any]] = []
+    state: dict[str, Any] = {}
+    for k in range(int(PICK_S / s.control_dt)):
+        s.tick()
+        for ev in s.pop_events():
+            events.append(ev)
+            script.on_event(ev)
+        if k % STATE_EVERY == 0:
+            state = s.snapshot()
+            script.on_state(state)
+            if script.result is not None:
+                break
+    return {"result": script.result, "events": events, "state": state, "sent": sender.sent,
+            "grip": script.grip}  # fmt: skip
+
+
+@pytest.mark.parametrize("mode", ["baseline", "current", "pose", "impedance"])
+def test_the_pick_lifts_the_block_under_every_slip_reflex_mode(mode: str) -> None:
+    """Opened by mode ``open`` (I_FF cannot be negative), closed with FDS = EDC = 2.5 g in the
+    operator's mode: I_FF ~1.05 A at the default grip (teleimpedance's FDS = g, EDC 0 left
+    I_FF at 0.22 A and the hand half-closed on the approach)."""
+    run = _controller_pick("block_tape", "softhand", "slip_reflex", mode)
+    r = run["result"]
+    assert r is not None and r.ok, r
+    st = run["state"]
+    assert st["object"]["lifted"] and st["object"]["height"] >= MIN_HEIGHT
+    assert st["controller"]["mode"] == mode  # the operator's mode is back
+    modes = [p["mode"] for name, p in run["sent"] if name == "controller"]
+    assert modes == ["open", mode]
+    g = run["grip"]
+    assert st["emg"]["slider"] == [pytest.approx(2.5 * g), pytest.approx(2.5 * g)]
+    assert 0.9 < st["controller"]["telemetry"]["i_ff"] < 1.3  # ~1.05 A (docs/controllers.md)
+
+
+@pytest.mark.parametrize(("hand", "controller"), [("ih2", "position"), ("kit_soft", "max_force")])
+def test_the_pick_lifts_the_mug_by_intent(hand: str, controller: str) -> None:
+    run = _controller_pick("mug", hand, controller)
+    r = run["result"]
+    assert r is not None and r.ok, r
+    assert run["state"]["object"]["height"] >= MIN_HEIGHT
+    intents = [(e["action"], e["grasp"]) for e in run["events"] if e["type"] == "intent"]
+    grasp = "power" if controller == "position" else None
+    assert intents == [("open", None), ("close", grasp)]
+    assert all(p["fds"] == 0.0 for name, p in run["sent"] if name == "emg")
+
+
+def test_the_script_reads_the_grip_from_info_and_falls_back_to_fds_g() -> None:
+    ctl = get_controller("slip_reflex").as_dict()
+    g = grip_of({"controller": ctl})
+    assert (g.open_mode, g.default_mode) == ("open", "impedance")
+    assert g.close(0.2) == {"fds": pytest.approx(0.5), "edc": pytest.approx(0.5)}
+    assert g.close(0.6) == {"fds": 1.0, "edc": 1.0} and g.open() == {"fds": 0.0, "edc": 0.0}
+    assert DEFAULT_GRIP.close(0.2) == {"fds": 0.2, "edc": 0.0}  # today's FDS = g
+    assert DEFAULT_GRIP.open() == {"fds": 0.0, "edc": 0.5}
+    assert grip_of({}) == DEFAULT_GRIP  # an engine without info.controller.grip
+    for bad in ({"fds": float("nan")}, {"fds": 11.0}, {"fds": "1"}, [1.0]):
+        assert grip_of({"controller": {**ctl, "grip": {**ctl["grip"], "close_emg": bad}}}) == (
+            DEFAULT_GRIP
+        )
+
+
+def test_a_pick_that_fails_before_closing_gives_the_operators_mode_back() -> None:
+    """The slip reflex opened by mode ``open``; the pick times out on the approach (its clock
+    jumps past RUN_TIMEOUT_S): the operator's mode ``pose`` is back."""
+    s = Session("block_tape", seed=1, hand="softhand", controller="slip_reflex")
+    s.apply(parse_command("controller", {"mode": "pose"}))
+    for _ in range(STATE_EVERY):
+        s.tick()
+    jump = [0.0]
+    sender = _RecordingSender(s)
+    script = PickAndLift(_Emg(s), sender, clock=lambda: s.time + jump[0])  # type: ignore[arg-type]
+    script.apply_info({"hand": s.hand.as_dict(), "controller": s.controller_spec.as_dict()})
+    script.on_state(s.snapshot())
+    script.start()
+    for k in range(int(PICK_S / s.control_dt)):
+        s.tick()
+        for ev in s.pop_events():
+            script.on_event(ev)
+        if k % STATE_EVERY == 0:
+            script.on_state(s.snapshot())
+            if script.stage == "approach":
+                break
+    assert script.stage == "approach" and s.snapshot()["controller"]["mode"] == "open"
+    jump[0] = RUN_TIMEOUT_S + 1.0
+    script.on_state(s.snapshot())
+    assert script.result is not None and "timed out" in script.result.reason
+    s.tick()
+    assert s.snapshot()["controller"]["mode"] == "pose"
+    assert [p["mode"] for n, p in sender.sent if n == "controller"] == ["open", "pose"]
