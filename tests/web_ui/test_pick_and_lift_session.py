@@ -174,8 +174,11 @@ def _controller_pick(obj: str, hand: str, controller: str, mode: str | None = No
             "grip": script.grip}  # fmt: skip
 
 
-@pytest.mark.parametrize("mode", ["baseline", "current", "pose", "impedance"])
-def test_the_pick_lifts_the_block_under_every_slip_reflex_mode(mode: str) -> None:
+# The grip declaration is the same for every mode: the pick is run with no reflex (I_FF
+# alone must be enough) and with the impedance reflex (the one with the most state); the
+# experiment holds the block under all four modes (fig8_all_reflexes_hold_tape_block).
+@pytest.mark.parametrize("mode", ["baseline", "impedance"])
+def test_the_pick_lifts_the_block_under_slip_reflex(mode: str) -> None:
     """Opened by mode ``open`` (I_FF cannot be negative), closed with FDS = EDC = 2.5 g in the
     operator's mode: I_FF ~1.05 A at the default grip (teleimpedance's FDS = g, EDC 0 left
     I_FF at 0.22 A and the hand half-closed on the approach)."""
