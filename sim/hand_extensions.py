@@ -43,6 +43,19 @@ class HandSensors(Protocol):
         ...
 
 
+class PadFsr(Protocol):
+    """A hand's own model of its FSR pads (e.g. the IH2's sliding-sensitive FSRs,
+    ``sim.hands.ih2.PadSensors``): a :class:`HandSensors` that also has this method replaces
+    the platform's static FSR model (``sim.sensors.fsr_model`` of the pad's ``touch`` force)
+    in ``SensorFrame.fsr``."""
+
+    def read_fsr(self, touch: Mapping[str, float]) -> dict[str, float]:
+        """The FSR readings [N] by finger for the pads' summed normal forces `touch` [N] now
+        (called once per :meth:`~sim.plant.Plant.read_sensors`; a second call in the same
+        physics step must return the same readings)."""
+        ...
+
+
 class MotorDrive(Protocol):
     """A motor driver in front of the plant's current loop (e.g. a PWM H-bridge with the
     winding's back-EMF, ``sim.kit_motor.PwmDrive``).

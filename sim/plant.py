@@ -33,7 +33,7 @@ from sim.arm_driver import ArmDriver
 from sim.arm_supervisor import ArmSupervisor
 from sim.errors import ConfigError
 from sim.fingertip_ft import FingertipFT
-from sim.hand_extensions import HandSensors, MotorDrive
+from sim.hand_extensions import HandSensors, MotorDrive, PadFsr
 from sim.object_monitor import ObjectMonitor
 from sim.scene import SceneConfig, build_model
 from sim.segments import HOME_POSITION, SEGMENT_NAMES
@@ -104,6 +104,7 @@ class Plant:
         self._steps = 0
         self.hand_sensors: HandSensors | None = None
         self.drive: MotorDrive | None = None
+        self.pad_fsr: PadFsr | None = None
         self._extra: tuple[int, Mapping[str, np.ndarray]] | None = None
         self._build_hand_hooks()
         self.reset()
@@ -119,6 +120,8 @@ class Plant:
             return
         if entry.sensors is not None:
             self.hand_sensors = entry.sensors(self)
+            if callable(getattr(self.hand_sensors, "read_fsr", None)):
+                self.pad_fsr = self.hand_sensors  # type: ignore[assignment]
         if entry.drive is not None:
             self.drive = entry.drive(self)
 
@@ -269,10 +272,13 @@ class Plant:
             currents[i] = act[mo.actadr] + mo.spec.current_noise * noise[i]
         s = self.hand.sensors
         sd = d.sensordata
-        fsr = {
-            f: fsr_model(float(sd[a]), s.fsr_range, s.fsr_threshold, s.fsr_resolution)
-            for f, a in self._fsr.items()
-        }
+        if self.pad_fsr is None:
+            fsr = {
+                f: fsr_model(float(sd[a]), s.fsr_range, s.fsr_threshold, s.fsr_resolution)
+                for f, a in self._fsr.items()
+            }
+        else:
+            fsr = self.pad_fsr.read_fsr({f: float(sd[a]) for f, a in self._fsr.items()})
         ft = {f: self.ft.read(f) for f in self.ft.fingers}
         p, R = self.arm.tcp_pose()
         return SensorFrame(

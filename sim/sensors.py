@@ -243,3 +243,91 @@ def contact_centroid_capsule(
     x = p0 + float((c0 - p0) @ uv) * uv
     n = x - c0
     return c0 + radius * n / max(float(np.linalg.norm(n)), 1e-12)
+
+
+@dataclass(frozen=True)
+class SlidingFsrParams:
+    """What an FSR under a silicone pad reads while the object slides over the pad (the
+    IH2's thumb and index FSRs, 002 §II-B; coefficients and their sources in docs/ih2.md).
+
+    The pad sticks to the sliding object, shears, and lets go once per `slip_length` of
+    sliding (stick-slip); the shear moves part of the pressure across the FSR's active area,
+    so the reading ripples around the normal force as a sawtooth of `ripple` x F_n
+    peak-to-peak that drops at every micro-slip. When the contact stops sliding, the pad
+    relaxes to neutral with `relax_time` and the reading is the normal force again.
+
+    Attributes:
+        slip_length: Sliding distance per stick-slip cycle [m].
+        ripple: Peak-to-peak amplitude of the sawtooth as a fraction of the normal force [-].
+        relax_time: Time constant of the pad's return to neutral once sliding stops [s].
+        stick_speed: Slip speed below which the contact counts as stuck [m/s].
+        noise: White noise of the bridge and amplifier, referred to force [N RMS].
+    """
+
+    slip_length: float = 0.5e-3
+    ripple: float = 0.5
+    relax_time: float = 0.02
+    stick_speed: float = 2.0e-3
+    noise: float = 0.01
+
+    def validate(self) -> None:
+        """Raise ValueError naming the field and its range if a coefficient is out of it."""
+        ranges = {
+            "slip_length": (1e-6, 0.01, "m"),
+            "ripple": (0.0, 1.0, "-"),
+            "relax_time": (1e-4, 1.0, "s"),
+            "stick_speed": (0.0, 1.0, "m/s"),
+            "noise": (0.0, 1.0, "N"),
+        }
+        for name, (lo, hi, unit) in ranges.items():
+            v = getattr(self, name)
+            if not (math.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"SlidingFsrParams.{name} = {v!r}: must be in [{lo}, {hi}] {unit}")
+
+
+class SlidingFsr:
+    """One pad's FSR with the stick-slip ripple of :class:`SlidingFsrParams`, then the
+    device's threshold, saturation and quantisation (:func:`fsr_model`).
+
+    Args:
+        params: The pad's coefficients (validated here).
+        full_scale: Saturation [N].
+        threshold: Reading 0 below this [N].
+        resolution: Quantisation step [N].
+        rng: Noise generator (the pad's own: the plant's stream stays untouched).
+    """
+
+    def __init__(
+        self,
+        params: SlidingFsrParams,
+        full_scale: float,
+        threshold: float,
+        resolution: float,
+        rng: np.random.Generator,
+    ) -> None:
+        params.validate()
+        self.params = params
+        self.full_scale, self.threshold, self.resolution = full_scale, threshold, resolution
+        self.rng = rng
+        self.phase = 0.0
+        """Pad shear state in [-1/2, 1/2): 0 neutral, +1/2 just before a micro-slip [-]."""
+
+    def reset(self) -> None:
+        """Pad at neutral (no stored shear)."""
+        self.phase = 0.0
+
+    def read(self, normal: float, slip_speed: float, dt: float) -> float:
+        """The reading [N] for the pad's normal force `normal` [N] and the contact's slip
+        speed `slip_speed` [m/s] over the last `dt` [s]; advances the pad state by `dt`.
+        A non-finite input reads 0 and leaves the pad state unchanged."""
+        p = self.params
+        noise = p.noise * float(self.rng.standard_normal())
+        if not (math.isfinite(normal) and math.isfinite(slip_speed) and math.isfinite(dt)):
+            return 0.0
+        if normal > 0.0 and slip_speed > p.stick_speed:
+            s = self.phase + slip_speed * dt / p.slip_length
+            self.phase = (s + 0.5) % 1.0 - 0.5  # each wrap is one micro-slip
+        else:
+            self.phase *= math.exp(-max(dt, 0.0) / p.relax_time)
+        raw = normal * (1.0 + p.ripple * self.phase) + noise if normal > 0.0 else noise
+        return fsr_model(raw, self.full_scale, self.threshold, self.resolution)

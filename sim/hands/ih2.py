@@ -24,7 +24,12 @@ dorsal accelerometers of the simulated hands are kept for the vibrotactile feedb
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from sim.hand_spec import (
     ActuationGroupSpec,
@@ -38,7 +43,12 @@ from sim.hand_spec import (
 )
 from sim.hands.entry import HandEntry
 from sim.objects import Grasp
+from sim.sensors import SlidingFsr, SlidingFsrParams
 from sim.softhand import _thumb_frame, _yaw_axes
+
+if TYPE_CHECKING:
+    from sim.plant import Plant
+    from sim.sensors import SensorFrame
 
 #: Effective radius of the slider drive at the gearbox output [m] (our choice).
 SLIDER_RADIUS = 0.01
@@ -152,6 +162,7 @@ HAND = HandEntry(
     # SoftHand's pose: the long two-phalanx fingers otherwise push it off the table
     # (measured: with the object's own pose the ball falls; with this one it is lifted 15 cm)
     grasps={"soft_ball": Grasp("top", dx=-0.07, dz=-0.01)},
+    sensors=lambda plant: PadSensors(plant),
 )
 
 
@@ -191,3 +202,83 @@ def fsr_force(voltage: float, gain: float = FSR_GAIN) -> float:
         return 0.0
     r_s = FSR_R0 * (1.0 / min(ratio, 1.0 - 1e-12) - 1.0)
     return 0.0 if r_s >= FSR_R_OPEN * (1.0 - 1e-9) else FSR_RK / r_s
+
+
+# ---------------------------------------------------------------- the FSR pads sliding
+#: The thumb and index pads' FSR under silicone (docs/ih2.md, *The FSR under sliding*).
+PAD_FSR = SlidingFsrParams()
+
+
+def contact_slip_speed(plant: Plant, geom: int) -> tuple[float, float]:
+    """Normal force [N] and slip speed [m/s] of `geom`'s most loaded contact now (0, 0 if
+    it touches nothing): the tangential relative velocity of the two contact frames, from
+    the solver's contact rows (elliptic cones: normal, then the two tangential rows)."""
+    d = plant.data
+    n = d.ncon
+    if not n:
+        return 0.0, 0.0
+    pairs = d.contact.geom[:n]
+    rows = np.flatnonzero((pairs[:, 0] == geom) | (pairs[:, 1] == geom))
+    best, speed = 0.0, 0.0
+    for j in rows.tolist():
+        a = int(d.contact.efc_address[j])
+        if a < 0:
+            continue
+        fn = abs(float(d.efc_force[a]))
+        if fn >= best:
+            best, speed = fn, math.hypot(float(d.efc_vel[a + 1]), float(d.efc_vel[a + 2]))
+    return best, speed
+
+
+class PadSensors:
+    """The IH2's thumb and index FSRs as sliding-sensitive pads (``sim.hand_extensions.PadFsr``):
+    each reads its pad's ``touch`` force through :class:`~sim.sensors.SlidingFsr`, driven by
+    the slip speed of the fingertip's most loaded contact. No ``ControlFrame.extra``
+    channels; :attr:`slip_speed` keeps the last speeds for plots and tests.
+
+    Args:
+        plant: The built plant (its model, data, the hand's FSR range and resolution).
+        params: The pads' coefficients.
+    """
+
+    def __init__(self, plant: Plant, params: SlidingFsrParams = PAD_FSR) -> None:
+        self.plant = plant
+        s = plant.hand.sensors
+        seed = plant.config.seed
+        rng = np.random.default_rng(None if seed is None else (int(seed), 16))
+        self.pads = {
+            f: SlidingFsr(params, s.fsr_range, s.fsr_threshold, s.fsr_resolution, rng)
+            for f in s.fsr
+        }
+        self._geom = {f: int(plant.model.geom(f"{f}_tip_g").id) for f in s.fsr}
+        self.slip_speed: dict[str, float] = {f: 0.0 for f in s.fsr}
+        """Slip speed [m/s] of each pad's contact at the last read."""
+        self._last: tuple[float, dict[str, float]] | None = None
+
+    @property
+    def channels(self) -> Mapping[str, str]:
+        return {}
+
+    def reset(self) -> None:
+        for pad in self.pads.values():
+            pad.reset()
+        self.slip_speed = {f: 0.0 for f in self.pads}
+        self._last = None
+
+    def read_extra(self, frame: SensorFrame) -> Mapping[str, np.ndarray]:
+        return {}
+
+    def read_fsr(self, touch: Mapping[str, float]) -> dict[str, float]:
+        """The readings [N] for the pads' `touch` forces [N]; once per simulated instant (a
+        second read at the same time returns the first's readings)."""
+        t = self.plant.time
+        if self._last is not None and self._last[0] == t:
+            return dict(self._last[1])
+        period = self.plant.substeps * self.plant.dt
+        dt = period if self._last is None else t - self._last[0]
+        out = {}
+        for f, pad in self.pads.items():
+            self.slip_speed[f] = contact_slip_speed(self.plant, self._geom[f])[1]
+            out[f] = pad.read(touch[f], self.slip_speed[f], dt)
+        self._last = (t, out)
+        return dict(out)
