@@ -133,10 +133,18 @@ class _Rig:
             p.step(p.substeps)
             if rows is not None:
                 tm = self.ctl.telemetry()
+                v = self.slip_speed()
                 rows.append(
                     (p.time, tm["fsr_thumb"], tm["fsr_index"], tm["slip_rate"], tm["alpha"],
-                     *self.relative())
+                     *self.relative(), v[0], v[1])
                 )  # fmt: skip
+
+    def slip_speed(self) -> tuple[float, float]:
+        """Slip speed [m/s] of the thumb and index pads' contacts at the last FSR read
+        (``sim.hands.ih2.PadSensors``; 0, 0 for a plant without sliding-sensitive pads)."""
+        pads = self.plant.pad_fsr
+        v = getattr(pads, "slip_speed", None) or {}
+        return float(v.get("thumb", 0.0)), float(v.get("index", 0.0))
 
     def relative(self) -> np.ndarray:
         """Object centre relative to the pads' midpoint, hand frame (3,) [m]."""
@@ -193,7 +201,12 @@ def _trial(rig: _Rig, rng: np.random.Generator) -> dict[str, Any]:
     a = np.array(rows)
     t, alpha = a[:, 0], a[:, 4]
     rel = a[:, 5:8] - before
-    trace = [(float(r[0] - t0), *r[1:5]) for r in rows]
+    # t, F thumb, F index, |d sqrt(F)|, alpha, |displacement rel. to the pads| [mm], slip
+    # speed thumb, index [mm/s]
+    trace = [
+        (float(r[0] - t0), *r[1:5], float(d * 1e3), float(r[8] * 1e3), float(r[9] * 1e3))
+        for r, d in zip(rows, np.linalg.norm(rel, axis=1), strict=True)
+    ]
     disp = np.linalg.norm(rel, axis=1) * 1e3
     hit = np.flatnonzero((alpha > 0) & (t - t0 <= DETECT_WINDOW_S))
     n_stop = int(STOP_WINDOW_S * 1000)
@@ -203,6 +216,7 @@ def _trial(rig: _Rig, rng: np.random.Generator) -> dict[str, Any]:
         "push_n": round(mag, 4),
         "push_dir_deg": round(math.degrees(ang), 2),
         "slip_detected": bool(hit.size),
+        "alpha_samples": int(np.count_nonzero(alpha > 0)),
         "latency_ms": round(float(t[hit[0]] - t0) * 1e3, 1) if hit.size else None,
         "final_disp_mm": round(float(disp[-1]), 2),
         "max_disp_mm": round(float(disp.max()), 2),
@@ -355,7 +369,7 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     s = res.summary
     fig_path = out_dir / "ih2-slip.png"
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     obj = next(iter(res.trace), None)
     if obj is not None:
         a = np.array(res.trace[obj])
@@ -370,7 +384,12 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
         axes[1].legend(loc="upper right")
         axes[2].step(t, a[:, 4], color="k", where="post")
         axes[2].set_ylabel("alpha")
-        axes[2].set_xlabel("t after the push onset [s] (first trial)")
+        axes[3].plot(t, a[:, 6], label="thumb pad slip speed [mm/s]")
+        axes[3].plot(t, a[:, 7], label="index pad slip speed [mm/s]")
+        axes[3].plot(t, a[:, 5], color="k", label="object rel. to the pads [mm]")
+        axes[3].set_ylabel("mm/s, mm")
+        axes[3].legend(loc="upper right")
+        axes[3].set_xlabel("t after the push onset [s] (first trial)")
         axes[0].set_title(f"{obj}: force, processed signal, threshold, slip flag (002 Fig. 2)")
     fig.tight_layout()
     fig.savefig(fig_path, dpi=100)

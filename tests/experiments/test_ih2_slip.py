@@ -20,7 +20,7 @@ ROW_KEYS = {
     "final_disp_mm_median", "dropped", "details",
 }  # fmt: skip
 TRIAL_KEYS = {
-    "push_n", "push_dir_deg", "slip_detected", "latency_ms", "final_disp_mm", "max_disp_mm",
+    "push_n", "push_dir_deg", "slip_detected", "alpha_samples", "latency_ms", "final_disp_mm", "max_disp_mm",
     "late_motion_mm", "held", "compensated", "peak_force_n",
 }  # fmt: skip
 CLAIMS = {
