@@ -78,9 +78,13 @@ PUSH_S = 0.02
 OBSERVE_S = 1.0
 DETECT_WINDOW_S = 0.3
 BOUND_MM, STOP_MM, STOP_WINDOW_S = 20.0, 1.0, 0.2
-#: Force tracking bound [N]: the FSR rounds the true force to its 0.2 N grid (+-0.1 N) and
-#: the integral loop settles within one grid step of the reference: 0.2 + 0.1 N.
-TRACK_BOUND_N = 0.3
+#: Force tracking bound [N]: the FSR's resolution. The integral loop settles where the
+#: 0.2 N-quantised reading balances the reference, i.e. on the grid point within half a step
+#: of it (+- 0.1 N) plus the reading's noise and rounding toggles: within one step.
+TRACK_BOUND_N = 0.2
+#: Bound on the median slip-detection latency per object [ms] (002 gives none; measured on the
+#: full run: 29 ms ball, 25 ms glass; docs/ih2.md).
+LATENCY_BOUND_MS = 50.0
 #: Trials per object and variant.
 TRIALS_FULL, TRIALS_QUICK = 30, 2
 TCP_IN_HAND = np.array([0.0575, 0.0, 0.02])
@@ -324,6 +328,9 @@ def run(
         for v in VARIANTS
     }
     pct = {v: round(100.0 * c / t, 1) if t else 0.0 for v, (c, t) in tot.items()}
+    paired = {o: _paired(per[o]) for o in OBJECTS}
+    n_det = sum(r["detected_held"] for r in paired.values())
+    n_less = sum(r["smaller_with_slip_term"] for r in paired.values())
     # tracking over the objects pinched (an object not pinched has no force to track)
     err = [
         per[o][v]["tracking_error_n"][d]
@@ -344,10 +351,18 @@ def run(
         "compensated_pct": pct,
         "paper_compensated_pct": 94.0,
         "tracking_error_n_max": max(err, default=None),
+        "paired": paired,
         "claims": {
             "slip_term_compensates_most": pct["slip_term"] > 50.0,
             "slip_term_better_than_without": pct["slip_term"] > pct["no_slip_term"],
             "forces_track_references": bool(err) and max(err) <= TRACK_BOUND_N,
+            "slip_term_reduces_displacement": n_det > 0 and n_less > n_det / 2,
+            "slips_detected_fast": all(
+                per[o]["slip_term"]["latency_ms_median"] is not None
+                and per[o]["slip_term"]["latency_ms_median"] < LATENCY_BOUND_MS
+                for o in OBJECTS
+                if per[o]["slip_term"]["slip_detected"]
+            ),
             "slips_detected": all(
                 per[o]["slip_term"]["slip_detected"] > 0
                 for o in OBJECTS
@@ -356,6 +371,23 @@ def run(
         },
     }
     return SlipResult(summary, trace)
+
+
+def _paired(rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The same pushes with and without the slip term (same seeds): over the pushes held in
+    both variants whose slip was detected, how many end with a smaller displacement relative
+    to the pads with the slip term, and the median difference (with - without) [mm]."""
+    pairs = [
+        (a, b)
+        for a, b in zip(rows["slip_term"]["details"], rows["no_slip_term"]["details"], strict=True)
+        if a["held"] and b["held"] and a["slip_detected"]
+    ]
+    diff = [a["final_disp_mm"] - b["final_disp_mm"] for a, b in pairs]
+    return {
+        "detected_held": len(pairs),
+        "smaller_with_slip_term": sum(d < 0.0 for d in diff),
+        "median_disp_change_mm": round(float(np.median(diff)), 2) if diff else None,
+    }
 
 
 def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
@@ -420,6 +452,17 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
     lines.append(
         f"Compensated over all objects: slip term {s['compensated_pct']['slip_term']} %, "
         f"without {s['compensated_pct']['no_slip_term']} % (002: 94 %).\n"
+    )
+    lines.append(
+        "Same pushes with and without the slip term, held in both and detected: final "
+        "displacement relative to the pads smaller with the slip term in "
+        + ", ".join(
+            f"{o} {r['smaller_with_slip_term']}/{r['detected_held']} "
+            f"(median change {r['median_disp_change_mm']} mm)"
+            for o, r in s["paired"].items()
+            if r["detected_held"]
+        )
+        + ".\n"
     )
     lines.append("![trial](ih2-slip.png)\n")
     lines.append(claims_line(s["claims"]))

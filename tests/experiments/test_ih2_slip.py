@@ -7,12 +7,18 @@ from pathlib import Path
 
 import pytest
 
-from server.experiments.ih2_slip import OBJECTS, PUSH_N, TRACK_BOUND_N, VARIANTS
+from server.experiments.ih2_slip import (
+    LATENCY_BOUND_MS,
+    OBJECTS,
+    PUSH_N,
+    TRACK_BOUND_N,
+    VARIANTS,
+)
 
 SUMMARY_KEYS = {
     "experiment", "quick", "seed", "trials_per_object", "push_n", "push_s", "bound_mm",
-    "objects", "compensated_pct", "paper_compensated_pct", "tracking_error_n_max", "claims",
-    "outputs",
+    "objects", "compensated_pct", "paper_compensated_pct", "tracking_error_n_max", "paired",
+    "claims", "outputs",
 }  # fmt: skip
 ROW_KEYS = {
     "object", "variant", "grasp_held", "steady_force_n", "tracking_error_n", "trials",
@@ -25,7 +31,7 @@ TRIAL_KEYS = {
 }  # fmt: skip
 CLAIMS = {
     "slip_term_compensates_most", "slip_term_better_than_without", "forces_track_references",
-    "slips_detected",
+    "slip_term_reduces_displacement", "slips_detected_fast", "slips_detected",
 }  # fmt: skip
 
 
@@ -66,16 +72,19 @@ def test_trial_outcomes_are_consistent(summary: dict) -> None:
 def test_what_reproduces_on_the_quick_run(summary: dict) -> None:
     """Holds on the shortened run (and on the full one, docs/experiments/ih2-slip): the 60 mm
     ball and the glass are pinched and held before the pushes; in both variants the steady
-    FSR forces are the references within TRACK_BOUND_N (the FSR's 0.2 N step + its 0.1 N
-    rounding); the slip term does not raise the grip before any push (grasp chatter is no
-    slip: the same steady forces with and without it, within one FSR step); a slip is
-    detected on each object; most pushes are compensated with the slip term. Not reproduced
-    (full run, docs/ih2.md): an advantage of the slip term over the same trials without it
-    (90 % vs 90 % on the ball, 97 % vs 100 % on the glass); the 35 mm ball is not pinched."""
+    FSR forces are the Table II references within TRACK_BOUND_N (the FSR's 0.2 N resolution);
+    the slip term does not raise the grip before any push (the same steady forces with and
+    without it, within one FSR step); with the sliding-sensitive FSR pads a slip is detected
+    on each object, with a median latency under LATENCY_BOUND_MS; most pushes are compensated
+    with the slip term; on the same pushes, held and detected, the slip term leaves the object
+    nearer to where it was on the pads. Not reproduced (full run, docs/ih2.md): more pushes
+    compensated with the slip term than without (90 % vs 90 % on the ball, 97 % vs 100 % on
+    the glass); the 35 mm ball is not pinched."""
     claims = summary["claims"]
-    assert claims["slips_detected"] is True
-    assert claims["forces_track_references"] is True
+    for c in ("slips_detected", "slips_detected_fast", "forces_track_references"):
+        assert claims[c] is True, c
     assert claims["slip_term_compensates_most"] is True
+    assert claims["slip_term_reduces_displacement"] is True
     objs = summary["objects"]
     for o in ("ball_60", "glass"):
         for v in VARIANTS:
@@ -85,7 +94,14 @@ def test_what_reproduces_on_the_quick_run(summary: dict) -> None:
         with_term, without = (objs[o][v]["steady_force_n"] for v in ("slip_term", "no_slip_term"))
         for d in ("thumb", "index"):
             assert abs(with_term[d] - without[d]) <= 0.2 + 1e-9, (o, d, with_term, without)
-        assert objs[o]["slip_term"]["slip_detected"] > 0, o
+        row = objs[o]["slip_term"]
+        assert row["slip_detected"] > 0, o
+        assert row["latency_ms_median"] < LATENCY_BOUND_MS, (o, row["latency_ms_median"])
+        pair = summary["paired"][o]
+        assert pair["smaller_with_slip_term"] <= pair["detected_held"] <= row["trials"]
+    n = sum(r["detected_held"] for r in summary["paired"].values())
+    assert n > 0
+    assert sum(r["smaller_with_slip_term"] for r in summary["paired"].values()) > n / 2
 
 
 def test_ih2_slip_runs_on_its_own_hand_by_default_and_rejects_another(capsys) -> None:
