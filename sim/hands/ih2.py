@@ -209,25 +209,33 @@ def fsr_force(voltage: float, gain: float = FSR_GAIN) -> float:
 PAD_FSR = SlidingFsrParams()
 
 
-def contact_slip_speed(plant: Plant, geom: int) -> tuple[float, float]:
-    """Normal force [N] and slip speed [m/s] of `geom`'s most loaded contact now (0, 0 if
-    it touches nothing): the tangential relative velocity of the two contact frames, from
-    the solver's contact rows (elliptic cones: normal, then the two tangential rows)."""
+def contact_slip_speeds(plant: Plant, geoms: Mapping[str, int]) -> dict[str, float]:
+    """Slip speed [m/s] of each geom's most loaded contact now (0 if it touches nothing), by
+    name: the tangential relative velocity of the two contact frames, from the solver's
+    contact rows (elliptic cones: normal, then the two tangential rows). One pass over the
+    contact list in plain Python (a few contacts: cheaper than numpy)."""
     d = plant.data
+    out = dict.fromkeys(geoms, 0.0)
     n = d.ncon
     if not n:
-        return 0.0, 0.0
-    pairs = d.contact.geom[:n]
-    rows = np.flatnonzero((pairs[:, 0] == geom) | (pairs[:, 1] == geom))
-    best, speed = 0.0, 0.0
-    for j in rows.tolist():
-        a = int(d.contact.efc_address[j])
-        if a < 0:
+        return out
+    name_of = {g: k for k, g in geoms.items()}
+    best: dict[str, tuple[float, int]] = {}
+    pairs = d.contact.geom[:n].tolist()
+    adrs = d.contact.efc_address[:n].tolist()
+    efc = d.efc_force
+    for (g1, g2), a in zip(pairs, adrs, strict=True):
+        k = name_of.get(g1) or name_of.get(g2)
+        if k is None or a < 0:
             continue
-        fn = abs(float(d.efc_force[a]))
-        if fn >= best:
-            best, speed = fn, math.hypot(float(d.efc_vel[a + 1]), float(d.efc_vel[a + 2]))
-    return best, speed
+        fn = abs(float(efc[a]))
+        cur = best.get(k)
+        if cur is None or fn >= cur[0]:
+            best[k] = (fn, a)
+    vel = d.efc_vel
+    for k, (_, a) in best.items():
+        out[k] = math.hypot(float(vel[a + 1]), float(vel[a + 2]))
+    return out
 
 
 class PadSensors:
@@ -276,9 +284,7 @@ class PadSensors:
             return dict(self._last[1])
         period = self.plant.substeps * self.plant.dt
         dt = period if self._last is None else t - self._last[0]
-        out = {}
-        for f, pad in self.pads.items():
-            self.slip_speed[f] = contact_slip_speed(self.plant, self._geom[f])[1]
-            out[f] = pad.read(touch[f], self.slip_speed[f], dt)
+        self.slip_speed = contact_slip_speeds(self.plant, self._geom)
+        out = {f: pad.read(touch[f], self.slip_speed[f], dt) for f, pad in self.pads.items()}
         self._last = (t, out)
         return dict(out)

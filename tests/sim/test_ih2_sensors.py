@@ -1,6 +1,7 @@
 """The IH2's sensors as 002 reads them: sliders in 0...255 counts, the FSR chain (bridge,
-amplifier, static calibration) against the plant's FSR reading, and the controller's copy of
-the IH2 kinematics against the MuJoCo model."""
+amplifier, static calibration) against the plant's FSR reading, the controller's copy of
+the IH2 kinematics against the MuJoCo model, and the sliding-sensitive FSR pads (a probe slid
+over the loaded index pad at constant force, as in 002's Fig. 2)."""
 
 from __future__ import annotations
 
