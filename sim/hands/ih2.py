@@ -284,6 +284,8 @@ class PadSensors:
             return dict(self._last[1])
         period = self.plant.substeps * self.plant.dt
         dt = period if self._last is None else t - self._last[0]
+        if not 0.0 < dt <= 1.0:  # the time went back (a restored state) or jumped: one tick
+            dt = period
         self.slip_speed = contact_slip_speeds(self.plant, self._geom)
         out = {f: pad.read(touch[f], self.slip_speed[f], dt) for f, pad in self.pads.items()}
         self._last = (t, out)
