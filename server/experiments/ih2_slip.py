@@ -78,9 +78,13 @@ PUSH_S = 0.02
 OBSERVE_S = 1.0
 DETECT_WINDOW_S = 0.3
 BOUND_MM, STOP_MM, STOP_WINDOW_S = 20.0, 1.0, 0.2
-#: Force tracking bound [N]: the FSR rounds the true force to its 0.2 N grid (+-0.1 N) and
-#: the integral loop settles within one grid step of the reference: 0.2 + 0.1 N.
-TRACK_BOUND_N = 0.3
+#: Force tracking bound [N]: the FSR's resolution. The integral loop settles where the
+#: 0.2 N-quantised reading balances the reference, i.e. on the grid point within half a step
+#: of it (+- 0.1 N) plus the reading's noise and rounding toggles: within one step.
+TRACK_BOUND_N = 0.2
+#: Bound on the median slip-detection latency per object [ms] (002 gives none; measured on the
+#: full run: 29 ms ball, 25 ms glass; docs/ih2.md).
+LATENCY_BOUND_MS = 50.0
 #: Trials per object and variant.
 TRIALS_FULL, TRIALS_QUICK = 30, 2
 TCP_IN_HAND = np.array([0.0575, 0.0, 0.02])
@@ -133,10 +137,18 @@ class _Rig:
             p.step(p.substeps)
             if rows is not None:
                 tm = self.ctl.telemetry()
+                v = self.slip_speed()
                 rows.append(
                     (p.time, tm["fsr_thumb"], tm["fsr_index"], tm["slip_rate"], tm["alpha"],
-                     *self.relative())
+                     *self.relative(), v[0], v[1])
                 )  # fmt: skip
+
+    def slip_speed(self) -> tuple[float, float]:
+        """Slip speed [m/s] of the thumb and index pads' contacts at the last FSR read
+        (``sim.hands.ih2.PadSensors``; 0, 0 for a plant without sliding-sensitive pads)."""
+        pads = self.plant.pad_fsr
+        v = getattr(pads, "slip_speed", None) or {}
+        return float(v.get("thumb", 0.0)), float(v.get("index", 0.0))
 
     def relative(self) -> np.ndarray:
         """Object centre relative to the pads' midpoint, hand frame (3,) [m]."""
@@ -193,7 +205,12 @@ def _trial(rig: _Rig, rng: np.random.Generator) -> dict[str, Any]:
     a = np.array(rows)
     t, alpha = a[:, 0], a[:, 4]
     rel = a[:, 5:8] - before
-    trace = [(float(r[0] - t0), *r[1:5]) for r in rows]
+    # t, F thumb, F index, |d sqrt(F)|, alpha, |displacement rel. to the pads| [mm], slip
+    # speed thumb, index [mm/s]
+    trace = [
+        (float(r[0] - t0), *r[1:5], float(d * 1e3), float(r[8] * 1e3), float(r[9] * 1e3))
+        for r, d in zip(rows, np.linalg.norm(rel, axis=1), strict=True)
+    ]
     disp = np.linalg.norm(rel, axis=1) * 1e3
     hit = np.flatnonzero((alpha > 0) & (t - t0 <= DETECT_WINDOW_S))
     n_stop = int(STOP_WINDOW_S * 1000)
@@ -203,6 +220,7 @@ def _trial(rig: _Rig, rng: np.random.Generator) -> dict[str, Any]:
         "push_n": round(mag, 4),
         "push_dir_deg": round(math.degrees(ang), 2),
         "slip_detected": bool(hit.size),
+        "alpha_samples": int(np.count_nonzero(alpha > 0)),
         "latency_ms": round(float(t[hit[0]] - t0) * 1e3, 1) if hit.size else None,
         "final_disp_mm": round(float(disp[-1]), 2),
         "max_disp_mm": round(float(disp.max()), 2),
@@ -310,6 +328,9 @@ def run(
         for v in VARIANTS
     }
     pct = {v: round(100.0 * c / t, 1) if t else 0.0 for v, (c, t) in tot.items()}
+    paired = {o: _paired(per[o]) for o in OBJECTS}
+    n_det = sum(r["detected_held"] for r in paired.values())
+    n_less = sum(r["smaller_with_slip_term"] for r in paired.values())
     # tracking over the objects pinched (an object not pinched has no force to track)
     err = [
         per[o][v]["tracking_error_n"][d]
@@ -330,10 +351,18 @@ def run(
         "compensated_pct": pct,
         "paper_compensated_pct": 94.0,
         "tracking_error_n_max": max(err, default=None),
+        "paired": paired,
         "claims": {
             "slip_term_compensates_most": pct["slip_term"] > 50.0,
             "slip_term_better_than_without": pct["slip_term"] > pct["no_slip_term"],
             "forces_track_references": bool(err) and max(err) <= TRACK_BOUND_N,
+            "slip_term_reduces_displacement": n_det > 0 and n_less > n_det / 2,
+            "slips_detected_fast": all(
+                per[o]["slip_term"]["latency_ms_median"] is not None
+                and per[o]["slip_term"]["latency_ms_median"] < LATENCY_BOUND_MS
+                for o in OBJECTS
+                if per[o]["slip_term"]["slip_detected"]
+            ),
             "slips_detected": all(
                 per[o]["slip_term"]["slip_detected"] > 0
                 for o in OBJECTS
@@ -342,6 +371,23 @@ def run(
         },
     }
     return SlipResult(summary, trace)
+
+
+def _paired(rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The same pushes with and without the slip term (same seeds): over the pushes held in
+    both variants whose slip was detected, how many end with a smaller displacement relative
+    to the pads with the slip term, and the median difference (with - without) [mm]."""
+    pairs = [
+        (a, b)
+        for a, b in zip(rows["slip_term"]["details"], rows["no_slip_term"]["details"], strict=True)
+        if a["held"] and b["held"] and a["slip_detected"]
+    ]
+    diff = [a["final_disp_mm"] - b["final_disp_mm"] for a, b in pairs]
+    return {
+        "detected_held": len(pairs),
+        "smaller_with_slip_term": sum(d < 0.0 for d in diff),
+        "median_disp_change_mm": round(float(np.median(diff)), 2) if diff else None,
+    }
 
 
 def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
@@ -355,7 +401,7 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     s = res.summary
     fig_path = out_dir / "ih2-slip.png"
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     obj = next(iter(res.trace), None)
     if obj is not None:
         a = np.array(res.trace[obj])
@@ -370,7 +416,12 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
         axes[1].legend(loc="upper right")
         axes[2].step(t, a[:, 4], color="k", where="post")
         axes[2].set_ylabel("alpha")
-        axes[2].set_xlabel("t after the push onset [s] (first trial)")
+        axes[3].plot(t, a[:, 6], label="thumb pad slip speed [mm/s]")
+        axes[3].plot(t, a[:, 7], label="index pad slip speed [mm/s]")
+        axes[3].plot(t, a[:, 5], color="k", label="object rel. to the pads [mm]")
+        axes[3].set_ylabel("mm/s, mm")
+        axes[3].legend(loc="upper right")
+        axes[3].set_xlabel("t after the push onset [s] (first trial)")
         axes[0].set_title(f"{obj}: force, processed signal, threshold, slip flag (002 Fig. 2)")
     fig.tight_layout()
     fig.savefig(fig_path, dpi=100)
@@ -401,6 +452,17 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
     lines.append(
         f"Compensated over all objects: slip term {s['compensated_pct']['slip_term']} %, "
         f"without {s['compensated_pct']['no_slip_term']} % (002: 94 %).\n"
+    )
+    lines.append(
+        "Same pushes with and without the slip term, held in both and detected: final "
+        "displacement relative to the pads smaller with the slip term in "
+        + ", ".join(
+            f"{o} {r['smaller_with_slip_term']}/{r['detected_held']} "
+            f"(median change {r['median_disp_change_mm']} mm)"
+            for o, r in s["paired"].items()
+            if r["detected_held"]
+        )
+        + ".\n"
     )
     lines.append("![trial](ih2-slip.png)\n")
     lines.append(claims_line(s["claims"]))
