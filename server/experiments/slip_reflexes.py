@@ -1,7 +1,8 @@
 """000 §IV: the slip-prevention reflexes on scripted trials (Figs. 7-10) and a no-reflex baseline.
 
-Every trial is ``server.experiments.slip_trial.run_trial``: approach (the SoftHand's side
-grasp of the block, palm 2 cm along -y so the thumb tip opposes the middle tip, as 000's two
+Every trial is ``server.experiments.slip_trial.run_trial``: approach (the SoftHand's pinch of
+the block from above, ``sim/hands/softhand.py`` PINCH_GRASPS: the thumb tip against the index,
+middle and ring tips, so that the two F/T tips carry ~70 % of the grip, as 000's two
 ThimbleSenses) -> grasp with
 I_FF -> lift 15 cm -> hold 1 s -> push (the engine's force disturbance, 1 N down on the
 object for 0.3 s) -> hold 1 s -> place. The reflexes use the Slide phase's friction of each
@@ -25,18 +26,20 @@ are used) and the default gains of ``controllers/slip_reflex_params.py``.
   then the push): baseline and Impedance. Claims: Impedance keeps the blocks, the baseline
   loses them, and Impedance raises K with the load (mean dK above 1 paper Nm/rad).
 * **Fig. 7** (tied_blocks, I_FF 0.5 A): baseline and Current (no push), the plant's clean
-  current loop and in-loop current-sensor noise sigma (``slip_trial`` docstring). The grip-force
+  current loop, in-loop current-sensor noise sigma (``slip_trial`` docstring) and, on the
+  clean loop, Current reflex gains c_F above the default (:data:`C_F_SWEEP`). The grip-force
   oscillation during lift-off: RMS and dominant frequency (1-100 Hz) of the grip force minus
   its 0.1 s moving average. "Oscillates": RMS at least 1.5 x the baseline's on the same
   trial (the strings going taut jerk every mode alike), counted only for lifts that kept the
   blocks (a lost grasp's residual is the fall). Claims: the Current reflex
-  oscillates on the clean loop; it oscillates with some sigma of the sweep.
+  oscillates on the clean loop; it oscillates with some sigma of the sweep; it oscillates
+  with some c_F of the gain sweep (the stick-slip limit cycle of the proportional law).
 
 A result that does not reproduce is reported as a False claim, explained in the README.
 The quick configuration (tests) runs the same trials without the place (the claims end
 before it), ends a trial once its object is lost (below the lifted height after the lift: the
 baseline on tape and the I_FF floor), holds the Fig. 7 lifts (no push) for 0.2 s only, and
-sweeps the noise at 0 and 0.2 A only.
+sweeps the noise at 0 and 0.2 A and c_F at 1 A/N only.
 """
 
 from __future__ import annotations
@@ -49,7 +52,6 @@ import numpy as np
 
 from server.experiments.progress import Progress
 from server.experiments.slip_trial import TRACE_DT, TrialConfig, TrialResult, run_trial, summarise
-from sim.hands.softhand import HAND
 
 NAME = "slip-reflexes"
 DESCRIPTION = "000 Figs. 7-10: Current/Pose/Impedance reflexes vs baseline, tied blocks, surfaces"
@@ -70,6 +72,10 @@ I_FF_TIED = 0.5
 #: In-loop current-sensor noise sweep [A] (full; the quick run takes the clean loop and 0.2 A).
 NOISE_SWEEP = (0.0, 0.05, 0.1, 0.2, 0.4)
 QUICK_NOISE = (0.0, 0.2)
+#: Current reflex gains c_F of the Fig. 7 gain sweep [A/N] (clean loop; within the declared
+#: 0-10 A/N, the default is 0.2; the quick run takes 1 A/N only).
+C_F_SWEEP = (0.5, 1.0, 2.0, 5.0)
+QUICK_C_F = (1.0,)
 #: The quick run (tests): the claims end before the place, so it is skipped (2 s of 9-11 s a
 #: trial), and a lost object ends its trial (``TrialConfig.stop_when_lost``). Shorter
 #: approach (2 s), grasp (1 s) and holds (0.5 s) cut its CPU by a quarter but flip four claims
@@ -98,10 +104,16 @@ class SlipReflexesResult:
     trials: dict[str, TrialResult]
 
 
-def palm_dy(cfg: TrialConfig) -> float:
-    """Palm offset along y of the trial's side grasp [m]: the SoftHand's grasp plus the
-    trial's own ``approach_dy``."""
-    return HAND.grasps[cfg.object_name].dy + cfg.approach_dy
+def grasp_of(cfg: TrialConfig) -> dict[str, Any]:
+    """The trial's grasp pose (``sim.objects.Grasp`` fields, ``dy`` with ``approach_dy``)."""
+    g = cfg.grasps[cfg.object_name]
+    return {
+        "grasp": cfg.grasp,
+        "kind": g.kind,
+        "dx_m": g.dx,
+        "dy_m": g.dy + cfg.approach_dy,
+        "dz_m": g.dz,
+    }
 
 
 def _base(obj: str, mode: str, i_ff: float, **kw: Any) -> TrialConfig:
@@ -131,10 +143,14 @@ def trial_plan(quick: bool) -> dict[str, TrialConfig]:
     for sigma in QUICK_NOISE if quick else NOISE_SWEEP:
         c = _base("tied_blocks", "current", I_FF_TIED, current_noise=sigma)
         plan[f"tied/current/{sigma:g}"] = replace(c, **tied)
+    for c_f in QUICK_C_F if quick else C_F_SWEEP:
+        c = _base("tied_blocks", "current", I_FF_TIED, gains={"c_f": c_f})
+        plan[f"tied/current_cf/{c_f:g}"] = replace(c, **tied)
     if quick:
         plan = {k: replace(c, **QUICK) for k, c in plan.items()}
-        for sigma in QUICK_NOISE:  # Fig. 7 reads the lift; the hold only tells a kept lift
-            key = f"tied/current/{sigma:g}"
+        fig7 = [f"tied/current/{sg:g}" for sg in QUICK_NOISE]
+        fig7 += [f"tied/current_cf/{c_f:g}" for c_f in QUICK_C_F]
+        for key in fig7:  # Fig. 7 reads the lift; the hold only tells a kept lift
             plan[key] = replace(plan[key], hold_time=QUICK_FIG7_HOLD)
     return plan
 
@@ -167,6 +183,18 @@ def oscillation(res: TrialResult) -> dict[str, float | None]:
             out["grip_freq_hz"] = round(float(f[band][np.argmax(p[band])]), 2)
             out["grip_mean"] = round(float(np.mean(sig)), 3)
     return out
+
+
+def tip_share(res: dict[str, TrialResult]) -> dict[str, Any]:
+    """Share of the grip carried by the two sensed tips (tip F_n sum / total normal force of
+    the hand on the object) in each held trial's hold [-], and their median."""
+    per: dict[str, float] = {}
+    for k, r in res.items():
+        w = r.window("hold") & (r.trace["grip"] > 0.5)
+        if w.sum() > 10:
+            fn = r.trace["fn_thumb"][w] + r.trace["fn_middle"][w]
+            per[k] = round(float(np.median(fn / r.trace["grip"][w])), 3)
+    return {"median": float(np.median(list(per.values()))) if per else 0.0, "trials": per}
 
 
 def _run_one(cfg: TrialConfig) -> TrialResult:
@@ -229,14 +257,17 @@ def run(
     # Fig. 7
     osc = {k: oscillation(r) for k, r in res.items() if k.startswith("tied/")}
     ref = osc["tied/baseline/0"]["grip_rms"]
-    ratios: dict[str, float | None] = {}
+    ratio_of: dict[str, float | None] = {}
     for k, o in osc.items():
-        if not k.startswith("tied/current/"):
-            continue
         rms = o["grip_rms"]
         # only a lift that kept the blocks: a lost grasp's residual is the fall, not a loop
         ok = trials[k]["held_in_air"] and rms is not None and ref
-        ratios[k.split("/")[2]] = round(rms / ref, 3) if ok else None  # type: ignore[operator]
+        ratio_of[k] = round(rms / ref, 3) if ok else None  # type: ignore[operator]
+    ratios = {k.split("/")[2]: r for k, r in ratio_of.items() if k.startswith("tied/current/")}
+    gain_ratios = {
+        k.split("/")[2]: r for k, r in ratio_of.items() if k.startswith("tied/current_cf/")
+    }
+    gains_osc = [float(g) for g, r in gain_ratios.items() if r is not None and r >= OSC_RATIO]
     noisy = [
         float(s) for s, r in ratios.items() if float(s) > 0 and r is not None and r >= OSC_RATIO
     ]
@@ -273,18 +304,20 @@ def run(
         ),
         "fig7_current_oscillates_clean_loop": bool((ratios.get("0") or 0.0) >= OSC_RATIO),
         "fig7_current_oscillates_with_sensor_noise": bool(noisy),
+        "fig7_current_oscillates_at_higher_gain": bool(gains_osc),
     }
     summary = {
         "experiment": NAME,
         "quick": quick,
         "set_up": {
-            "approach_dy_m": palm_dy(plan["fig8/baseline"]),
+            "grasp": grasp_of(plan["fig8/baseline"]),
             "i_ff_fig8_a": I_FF_FIG8,
             "i_ff_surfaces_a": I_FF_SURFACES,
             "i_ff_tied_a": I_FF_TIED,
             "push_n_s": list(PUSH),
             "lift_m": plan["fig8/baseline"].lift_height,
             "noise_sweep_a": list(QUICK_NOISE if quick else NOISE_SWEEP),
+            "c_f_sweep_a_per_n": list(QUICK_C_F if quick else C_F_SWEEP),
         },
         "trials": trials,
         "fig8": f8,
@@ -293,7 +326,11 @@ def run(
         "oscillation": osc,
         "oscillation_ratio_vs_baseline": ratios,
         "oscillating_noise_a": min(noisy) if noisy else None,
+        "oscillation_ratio": ratio_of,
+        "oscillation_ratio_vs_gain": gain_ratios,
+        "oscillating_c_f_a_per_n": min(gains_osc) if gains_osc else None,
         "current_noise_lost_blocks_a": lost,
+        "tip_share": tip_share(res),
         "claims": claims,
     }
     return SlipReflexesResult(summary, res)

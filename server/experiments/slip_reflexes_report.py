@@ -31,15 +31,22 @@ READING: dict[str, tuple[str, str]] = {
     ),
     "fig8_all_reflexes_hold_tape_block": (
         "as 000: Current, Pose and Impedance all keep it through lift, hold and push.",
-        "a reflex lost the tape block (see the table).",
+        "not as 000: the Current reflex loses the tape block (Pose and Impedance keep it). "
+        "At the default c_F (0.2 A/N) its proportional increment (000 eq 4) lasts only while "
+        "S_w > 0: when the tips stop slipping the current falls back and the block slides "
+        "again, and it slides out during the lift (see Fig. 7 for a higher c_F).",
     ),
     "fig8_pose_and_impedance_stop_slip": (
         "as 000 Fig. 8: no slip event, the block moves < 5 mm in the palm.",
-        "Pose or Impedance let the block slip (see the table).",
+        "not as 000: Pose and Impedance keep the block but stop its slip only after a few "
+        "mm (see the table; bound 5 mm and no slip event): on the pinch the whole load is on "
+        "the sensed tips, which slide in short bursts before S_w > 0 raises the grip.",
     ),
     "fig8_impedance_lower_peak_force": (
         "as 000 Fig. 8 (footnote 8): Impedance reaches the hold with a lower peak grip.",
-        "Impedance peaked above Pose.",
+        "not as 000: Impedance peaked above Pose (its mean grip is lower): the slip bursts "
+        "on the pinch give S_w peaks that Impedance turns into both a pose and a K increment "
+        "(footnote 8's argument is for one steady S_w).",
     ),
     "fig8_impedance_lower_mean_force": (
         "as 000 Fig. 8: and a lower mean grip.",
@@ -50,14 +57,12 @@ READING: dict[str, tuple[str, str]] = {
         "the baseline does not separate the sandpaper block at these two currents.",
     ),
     "fig10_baseline_loses_tape_and_wood": (
-        "as 000: without the reflex the tape and wood blocks are lost.",
-        "not as 000: the baseline keeps the wood block at the sandpaper's I_FF. On this "
-        "plant the lift threshold is set by the hand closing against its own ligaments, not "
-        "by friction: at 0.40 A every surface is lost (the fingers barely press: grip "
-        "< 1 N), at 0.45 A wood and sandpaper are held, and on a finer grid the outcome near "
-        "the threshold is not ordered by mu (0.44 A lifts wood, not sandpaper; "
-        "docs/slip_reflex.md). The grasp is carried mostly by palm and finger contacts the "
-        "two ThimbleSenses do not see (tip F_n ~2 N of a ~15 N grip).",
+        "as 000: without the reflex the tape and wood blocks are lost at the sandpaper's "
+        "I_FF. With the pinch the sensed tips carry the grip, so the lift threshold is set "
+        "by friction (it was set by the hand closing against its own ligaments in the side "
+        "grasp, where palm and finger contacts carried it).",
+        "not as 000: the baseline keeps the wood block at the sandpaper's I_FF (the grip's "
+        "friction, not the tips', sets the threshold: see docs/slip_reflex.md).",
     ),
     "fig10_impedance_holds_all_surfaces": (
         "as 000: Impedance keeps all three blocks.",
@@ -66,19 +71,24 @@ READING: dict[str, tuple[str, str]] = {
     "fig10_reflex_only_for_slippery": (
         "as 000 Fig. 10: K and q_d rise most for tape, less for wood, hardly for sandpaper "
         "(mean dK < 1 Nm/rad).",
-        "the increments of K and q_d are not ordered by the surfaces' friction.",
+        "not as 000: the increments of K and q_d are not ordered tape > wood > sandpaper "
+        "with sandpaper's mean dK < 1 Nm/rad: on the pinch the sandpaper block also slides "
+        "during the lift (the baseline lifts it only part way, see its height), so the reflex "
+        "acts on it as well.",
     ),
     "fig10_normal_force_tape_wood_sandpaper": (
         "as 000 §II and Fig. 10: the lower the friction, the higher the grip.",
-        "the grip is not ordered tape > wood > sandpaper.",
+        "not as 000: the hold's grip is not ordered tape > wood > sandpaper (see the table; "
+        "sandpaper's is the lowest, tape's and wood's differ by less than their slip "
+        "bursts).",
     ),
     "fig10_safety_margin_in_human_range": (
-        "every surface's tip margin lies in the human 16-42 %.",
-        "not as the humans of 000 §II: only sandpaper's tip margin is in 16-42 %. On tape "
-        "and wood the proportional reflex (000 eq 11 as written) needs S_w > 0 to sustain "
-        "its increments, so it settles with the sensed tips at about their slip limit "
-        "(margins near 0), and the tips creep there (docs/model.md, Grasp creep); on "
-        "sandpaper the reflex hardly acts and I_FF alone leaves the margin shown.",
+        "as 000 §II: every surface's tip margin lies in the human 16-42 %.",
+        "not as the humans of 000 §II: the margins are in the table. With the pinch the "
+        "sensed tips carry the grip, so the reflex settles with margin on every surface "
+        "(the side grasp left tape and wood near 0 %), but not all inside 16-42 %: the "
+        "proportional law sets the grip by the slip it saw during the lift, not by a target "
+        "margin.",
     ),
     "fig9_impedance_holds_tied_blocks": (
         "as 000 Fig. 9: Impedance keeps the tied blocks through the growing load and the push.",
@@ -86,11 +96,10 @@ READING: dict[str, tuple[str, str]] = {
     ),
     "fig9_baseline_loses_tied_blocks": (
         "as 000: without the reflex the tied blocks are lost.",
-        "not as 000: at this I_FF the baseline keeps the tied blocks too (with less grip, "
-        "see the table). No I_FF separates them on this plant: one-off runs at 0.47 and "
-        "0.48 A lose the blocks in both modes, and Impedance hardly acts there (mean dK "
-        "~0.03 Nm/rad): the top block slides on palm and finger contacts the two sensed tips "
-        "do not see, so S_w stays near 0 while it slips (docs/slip_reflex.md).",
+        "not as 000: at this I_FF the baseline keeps the tied blocks too (with less grip and "
+        "more slip, see the table). On the pinch the threshold of the tied blocks is between "
+        "0.45 A (lost) and 0.5 A, as for the single blocks: the chain's load grows by 1 N "
+        "per block, and the strings going taut one by one let the grip follow it.",
     ),
     "fig9_impedance_raises_k_with_the_load": (
         "as 000 Fig. 9: K and q_d rise as the blocks leave the table and at the push.",
@@ -98,9 +107,8 @@ READING: dict[str, tuple[str, str]] = {
     ),
     "fig7_current_oscillates_clean_loop": (
         "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop.",
-        "not as 000 Fig. 7: the plant's current loop is clean (its 0.01 A sensor noise is "
-        "only on the reading), so the Current reflex's grip-force residual stays at the "
-        "baseline's, which is the jerk of the strings going taut.",
+        "not as 000 Fig. 7 at the default c_F (0.2 A/N): the Current reflex's grip-force "
+        "residual stays at the baseline's, which is the jerk of the strings going taut.",
     ),
     "fig7_current_oscillates_with_sensor_noise": (
         "in-loop current-sensor noise of the sigma reported makes the grip force oscillate.",
@@ -108,6 +116,16 @@ READING: dict[str, tuple[str, str]] = {
         "drive current (its residual grows with sigma behind the 200 Hz loop) but the "
         "tendon, the soft fingers and the contacts filter it out of the grip force; instead "
         "some noisy lifts lose the blocks (column 'held'), the grasp failure 000 warns of.",
+    ),
+    "fig7_current_oscillates_at_higher_gain": (
+        "as 000 Fig. 7, with a higher gain: at the c_F reported (within the declared "
+        "0-10 A/N) the Current reflex's grip force and current oscillate during the lift "
+        "(rows current_cf). It is the stick-slip limit cycle of the proportional law: a slip "
+        "raises the current by c_F S_w, the grip stops the slip, S_w drops to 0, so does the "
+        "increment, and the block slips again. The cycle runs at the hand's mechanical "
+        "bandwidth (~10 Hz); the loop's delays (1 ms control period, 200 Hz current loop: "
+        "3-4 deg each at 10 Hz) are not what sets it (docs/slip_reflex.md).",
+        "no c_F of the sweep makes the grip force oscillate.",
     ),
 }
 
@@ -184,7 +202,7 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
     for a, lab in zip(ax, labels, strict=True):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
-    ax[0].legend(fontsize=7, title="mode/σ [A]")
+    ax[0].legend(fontsize=7, title="mode/σ [A] or current_cf/c_F [A/N]")
     ax[-1].set_xlabel("time since lift-off [s]")
     fig.suptitle(f"000 Fig. 7: tied blocks, Current reflex, I_FF {I_FF_TIED} A")
     fig.tight_layout()
@@ -198,8 +216,10 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         "Generated by `teleimpedance experiment slip-reflexes` "
         "(`server/experiments/slip_reflexes.py`, trials `server/experiments/slip_trial.py`); "
         "figures `fig8_modes.png`, `fig10_surfaces.png`, `fig7_tied_blocks.png`. The SoftHand's "
-        f"side grasp with the palm {100 * s['set_up']['approach_dy_m']:+.0f} cm along y (thumb "
-        f"tip on the object), lift {100 * s['set_up']['lift_m']:.0f} cm, hold 1 s, push "
+        "pinch from above (sim/hands/softhand.py `PINCH`: the thumb tip against the index, "
+        "middle and ring tips; the two sensed tips carry "
+        f"{100 * s['tip_share']['median']:.0f} % of the grip, median over the trials' "
+        f"holds), lift {100 * s['set_up']['lift_m']:.0f} cm, hold 1 s, push "
         f"{PUSH[0]:g} N down for {PUSH[1]:g} s, hold 1 s, place; default gains "
         "(docs/slip_reflex.md). Grip = total normal force of the hand on the object; tip F_n = "
         "the two sensed tips. One seed (0).\n",
@@ -255,19 +275,13 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
     L += [
         "",
         f"## Fig. 7: tied blocks, I_FF {I_FF_TIED} A, grip-force oscillation during lift-off\n",
-        "| trial (mode/σ [A]) | held | grip mean [N] | residual RMS [N] | p-p [N] | dominant "
-        "[Hz] | ratio to baseline | drive-current residual RMS [A] |",
+        "| trial (mode/σ [A], or current_cf/c_F [A/N]) | held | grip mean [N] | residual RMS "
+        "[N] | p-p [N] | dominant [Hz] | ratio to baseline | drive-current residual RMS [A] |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    ratios = s["oscillation_ratio_vs_baseline"]
-    ref_rms = s["oscillation"]["tied/baseline/0"]["grip_rms"]
     for k, o in s["oscillation"].items():
         name = k.removeprefix("tied/")
-        sig = name.split("/")[1]
-        if name.startswith("current"):
-            r = ratios.get(sig)
-        else:
-            r = o["grip_rms"] / ref_rms if o.get("grip_rms") and ref_rms else None
+        r = s["oscillation_ratio"].get(k)
         L.append(
             f"| {name} | {_fmt(s['trials'][k]['held_in_air'])} | {_fmt(o.get('grip_mean'), 1)} | "
             f"{_fmt(o.get('grip_rms'), 3)} | {_fmt(o.get('grip_p2p'))} | "

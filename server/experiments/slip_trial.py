@@ -2,9 +2,10 @@
 
 ::
 
-    approach   the SoftHand's side grasp of the object (``sim/hands/softhand.py`` GRASPS: the
-               palm 2 cm along -y, so the thumb tip opposes the middle tip on the block,
-               docs/slip_reflex.md), plus ``approach_dy``; hand released (``open``)
+    approach   the SoftHand's pinch from above (``sim/hands/softhand.py`` PINCH_GRASPS: the
+               thumb tip against the index, middle and ring tips, so that the two F/T tips
+               carry the grip as 000's ThimbleSenses, docs/slip_reflex.md), or its side
+               grasp (``grasp="side"``, GRASPS), plus ``approach_dy``; hand released (``open``)
     grasp      the mode's controller closes the hand with I_FF; the reflex arms by itself
                once the grasp settles (or at lift-off at the latest, 000: "during Lift-off")
     lift       15 cm, minimum jerk
@@ -49,7 +50,8 @@ from server.disturbances import ObjectDisturbances
 from server.experiments.identification_sweeps import DEFAULT_PARAMS_PATH
 from sim.adapters import actuator_limits, control_period
 from sim.control_loop import StepResult, apply_currents
-from sim.hands.softhand import HAND
+from sim.hands.softhand import HAND, PINCH_GRASPS
+from sim.objects import Grasp
 from sim.plant import Plant
 from sim.scene import SceneConfig
 from sim.slip_adapter import slip_frame, true_friction
@@ -63,6 +65,8 @@ SLIP_SPEED = 0.02
 SLIP_MIN_TIME = 0.01
 #: Lowest lift that counts as "lifted" [m]: two thirds of the 15 cm lift.
 LIFTED_HEIGHT = 0.10
+#: Grasps of a trial: the 000 pinch (the experiments) or the SoftHand's side grasp (console).
+GRASP_KINDS = ("pinch", "side")
 
 
 @dataclass(frozen=True)
@@ -78,8 +82,9 @@ class TrialConfig:
         mu_t: Translational friction the reflex uses [-] (the Slide phase's estimate); None:
             the model's own (``sim.slip_adapter.true_friction``).
         mu_r: Rotational friction the reflex uses [m]; None: the model's own.
-        approach_dy: Palm offset along y added to the hand's side grasp [m] (0: the grasp's
-            own, which already puts the thumb tip on the block).
+        grasp: ``pinch`` (``PINCH_GRASPS``, the default) or ``side`` (the SoftHand's
+            ``GRASPS``, palm and fingers wrapped round the block).
+        approach_dy: Palm offset along y added to the grasp [m] (0: the grasp's own).
         approach_time: Approach segment [s].
         grasp_time: From the grasp command to the lift [s].
         lift_height: Lift [m] (000: 15 cm).
@@ -107,6 +112,7 @@ class TrialConfig:
     gains: Mapping[str, float] = field(default_factory=dict)
     mu_t: float | None = None
     mu_r: float | None = None
+    grasp: str = "pinch"
     approach_dy: float = 0.0
     approach_time: float = 3.0
     grasp_time: float = 1.5
@@ -123,6 +129,15 @@ class TrialConfig:
     added_mass: float = 0.0
     stop_when_lost: bool = False
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.grasp not in GRASP_KINDS:
+            raise ValueError(f"trial: grasp must be one of {GRASP_KINDS}, got {self.grasp!r}")
+
+    @property
+    def grasps(self) -> dict[str, Grasp]:
+        """The scene's per-object grasp overrides for this trial."""
+        return {**HAND.grasps, **PINCH_GRASPS} if self.grasp == "pinch" else dict(HAND.grasps)
 
     @property
     def label(self) -> str:
@@ -192,7 +207,7 @@ def build_controller(plant: Plant, cfg: TrialConfig) -> SlipReflexController:
 
 def run_trial(cfg: TrialConfig) -> TrialResult:
     """Run one trial (see the module docstring)."""
-    plant = Plant(SceneConfig(object_name=cfg.object_name, seed=cfg.seed, grasps=HAND.grasps))
+    plant = Plant(SceneConfig(object_name=cfg.object_name, seed=cfg.seed, grasps=cfg.grasps))
     if cfg.added_mass:
         plant.add_object_mass(cfg.added_mass)
     dist = ObjectDisturbances(plant)

@@ -37,6 +37,25 @@ GRASPS: dict[str, Grasp] = {
     "egg": Grasp("side", dx=-0.03, dz=0.0),  # see above
 }
 
+#: The 000 experiments' precision grasp of the blocks (``teleimpedance experiment
+#: slip-reflexes``, ``server/experiments/slip_trial.py``): palm down, the TCP 3 cm above the
+#: block's top (``dz``), the block's centre 7 cm ahead of the palm centre (``dx``) and 1 cm to
+#: the thumb's side (``dy`` +0.01 m: the thumb is at -y in the palm-down pose). The thumb tip
+#: then presses the block's -x face against the index, middle and ring tips on its +x face;
+#: palm and proximal phalanges stay off it, so the two F/T tips (thumb, middle) carry ~70 %
+#: of the normal force in the hold (the side grasps above: ~15 %), as 000's ThimbleSenses.
+#: Searched on block_wood at I_FF 0.45 A (dx -0.04..-0.10, dy +0.01..+0.036, dz -0.02..+0.03;
+#: docs/slip_reflex.md, "The pinch"). It is a low-current grasp: at 1 A on the table the
+#: closing fingers squeeze the block out of it (grip 0), so the console's EMG grasps (~1 A)
+#: keep the side grasps of :data:`GRASPS`.
+PINCH = Grasp("top", dx=-0.07, dy=0.01, dz=0.03)
+PINCH_GRASPS: dict[str, Grasp] = {
+    "block_tape": PINCH,
+    "block_wood": PINCH,
+    "block_sandpaper": PINCH,
+    "tied_blocks": PINCH,
+}
+
 #: Recommended one-click pick grip per object, FDS [0-1] (``info.hand.grasp_grips``; the
 #: console's default 0.2 elsewhere). The egg from the side at FDS 0.15 peaks at 9.6-10.6 N
 #: and is held at 9-10 N (seeds 0, 1, 3), 1-2 N below the default's peak; FDS 0.3 crushes it.

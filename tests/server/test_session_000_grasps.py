@@ -4,13 +4,17 @@ console's one-click pick (web_ui/pick_and_lift.py: open with EDC, ``lift_and_hol
 with the default grip at the hold); and the SoftHand's own side grasps of the blocks
 (sim/hands/softhand.py GRASPS, palm 2 cm along -y) put the thumb F/T tip on the block, which
 the objects' own side grasps do not (the thumb tip then never touches: S_thumb = 0 for the
-slip reflex, docs/slip_reflex.md)."""
+slip reflex, docs/slip_reflex.md); the 000 experiments' pinch (PINCH_GRASPS) puts most of
+the grip on the two F/T tips."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from server.session import Session
 from sim.hands import get_hand
-from sim.objects import object_names
+from sim.hands.softhand import PINCH_GRASPS
+from sim.objects import Grasp, object_names
 from sim.plant import Plant
 from sim.scene import SceneConfig
 from web_ui.pick_and_lift import OPEN_EDC, PICK_FDS
@@ -50,21 +54,38 @@ def test_the_console_picks_the_tied_blocks() -> None:
     assert obj["height"] > 0.10, obj  # the 15 cm lift: the first block is in the air
 
 
-def thumb_and_middle(obj: str, own: bool) -> tuple[float, float]:
-    """Sensed ||F_n|| [N] of the thumb and middle tips after the approach and 1 s at 1 A,
-    with the SoftHand's grasps (`own`) or the objects' own."""
-    grasps = get_hand("softhand").grasps if own else {}
+def grasped(obj: str, grasps: Mapping[str, Grasp], current: float) -> Plant:
+    """The plant after the approach of `grasps` and 1 s at `current` [A]."""
     plant = Plant(SceneConfig(object_name=obj, seed=0, grasps=grasps))
     plant.set_motor_current(0.0)
     plant.start_segment("approach", duration=1.0)
     n = plant.substeps
     for _ in range(1200):
         plant.step(n)
-    plant.set_motor_current(1.0)
+    plant.set_motor_current(current)
     for _ in range(1000):
         plant.step(n)
-    ft = plant.read_sensors().ft
+    return plant
+
+
+def thumb_and_middle(obj: str, own: bool) -> tuple[float, float]:
+    """Sensed ||F_n|| [N] of the thumb and middle tips after the approach and 1 s at 1 A,
+    with the SoftHand's grasps (`own`) or the objects' own."""
+    ft = grasped(obj, get_hand("softhand").grasps if own else {}, 1.0).read_sensors().ft
     return ft["thumb"].fn, ft["middle"].fn
+
+
+def test_the_pinch_puts_the_grip_on_the_two_sensed_tips() -> None:
+    """At the experiments' I_FF (0.45 A) the pinch's thumb and middle F/T tips carry more than
+    half of the hand's normal force on the block (measured 62 %); the side grasp at 1 A, where
+    palm and fingers wrap the block, less than a fifth."""
+    plant = grasped("block_tape", PINCH_GRASPS, 0.45)
+    ft, grip = plant.read_sensors().ft, plant.monitor.grip_force
+    assert ft["thumb"].fn > TOUCH and grip > 2.0, (ft, grip)
+    assert (ft["thumb"].fn + ft["middle"].fn) / grip > 0.5, (ft, grip)
+    plant = grasped("block_tape", get_hand("softhand").grasps, 1.0)
+    ft, grip = plant.read_sensors().ft, plant.monitor.grip_force
+    assert (ft["thumb"].fn + ft["middle"].fn) / grip < 0.2, (ft, grip)
 
 
 def test_the_softhands_side_grasp_puts_the_thumb_tip_on_the_block() -> None:
