@@ -73,8 +73,8 @@ READING: dict[str, tuple[str, str]] = {
         "(mean dK < 1 Nm/rad).",
         "not as 000: the increments of K and q_d are not ordered tape > wood > sandpaper "
         "with sandpaper's mean dK < 1 Nm/rad: on the pinch the sandpaper block also slides "
-        "during the lift (the baseline lifts it only part way, see its height), so the reflex "
-        "acts on it as well.",
+        "during the lift (4 cm in the palm in the baseline's lift, which still keeps it), so "
+        "the reflex acts on it as well.",
     ),
     "fig10_normal_force_tape_wood_sandpaper": (
         "as 000 §II and Fig. 10: the lower the friction, the higher the grip.",
