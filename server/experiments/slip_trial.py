@@ -50,6 +50,7 @@ from server.disturbances import ObjectDisturbances
 from server.experiments.identification_sweeps import DEFAULT_PARAMS_PATH
 from sim.adapters import actuator_limits, control_period
 from sim.control_loop import StepResult, apply_currents
+from sim.errors import ConfigError
 from sim.hands.softhand import HAND, PINCH_GRASPS
 from sim.objects import Grasp
 from sim.plant import Plant
@@ -132,7 +133,7 @@ class TrialConfig:
 
     def __post_init__(self) -> None:
         if self.grasp not in GRASP_KINDS:
-            raise ValueError(f"trial: grasp must be one of {GRASP_KINDS}, got {self.grasp!r}")
+            raise ConfigError(f"trial: grasp must be one of {GRASP_KINDS}, got {self.grasp!r}")
 
     @property
     def grasps(self) -> dict[str, Grasp]:

@@ -22,6 +22,8 @@ from server.experiments.slip_trial import (
     TrialResult,
     slip_events,
 )
+from sim.errors import ConfigError
+from sim.hands.softhand import PINCH
 
 SLIP_CLAIMS = {
     "fig8_baseline_loses_tape_block",
@@ -73,6 +75,17 @@ def test_slip_events_count_debounced_runs() -> None:
     v[50:52] = 2 * SLIP_SPEED  # 4 ms: debounced
     v[100:160] = 2 * SLIP_SPEED  # 120 ms
     assert slip_events(v) == 2
+
+
+def test_a_trial_takes_the_pinch_or_the_side_grasp() -> None:
+    """The pinch by default (PINCH_GRASPS for the four block objects, the hand's own grasps
+    for the rest), the side grasp on request; anything else is refused with the choices."""
+    pinch, side = TrialConfig().grasps, TrialConfig(grasp="side").grasps
+    for obj in ("block_tape", "block_wood", "block_sandpaper", "tied_blocks"):
+        assert pinch[obj] == PINCH and side[obj].kind == "side", obj
+    assert pinch["egg"] == side["egg"]
+    with pytest.raises(ConfigError, match=r"grasp must be one of \('pinch', 'side'\)"):
+        TrialConfig(grasp="power")
 
 
 # ---------------------------------------------------------------- slip-reflexes
