@@ -123,6 +123,13 @@ def experiment_hands(name: str) -> tuple[str, ...]:
     return tuple(getattr(get_experiment(name), "HANDS", DEFAULT_HANDS))
 
 
+def experiment_options(name: str) -> dict[str, tuple[str, ...]]:
+    """Options of experiment `name` (its module's ``OPTIONS``: option -> choices, the first
+    the default; ``teleimpedance experiment NAME --OPTION VALUE``); {} when it has none."""
+    opts = getattr(get_experiment(name), "OPTIONS", {})
+    return {str(k): tuple(str(c) for c in v) for k, v in opts.items()}
+
+
 def get_experiment(name: str) -> ModuleType:
     """The module of experiment `name`; ValueError lists the valid names."""
     found = discover_experiments()
@@ -138,11 +145,13 @@ def run_experiment(
     progress: Any = None,
     workers: int = 2,
     write: bool = True,
+    options: dict[str, str] | None = None,
 ) -> dict[str, Any]:
-    """Run experiment `name`; write its figure and table to `out_dir` (default
+    """Run experiment `name` with `options` (:func:`experiment_options`, passed to its
+    ``run`` as keywords); write its figure and table to `out_dir` (default
     docs/experiments/NAME/) when `write`; returns the JSON summary (with ``outputs``)."""
     mod = get_experiment(name)
-    result = mod.run(quick=quick, progress=progress, workers=workers)
+    result = mod.run(quick=quick, progress=progress, workers=workers, **(options or {}))
     summary: dict[str, Any] = dict(result.summary)
     if write:
         out = Path(out_dir) if out_dir is not None else DOCS_DIR / name

@@ -16,6 +16,7 @@ from server.experiments import (
     discover_experiments,
     experiment_hands,
     experiment_names,
+    experiment_options,
     run_experiment,
 )
 from server.experiments.grasp_and_lift import (
@@ -157,7 +158,7 @@ def experiment_main(argv: list[str]) -> int:
         help=f"hand, one of {list(hand_names())} (each experiment lists the hands it supports; "
         "default: its first)",
     )  # fmt: skip
-    a = p.parse_args(argv)
+    a, _ = p.parse_known_args(argv)
     if a.list:
         _list_experiments()
         return 0
@@ -165,6 +166,14 @@ def experiment_main(argv: list[str]) -> int:
         p.error(f"NAME: missing; allowed {names} (or --list)")
     if a.name not in names:
         p.error(f"NAME: unknown experiment {a.name!r}; allowed {names}")
+    # the experiment's own options (its module's OPTIONS), then every argument is known
+    opts = experiment_options(a.name)
+    for opt, choices in opts.items():
+        p.add_argument(f"--{opt}", default=choices[0], help=f"one of {list(choices)}")
+    a = p.parse_args(argv)
+    for opt, choices in opts.items():
+        if getattr(a, opt) not in choices:
+            p.error(f"--{opt}: got {getattr(a, opt)!r}; allowed {list(choices)}")
     supported = experiment_hands(a.name)
     if a.hand is None:
         a.hand = supported[0] if supported else DEFAULT_HAND
@@ -175,7 +184,10 @@ def experiment_main(argv: list[str]) -> int:
     if not 1 <= a.workers <= 16:
         p.error(f"--workers: got {a.workers}; allowed [1, 16]")
     bar = Progress(1, a.name)
-    summary = run_experiment(a.name, a.out, quick=a.quick, progress=bar, workers=a.workers)
+    options = {opt: getattr(a, opt) for opt in opts}
+    summary = run_experiment(
+        a.name, a.out, quick=a.quick, progress=bar, workers=a.workers, options=options
+    )
     bar.close()
     if a.json:
         _print(summary, compact=False)

@@ -55,6 +55,12 @@ from server.experiments.slip_trial import TRACE_DT, TrialConfig, TrialResult, ru
 
 NAME = "slip-reflexes"
 DESCRIPTION = "000 Figs. 7-10: Current/Pose/Impedance reflexes vs baseline, tied blocks, surfaces"
+#: Options of ``teleimpedance experiment slip-reflexes`` (``--grasp``): name -> choices, the
+#: first the default. ``side``: the SoftHand's side grasp of the blocks (``GRASPS``, the
+#: claims of docs/experiments/slip-reflexes/README.md); ``pinch``: the 000-like pinch
+#: (``PINCH_GRASPS``: the two F/T tips carry ~56 % of the grip; the reflex gains were set on
+#: the side grasp, docs/slip_reflex.md "The pinch (option)").
+OPTIONS: dict[str, tuple[str, ...]] = {"grasp": ("side", "pinch")}
 #: Modes of the Fig. 8 comparison.
 MODES = ("baseline", "current", "pose", "impedance")
 #: Blocks of Fig. 10 by surface.
@@ -104,6 +110,12 @@ class SlipReflexesResult:
     trials: dict[str, TrialResult]
 
 
+def check_grasp(grasp: str) -> None:
+    """ValueError naming the option and its choices unless `grasp` is one of them."""
+    if grasp not in OPTIONS["grasp"]:
+        raise ValueError(f"--grasp: got {grasp!r}; allowed {list(OPTIONS['grasp'])}")
+
+
 def grasp_of(cfg: TrialConfig) -> dict[str, Any]:
     """The trial's grasp pose (``sim.objects.Grasp`` fields, ``dy`` with ``approach_dy``)."""
     g = cfg.grasps[cfg.object_name]
@@ -116,15 +128,21 @@ def grasp_of(cfg: TrialConfig) -> dict[str, Any]:
     }
 
 
-def _base(obj: str, mode: str, i_ff: float, **kw: Any) -> TrialConfig:
-    return TrialConfig(
-        object_name=obj, mode=mode, i_ff=i_ff, push_force=PUSH[0], push_time=PUSH[1], **kw
-    )
-
-
-def trial_plan(quick: bool) -> dict[str, TrialConfig]:
+def trial_plan(quick: bool, grasp: str = "side") -> dict[str, TrialConfig]:
     """Trials by key (``fig8/<mode>``, ``surface/<surface>/<mode>``, ``ifloor/sandpaper``,
-    ``tied/<mode>/<sigma>``)."""
+    ``tied/<mode>/<sigma>``, ``tied/current_cf/<c_F>``), all with `grasp` (``TrialConfig``)."""
+
+    def _base(obj: str, mode: str, i_ff: float, **kw: Any) -> TrialConfig:
+        return TrialConfig(
+            object_name=obj,
+            mode=mode,
+            i_ff=i_ff,
+            push_force=PUSH[0],
+            push_time=PUSH[1],
+            grasp=grasp,
+            **kw,
+        )
+
     plan: dict[str, TrialConfig] = {}
     for mode in MODES:
         plan[f"fig8/{mode}"] = _base(SURFACES["tape"], mode, I_FF_FIG8)
@@ -230,10 +248,12 @@ def _lt(a: float | None, b: float | None) -> bool:
 
 
 def run(
-    quick: bool = False, progress: Progress | None = None, workers: int = 2
+    quick: bool = False, progress: Progress | None = None, workers: int = 2, grasp: str = "side"
 ) -> SlipReflexesResult:
-    """All trials of :func:`trial_plan` (on `workers` processes) and the claims."""
-    plan = trial_plan(quick)
+    """All trials of :func:`trial_plan` with `grasp` (:data:`OPTIONS`; on `workers`
+    processes) and the claims."""
+    check_grasp(grasp)
+    plan = trial_plan(quick, grasp)
     if progress is not None:
         progress.total = len(plan)
     res = _run_all(plan, workers, progress)

@@ -31,6 +31,101 @@ READING: dict[str, tuple[str, str]] = {
     ),
     "fig8_all_reflexes_hold_tape_block": (
         "as 000: Current, Pose and Impedance all keep it through lift, hold and push.",
+        "a reflex lost the tape block (see the table).",
+    ),
+    "fig8_pose_and_impedance_stop_slip": (
+        "as 000 Fig. 8: no slip event, the block moves < 5 mm in the palm.",
+        "Pose or Impedance let the block slip (see the table).",
+    ),
+    "fig8_impedance_lower_peak_force": (
+        "as 000 Fig. 8 (footnote 8): Impedance reaches the hold with a lower peak grip.",
+        "Impedance peaked above Pose.",
+    ),
+    "fig8_impedance_lower_mean_force": (
+        "as 000 Fig. 8: and a lower mean grip.",
+        "Impedance held with more mean grip than Pose.",
+    ),
+    "fig10_i_ff_just_enough_for_sandpaper": (
+        "I_FF is the smallest 0.05 A step at which the baseline keeps the sandpaper block.",
+        "the baseline does not separate the sandpaper block at these two currents.",
+    ),
+    "fig10_baseline_loses_tape_and_wood": (
+        "as 000: without the reflex the tape and wood blocks are lost.",
+        "not as 000: the baseline keeps the wood block at the sandpaper's I_FF. On this "
+        "plant the lift threshold is set by the hand closing against its own ligaments, not "
+        "by friction: at 0.40 A every surface is lost (the fingers barely press: grip "
+        "< 1 N), at 0.45 A wood and sandpaper are held, and on a finer grid the outcome near "
+        "the threshold is not ordered by mu (0.44 A lifts wood, not sandpaper; "
+        "docs/slip_reflex.md). The grasp is carried mostly by palm and finger contacts the "
+        "two ThimbleSenses do not see (tip F_n ~2 N of a ~15 N grip).",
+    ),
+    "fig10_impedance_holds_all_surfaces": (
+        "as 000: Impedance keeps all three blocks.",
+        "Impedance lost a block (see the table).",
+    ),
+    "fig10_reflex_only_for_slippery": (
+        "as 000 Fig. 10: K and q_d rise most for tape, less for wood, hardly for sandpaper "
+        "(mean dK < 1 Nm/rad).",
+        "the increments of K and q_d are not ordered by the surfaces' friction.",
+    ),
+    "fig10_normal_force_tape_wood_sandpaper": (
+        "as 000 §II and Fig. 10: the lower the friction, the higher the grip.",
+        "the grip is not ordered tape > wood > sandpaper.",
+    ),
+    "fig10_safety_margin_in_human_range": (
+        "every surface's tip margin lies in the human 16-42 %.",
+        "not as the humans of 000 §II: only sandpaper's tip margin is in 16-42 %. On tape "
+        "and wood the proportional reflex (000 eq 11 as written) needs S_w > 0 to sustain "
+        "its increments, so it settles with the sensed tips at about their slip limit "
+        "(margins near 0), and the tips creep there (docs/model.md, Grasp creep); on "
+        "sandpaper the reflex hardly acts and I_FF alone leaves the margin shown.",
+    ),
+    "fig9_impedance_holds_tied_blocks": (
+        "as 000 Fig. 9: Impedance keeps the tied blocks through the growing load and the push.",
+        "Impedance lost the tied blocks.",
+    ),
+    "fig9_baseline_loses_tied_blocks": (
+        "as 000: without the reflex the tied blocks are lost.",
+        "not as 000: at this I_FF the baseline keeps the tied blocks too (with less grip, "
+        "see the table). No I_FF separates them on this plant: one-off runs at 0.47 and "
+        "0.48 A lose the blocks in both modes, and Impedance hardly acts there (mean dK "
+        "~0.03 Nm/rad): the top block slides on palm and finger contacts the two sensed tips "
+        "do not see, so S_w stays near 0 while it slips (docs/slip_reflex.md).",
+    ),
+    "fig9_impedance_raises_k_with_the_load": (
+        "as 000 Fig. 9: K and q_d rise as the blocks leave the table and at the push.",
+        "K hardly moves with the load.",
+    ),
+    "fig7_current_oscillates_clean_loop": (
+        "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop.",
+        "not as 000 Fig. 7: the plant's current loop is clean (its 0.01 A sensor noise is "
+        "only on the reading), so the Current reflex's grip-force residual stays at the "
+        "baseline's, which is the jerk of the strings going taut.",
+    ),
+    "fig7_current_oscillates_with_sensor_noise": (
+        "in-loop current-sensor noise of the sigma reported makes the grip force oscillate.",
+        "no noise level of the sweep makes the grip force oscillate: the noise reaches the "
+        "drive current (its residual grows with sigma behind the 200 Hz loop) but the "
+        "tendon, the soft fingers and the contacts filter it out of the grip force; instead "
+        "some noisy lifts lose the blocks (column 'held'), the grasp failure 000 warns of.",
+    ),
+    "fig7_current_oscillates_at_higher_gain": (
+        "as 000 Fig. 7, with a higher gain: at the c_F reported (within the declared "
+        "0-10 A/N) the Current reflex's grip force and current oscillate during the lift "
+        "(rows current_cf). It is the stick-slip limit cycle of the proportional law: a slip "
+        "raises the current by c_F S_w, the grip stops the slip, S_w drops to 0, so does the "
+        "increment, and the block slips again. The cycle runs at the hand's mechanical "
+        "bandwidth (~10 Hz); the loop's delays (1 ms control period, 200 Hz current loop: "
+        "3-4 deg each at 10 Hz) are not what sets it (docs/slip_reflex.md).",
+        "no c_F of the sweep makes the grip force oscillate.",
+    ),
+}
+
+#: The pinch's readings where they differ from the side grasp's (``--grasp pinch``; its
+#: reflex gains are the side grasp's, docs/slip_reflex.md "The pinch (option)").
+PINCH_READING: dict[str, tuple[str, str]] = {
+    "fig8_all_reflexes_hold_tape_block": (
+        "as 000: Current, Pose and Impedance all keep it through lift, hold and push.",
         "not as 000: the Current reflex loses the tape block (Pose and Impedance keep it). "
         "At the default c_F (0.2 A/N) its proportional increment (000 eq 4) lasts only while "
         "S_w > 0: when the tips stop slipping the current falls back and the block slides "
@@ -48,14 +143,6 @@ READING: dict[str, tuple[str, str]] = {
         "on the pinch give S_w peaks that Impedance turns into both a pose and a K increment "
         "(footnote 8's argument is for one steady S_w).",
     ),
-    "fig8_impedance_lower_mean_force": (
-        "as 000 Fig. 8: and a lower mean grip.",
-        "Impedance held with more mean grip than Pose.",
-    ),
-    "fig10_i_ff_just_enough_for_sandpaper": (
-        "I_FF is the smallest 0.05 A step at which the baseline keeps the sandpaper block.",
-        "the baseline does not separate the sandpaper block at these two currents.",
-    ),
     "fig10_baseline_loses_tape_and_wood": (
         "as 000: without the reflex the tape and wood blocks are lost at the sandpaper's "
         "I_FF. With the pinch the sensed tips carry the grip, so the lift threshold is set "
@@ -63,10 +150,6 @@ READING: dict[str, tuple[str, str]] = {
         "grasp, where palm and finger contacts carried it).",
         "not as 000: the baseline keeps the wood block at the sandpaper's I_FF (the grip's "
         "friction, not the tips', sets the threshold: see docs/slip_reflex.md).",
-    ),
-    "fig10_impedance_holds_all_surfaces": (
-        "as 000: Impedance keeps all three blocks.",
-        "Impedance lost a block (see the table).",
     ),
     "fig10_reflex_only_for_slippery": (
         "as 000 Fig. 10: K and q_d rise most for tape, less for wood, hardly for sandpaper "
@@ -90,10 +173,6 @@ READING: dict[str, tuple[str, str]] = {
         "proportional law sets the grip by the slip it saw during the lift, not by a target "
         "margin.",
     ),
-    "fig9_impedance_holds_tied_blocks": (
-        "as 000 Fig. 9: Impedance keeps the tied blocks through the growing load and the push.",
-        "Impedance lost the tied blocks.",
-    ),
     "fig9_baseline_loses_tied_blocks": (
         "as 000: without the reflex the tied blocks are lost.",
         "not as 000: at this I_FF the baseline keeps the tied blocks too (with less grip and "
@@ -101,31 +180,10 @@ READING: dict[str, tuple[str, str]] = {
         "0.45 A (lost) and 0.5 A, as for the single blocks: the chain's load grows by 1 N "
         "per block, and the strings going taut one by one let the grip follow it.",
     ),
-    "fig9_impedance_raises_k_with_the_load": (
-        "as 000 Fig. 9: K and q_d rise as the blocks leave the table and at the push.",
-        "K hardly moves with the load.",
-    ),
     "fig7_current_oscillates_clean_loop": (
         "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop.",
         "not as 000 Fig. 7 at the default c_F (0.2 A/N): the Current reflex's grip-force "
         "residual stays at the baseline's, which is the jerk of the strings going taut.",
-    ),
-    "fig7_current_oscillates_with_sensor_noise": (
-        "in-loop current-sensor noise of the sigma reported makes the grip force oscillate.",
-        "no noise level of the sweep makes the grip force oscillate: the noise reaches the "
-        "drive current (its residual grows with sigma behind the 200 Hz loop) but the "
-        "tendon, the soft fingers and the contacts filter it out of the grip force; instead "
-        "some noisy lifts lose the blocks (column 'held'), the grasp failure 000 warns of.",
-    ),
-    "fig7_current_oscillates_at_higher_gain": (
-        "as 000 Fig. 7, with a higher gain: at the c_F reported (within the declared "
-        "0-10 A/N) the Current reflex's grip force and current oscillate during the lift "
-        "(rows current_cf). It is the stick-slip limit cycle of the proportional law: a slip "
-        "raises the current by c_F S_w, the grip stops the slip, S_w drops to 0, so does the "
-        "increment, and the block slips again. The cycle runs at the hand's mechanical "
-        "bandwidth (~10 Hz); the loop's delays (1 ms control period, 200 Hz current loop: "
-        "3-4 deg each at 10 Hz) are not what sets it (docs/slip_reflex.md).",
-        "no c_F of the sweep makes the grip force oscillate.",
     ),
 }
 
@@ -147,6 +205,21 @@ def _plot_runs(ax: Any, runs: dict[str, TrialResult], keys: tuple[str, ...], lif
         t = a["t"] - (r.phase_start("lift") if lift0 else 0.0)
         for row, k in zip(ax, keys, strict=True):
             row.plot(t, a[k], lw=0.9, label=label)
+
+
+def _grasp_text(s: dict[str, Any]) -> str:
+    """The README's sentence on the trials' grasp (``set_up.grasp``)."""
+    g = s["set_up"]["grasp"]
+    if g["grasp"] == "pinch":
+        return (
+            "The SoftHand's pinch from above (sim/hands/softhand.py `PINCH`: the thumb tip "
+            "against the index, middle and ring tips; its reflex gains are the side grasp's, "
+            "untuned)"
+        )
+    return (
+        f"The SoftHand's side grasp with the palm {100 * g['dy_m']:+.0f} cm along y (thumb "
+        "tip on the object; palm and fingers wrap the block)"
+    )
 
 
 def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
@@ -211,13 +284,14 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
     plt.close(fig)
     # README
     f8 = s["fig8"]
+    grasp = s["set_up"]["grasp"]["grasp"]
+    reading = {**READING, **PINCH_READING} if grasp == "pinch" else READING
     L = [
         f"# {NAME}: 000 slip-prevention reflexes (Figs. 7-10) on the plant\n",
         "Generated by `teleimpedance experiment slip-reflexes` "
         "(`server/experiments/slip_reflexes.py`, trials `server/experiments/slip_trial.py`); "
-        "figures `fig8_modes.png`, `fig10_surfaces.png`, `fig7_tied_blocks.png`. The SoftHand's "
-        "pinch from above (sim/hands/softhand.py `PINCH`: the thumb tip against the index, "
-        "middle and ring tips; the two sensed tips carry "
+        "figures `fig8_modes.png`, `fig10_surfaces.png`, `fig7_tied_blocks.png`. "
+        f"{_grasp_text(s)} (`--grasp {grasp}`; the two sensed tips carry "
         f"{100 * s['tip_share']['median']:.0f} % of the grip, median over the trials' "
         f"holds), lift {100 * s['set_up']['lift_m']:.0f} cm, hold 1 s, push "
         f"{PUSH[0]:g} N down for {PUSH[1]:g} s, hold 1 s, place; default gains "
@@ -289,7 +363,7 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         )
     L += ["", "## Against 000\n"]
     c = s["claims"]
-    for key, (ok_text, bad_text) in READING.items():
+    for key, (ok_text, bad_text) in reading.items():
         L.append(f"- `{key}`: " + (ok_text if c[key] else bad_text))
     L += ["", claims_line(s["claims"])]
     p = out_dir / "README.md"

@@ -66,8 +66,9 @@ SLIP_SPEED = 0.02
 SLIP_MIN_TIME = 0.01
 #: Lowest lift that counts as "lifted" [m]: two thirds of the 15 cm lift.
 LIFTED_HEIGHT = 0.10
-#: Grasps of a trial: the 000 pinch (the experiments) or the SoftHand's side grasp (console).
-GRASP_KINDS = ("pinch", "side")
+#: Grasps of a trial: the SoftHand's side grasp (the default, as the console) or the 000-like
+#: pinch (``PINCH_GRASPS``; an option of the experiments, its reflex gains untuned).
+GRASP_KINDS = ("side", "pinch")
 
 
 @dataclass(frozen=True)
@@ -83,8 +84,9 @@ class TrialConfig:
         mu_t: Translational friction the reflex uses [-] (the Slide phase's estimate); None:
             the model's own (``sim.slip_adapter.true_friction``).
         mu_r: Rotational friction the reflex uses [m]; None: the model's own.
-        grasp: ``pinch`` (``PINCH_GRASPS``, the default) or ``side`` (the SoftHand's
-            ``GRASPS``, palm and fingers wrapped round the block).
+        grasp: ``side`` (the SoftHand's ``GRASPS``, palm and fingers wrapped round the
+            block; the default) or ``pinch`` (``PINCH_GRASPS``, the thumb tip against the
+            index, middle and ring tips).
         approach_dy: Palm offset along y added to the grasp [m] (0: the grasp's own).
         approach_time: Approach segment [s].
         grasp_time: From the grasp command to the lift [s].
@@ -113,7 +115,7 @@ class TrialConfig:
     gains: Mapping[str, float] = field(default_factory=dict)
     mu_t: float | None = None
     mu_r: float | None = None
-    grasp: str = "pinch"
+    grasp: str = "side"
     approach_dy: float = 0.0
     approach_time: float = 3.0
     grasp_time: float = 1.5

@@ -14,8 +14,18 @@ import math
 import numpy as np
 import pytest
 
-from server.experiments.slip_reflexes import HUMAN_MARGIN, STOPPED_DISP, oscillation
+from server.experiments import experiment_options
+from server.experiments.cli import experiment_main
+from server.experiments.slip_reflexes import (
+    HUMAN_MARGIN,
+    OPTIONS,
+    STOPPED_DISP,
+    oscillation,
+    run,
+    trial_plan,
+)
 from server.experiments.slip_trial import (
+    GRASP_KINDS,
     SLIP_SPEED,
     TRACE_DT,
     TrialConfig,
@@ -23,7 +33,7 @@ from server.experiments.slip_trial import (
     slip_events,
 )
 from sim.errors import ConfigError
-from sim.hands.softhand import PINCH
+from sim.hands.softhand import HAND, PINCH
 
 SLIP_CLAIMS = {
     "fig8_baseline_loses_tape_block",
@@ -77,15 +87,34 @@ def test_slip_events_count_debounced_runs() -> None:
     assert slip_events(v) == 2
 
 
-def test_a_trial_takes_the_pinch_or_the_side_grasp() -> None:
-    """The pinch by default (PINCH_GRASPS for the four block objects, the hand's own grasps
-    for the rest), the side grasp on request; anything else is refused with the choices."""
-    pinch, side = TrialConfig().grasps, TrialConfig(grasp="side").grasps
+def test_a_trial_takes_the_side_grasp_or_the_pinch() -> None:
+    """The side grasp by default (the SoftHand's GRASPS), the pinch (PINCH_GRASPS for the
+    four block objects, the hand's own grasps for the rest) on request; anything else is
+    refused with the choices."""
+    side, pinch = TrialConfig().grasps, TrialConfig(grasp="pinch").grasps
+    assert TrialConfig().grasp == "side"
     for obj in ("block_tape", "block_wood", "block_sandpaper", "tied_blocks"):
-        assert pinch[obj] == PINCH and side[obj].kind == "side", obj
+        assert side[obj] == HAND.grasps[obj] and side[obj].kind == "side", obj
+        assert pinch[obj] == PINCH, obj
     assert pinch["egg"] == side["egg"]
-    with pytest.raises(ConfigError, match=r"grasp must be one of \('pinch', 'side'\)"):
+    with pytest.raises(ConfigError, match=r"grasp must be one of \('side', 'pinch'\)"):
         TrialConfig(grasp="power")
+
+
+def test_the_grasp_option_of_the_experiment(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--grasp side|pinch`` (the module's OPTIONS, side first: the default) reaches every
+    trial of the plan; a bad value is refused, naming the option and its choices, by the CLI
+    (exit 2, before any trial) and by ``run``."""
+    assert experiment_options("slip-reflexes") == OPTIONS == {"grasp": GRASP_KINDS}
+    for grasp in GRASP_KINDS:
+        assert {c.grasp for c in trial_plan(True, grasp).values()} == {grasp}
+    assert {c.grasp for c in trial_plan(False).values()} == {"side"}
+    with pytest.raises(SystemExit) as exc:
+        experiment_main(["slip-reflexes", "--quick", "--grasp", "power"])
+    assert exc.value.code == 2
+    assert "--grasp: got 'power'; allowed ['side', 'pinch']" in capsys.readouterr().err
+    with pytest.raises(ValueError, match=r"--grasp: got 'power'; allowed \['side', 'pinch'\]"):
+        run(quick=True, grasp="power")
 
 
 # ---------------------------------------------------------------- slip-reflexes
@@ -96,40 +125,24 @@ def slip(jobs):
     return s
 
 
-def test_the_sensed_tips_carry_the_pinch(slip) -> None:
-    """The 000 pinch (sim/hands/softhand.py PINCH_GRASPS): the thumb and middle F/T tips carry
-    most of the normal force on the object in the holds (the side grasp: ~15 %); nearly half
-    in every hold at the default gains (the tied blocks' ~0.5; the c_F = 1 A/N oscillation
-    squeezes the block onto more contacts)."""
-    share = slip["tip_share"]
-    assert slip["set_up"]["grasp"]["kind"] == "top"
-    assert share["median"] > 0.5, share
-    default = {k: v for k, v in share["trials"].items() if "current_cf" not in k}
-    assert len(default) >= 8 and min(default.values()) > 0.45, share
-
-
-def test_fig8_baseline_drops_pose_and_impedance_hold(slip) -> None:
-    """As 000: the baseline loses the tape block, Pose and Impedance keep it. Not as 000
-    (README): the Current reflex at the default c_F loses it too, and Pose and Impedance
-    stop the slip only after more than 5 mm (the pinch's tips slide before S_w > 0)."""
+def test_fig8_reflexes_hold_what_the_baseline_drops(slip) -> None:
     f8, c = slip["fig8"], slip["claims"]
     assert not f8["baseline"]["held_in_air"]
-    for m in ("pose", "impedance"):
+    for m in ("current", "pose", "impedance"):
         assert f8[m]["held_in_air"], m
-        assert f8[m]["rel_disp_max_m"] < 0.05, m  # slowed to a stop, not sliding out
-    assert not f8["current"]["held_in_air"]
-    assert f8["pose"]["rel_disp_max_m"] > STOPPED_DISP or f8["pose"]["slip_events"] > 0
+    for m in ("pose", "impedance"):
+        assert f8[m]["slip_events"] == 0 and f8[m]["rel_disp_max_m"] <= STOPPED_DISP, m
     assert c["fig8_baseline_loses_tape_block"] is True
-    assert c["fig8_all_reflexes_hold_tape_block"] is False
-    assert c["fig8_pose_and_impedance_stop_slip"] is False
+    assert c["fig8_all_reflexes_hold_tape_block"] is True
+    assert c["fig8_pose_and_impedance_stop_slip"] is True
 
 
-def test_fig8_impedance_holds_with_less_mean_force_than_pose(slip) -> None:
-    """As 000: a lower mean grip; not as 000: a higher peak (the pinch's slip bursts)."""
+def test_fig8_impedance_holds_with_less_force_than_pose(slip) -> None:
     pose, imp = slip["fig8"]["pose"], slip["fig8"]["impedance"]
+    assert imp["grip_peak_n"] < pose["grip_peak_n"]
     assert imp["grip_mean_n"] < pose["grip_mean_n"]
-    assert imp["grip_peak_n"] > pose["grip_peak_n"]
-    assert slip["claims"]["fig8_impedance_lower_peak_force"] is False
+    assert imp["current_cmd_peak_a"] < pose["current_cmd_peak_a"]
+    assert slip["claims"]["fig8_impedance_lower_peak_force"] is True
     assert slip["claims"]["fig8_impedance_lower_mean_force"] is True
 
 
@@ -147,60 +160,56 @@ def test_fig7_oscillation_reported(slip) -> None:
         assert 1.0 <= o["grip_freq_hz"] <= 100.0
 
 
-def test_fig10_the_pinch_loses_tape_and_wood_at_the_sandpapers_i_ff(slip) -> None:
-    """As 000: I_FF just enough for sandpaper (it is lost 0.05 A lower) loses tape and wood;
-    Impedance keeps all three."""
-    base, imp, c = slip["surfaces"]["baseline"], slip["surfaces"]["impedance"], slip["claims"]
-    assert base["sandpaper"]["held_in_air"]
-    assert not slip["trials"]["ifloor/sandpaper"]["held_in_air"]
-    assert not base["tape"]["held_in_air"] and not base["wood"]["held_in_air"]
-    assert all(imp[s]["held_in_air"] for s in ("tape", "wood", "sandpaper"))
+def test_fig10_impedance_raises_pose_and_k_only_for_slippery_blocks(slip) -> None:
+    imp, c = slip["surfaces"]["impedance"], slip["claims"]
+    order = ("tape", "wood", "sandpaper")
+    assert all(imp[s]["held_in_air"] for s in order)
+    dk = [imp[s]["delta_k_mean"] for s in order]
+    dq = [imp[s]["delta_q_mean_rad"] for s in order]
+    grip = [imp[s]["grip_mean_hold_n"] for s in order]
+    assert dk[0] > dk[1] > dk[2] and dk[2] < 1.0
+    assert dq[0] > dq[1] > dq[2]
+    assert grip[0] > grip[1] > grip[2]
     for k in (
-        "fig10_i_ff_just_enough_for_sandpaper",
-        "fig10_baseline_loses_tape_and_wood",
         "fig10_impedance_holds_all_surfaces",
+        "fig10_reflex_only_for_slippery",
+        "fig10_normal_force_tape_wood_sandpaper",
+        "fig10_i_ff_just_enough_for_sandpaper",
     ):
         assert c[k] is True, k
+    assert slip["surfaces"]["baseline"]["sandpaper"]["held_in_air"]
+    assert not slip["trials"]["ifloor/sandpaper"]["held_in_air"]
 
 
 def test_fig10_what_does_not_reproduce_and_why(slip) -> None:
-    """Not as 000 (README): on the pinch the sandpaper block slides during the lift too, so
-    Impedance acts on every surface (sandpaper's mean dK above 1 Nm/rad) and the hold's grip
-    is not ordered by friction; the reflex settles with a margin on every surface (the side
-    grasp left tape and wood near 0), but above the human 16-42 %."""
-    imp, c = slip["surfaces"]["impedance"], slip["claims"]
-    assert imp["sandpaper"]["delta_k_mean"] > 1.0
-    assert c["fig10_reflex_only_for_slippery"] is False
-    assert c["fig10_normal_force_tape_wood_sandpaper"] is False
+    """Not as in 000 (README): the baseline keeps the wood block at the sandpaper's I_FF (the
+    threshold is the hand's closing against its own springs, not friction: 0.40 A loses all
+    three); the proportional reflex settles with the slippery blocks' sensed tips near their
+    slip limit, so only sandpaper's margin is human-like."""
+    base, c = slip["surfaces"]["baseline"], slip["claims"]
+    assert not base["tape"]["held_in_air"] and base["wood"]["held_in_air"]
+    assert c["fig10_baseline_loses_tape_and_wood"] is False
     m = slip["safety_margins"]
-    assert all(v is not None and v > HUMAN_MARGIN[0] for v in m.values()), m
-    assert any(v > HUMAN_MARGIN[1] for v in m.values()), m
+    assert HUMAN_MARGIN[0] <= m["sandpaper"] <= HUMAN_MARGIN[1]
+    assert m["tape"] < HUMAN_MARGIN[0] and m["wood"] < HUMAN_MARGIN[0]
     assert c["fig10_safety_margin_in_human_range"] is False
 
 
-def test_fig7_the_current_reflex_oscillates_above_the_default_gain(slip) -> None:
-    """The clean loop at the default c_F (0.2 A/N): the grip-force residual stays at the
-    baseline's (the strings going taut), and in-loop noise of 0.2 A reaches the drive current
-    but not the grip force. At c_F = 1 A/N (declared range 0-10 A/N) the grip force and the
-    current oscillate: the stick-slip limit cycle of the proportional law (000 eq 4)."""
+def test_fig7_no_oscillation_beyond_the_strings_jerks(slip) -> None:
+    """The clean current loop: the Current reflex's grip-force residual stays at the
+    baseline's (the strings going taut); in-loop noise of 0.2 A reaches the drive current
+    (~0.15 A residual behind the 200 Hz loop) but not the grip force."""
     r, osc, c = slip["oscillation_ratio_vs_baseline"], slip["oscillation"], slip["claims"]
     assert r["0"] is not None and r["0"] < 1.5
     assert c["fig7_current_oscillates_clean_loop"] is False
-    assert osc["tied/current/0.2"]["current_rms"] > 3 * osc["tied/current/0"]["current_rms"]
+    assert osc["tied/current/0.2"]["current_rms"] > 5 * osc["tied/current/0"]["current_rms"]
     assert r["0.2"] is None or r["0.2"] < 1.5
     assert c["fig7_current_oscillates_with_sensor_noise"] is False
-    g = slip["oscillation_ratio_vs_gain"]
-    assert g["1"] is not None and g["1"] >= 1.5, g
-    cf = osc["tied/current_cf/1"]
-    assert cf["current_rms"] > 5 * osc["tied/current/0"]["current_rms"]
-    assert 2.0 <= cf["grip_freq_hz"] <= 30.0  # the hand's mechanics, not the 200 Hz loop
-    assert c["fig7_current_oscillates_at_higher_gain"] is True
-    assert slip["oscillating_c_f_a_per_n"] == 1.0
 
 
 def test_fig9_impedance_follows_the_growing_load(slip) -> None:
     """Impedance keeps the tied blocks and raises K as they leave the table; not as 000, the
-    baseline keeps them too at this I_FF (README)."""
+    baseline keeps them too at this I_FF (README: no I_FF separates them here)."""
     imp, base, c = (
         slip["trials"]["tied/impedance/0"],
         slip["trials"]["tied/baseline/0"],
