@@ -1,10 +1,11 @@
 """000 §IV: the slip-prevention reflexes on scripted trials (Figs. 7-10) and a no-reflex baseline.
 
-Every trial is ``server.experiments.slip_trial.run_trial``: approach (the SoftHand's pinch of
-the block from above, ``sim/hands/softhand.py`` PINCH_GRASPS: the thumb tip against the index,
-middle and ring tips, so that the two F/T tips carry ~70 % of the grip, as 000's two
-ThimbleSenses) -> grasp with
-I_FF -> lift 15 cm -> hold 1 s -> push (the engine's force disturbance, 1 N down on the
+Every trial is ``server.experiments.slip_trial.run_trial``: approach (by default the
+SoftHand's side grasp of the block, ``sim/hands/softhand.py`` GRASPS: palm 2 cm along -y so
+the thumb tip opposes the middle tip, as 000's two ThimbleSenses, palm and fingers wrapped
+round it; ``--grasp pinch``, :data:`OPTIONS`: the pinch from above, PINCH_GRASPS, the thumb tip
+against the index, middle and ring tips, the two F/T tips carrying ~56 % of the grip, with
+the gains set on the side grasp) -> grasp with I_FF -> lift 15 cm -> hold 1 s -> push (the engine's force disturbance, 1 N down on the
 object for 0.3 s) -> hold 1 s -> place. The reflexes use the Slide phase's friction of each
 surface (``friction-estimation``: within 0.002 of the model's mu_T, so the model's own values
 are used) and the default gains of ``controllers/slip_reflex_params.py``.

@@ -37,8 +37,9 @@ GRASPS: dict[str, Grasp] = {
     "egg": Grasp("side", dx=-0.03, dz=0.0),  # see above
 }
 
-#: The 000 experiments' precision grasp of the blocks (``teleimpedance experiment
-#: slip-reflexes``, ``server/experiments/slip_trial.py``): palm down, the TCP 3 cm above the
+#: The 000-like precision grasp of the blocks (``teleimpedance experiment slip-reflexes
+#: --grasp pinch``, ``server/experiments/slip_trial.py``; the default there is the side grasp
+#: of :data:`GRASPS`, on which the reflex gains were set): palm down, the TCP 3 cm above the
 #: block's top (``dz``), the block's centre 7 cm ahead of the palm centre (``dx``) and 1 cm to
 #: the thumb's side (``dy`` +0.01 m: the thumb is at -y in the palm-down pose). The thumb tip
 #: then presses the block's -x face against the index, middle and ring tips on its +x face;
