@@ -5,10 +5,11 @@ SoftHand's side grasp of the block, ``sim/hands/softhand.py`` GRASPS: palm 2 cm 
 the thumb tip opposes the middle tip, as 000's two ThimbleSenses, palm and fingers wrapped
 round it; ``--grasp pinch``, :data:`OPTIONS`: the pinch from above, PINCH_GRASPS, the thumb tip
 against the index, middle and ring tips, the two F/T tips carrying ~56 % of the grip, with
-the gains set on the side grasp) -> grasp with I_FF -> lift 15 cm -> hold 1 s -> push (the engine's force disturbance, 1 N down on the
-object for 0.3 s) -> hold 1 s -> place. The reflexes use the Slide phase's friction of each
-surface (``friction-estimation``: within 0.002 of the model's mu_T, so the model's own values
-are used) and the default gains of ``controllers/slip_reflex_params.py``.
+the gains set on the side grasp) -> grasp with I_FF -> lift 15 cm -> hold 1 s -> push (the
+engine's force disturbance, 1 N down on the object for 0.3 s) -> hold 1 s -> place. The
+reflexes use the Slide phase's friction of each surface (``friction-estimation``: within
+0.002 of the model's mu_T, so the model's own values are used) and the default gains of
+``controllers/slip_reflex_params.py``.
 
 * **Fig. 8** (block_tape, I_FF 0.45 A, in the narrow window docs/slip_reflex.md found):
   baseline / Current / Pose / Impedance. Claims: the baseline loses the block, all three

@@ -98,9 +98,10 @@ READING: dict[str, tuple[str, str]] = {
     ),
     "fig7_current_oscillates_clean_loop": (
         "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop.",
-        "not as 000 Fig. 7: the plant's current loop is clean (its 0.01 A sensor noise is "
-        "only on the reading), so the Current reflex's grip-force residual stays at the "
-        "baseline's, which is the jerk of the strings going taut.",
+        "not as 000 Fig. 7 at the default c_F (0.2 A/N): the plant's current loop is clean "
+        "(its 0.01 A sensor noise is only on the reading), so the Current reflex's "
+        "grip-force residual stays at the baseline's, which is the jerk of the strings going "
+        "taut (a higher c_F: below).",
     ),
     "fig7_current_oscillates_with_sensor_noise": (
         "in-loop current-sensor noise of the sigma reported makes the grip force oscillate.",
@@ -114,9 +115,11 @@ READING: dict[str, tuple[str, str]] = {
         "0-10 A/N) the Current reflex's grip force and current oscillate during the lift "
         "(rows current_cf). It is the stick-slip limit cycle of the proportional law: a slip "
         "raises the current by c_F S_w, the grip stops the slip, S_w drops to 0, so does the "
-        "increment, and the block slips again. The cycle runs at the hand's mechanical "
-        "bandwidth (~10 Hz); the loop's delays (1 ms control period, 200 Hz current loop: "
-        "3-4 deg each at 10 Hz) are not what sets it (docs/slip_reflex.md).",
+        "increment, and the block slips again. The cycle runs at the hand's mechanics (the "
+        "rows' dominant frequency, a few Hz), not at the loop's delays (1 ms control period, "
+        "200 Hz current loop: a few degrees at 10 Hz). On the side grasp the tips' creep adds "
+        "a standing S_w that grows ~2.4 N per A of grip, so above c_F ~0.4 A/N the law also "
+        "feeds itself: the grip runs far above the default's (docs/slip_reflex.md).",
         "no c_F of the sweep makes the grip force oscillate.",
     ),
 }
@@ -185,6 +188,16 @@ PINCH_READING: dict[str, tuple[str, str]] = {
         "not as 000 Fig. 7 at the default c_F (0.2 A/N): the Current reflex's grip-force "
         "residual stays at the baseline's, which is the jerk of the strings going taut.",
     ),
+    "fig7_current_oscillates_at_higher_gain": (
+        "as 000 Fig. 7, with a higher gain: at the c_F reported (within the declared "
+        "0-10 A/N) the Current reflex's grip force and current oscillate during the lift "
+        "(rows current_cf). It is the stick-slip limit cycle of the proportional law: a slip "
+        "raises the current by c_F S_w, the grip stops the slip, S_w drops to 0, so does the "
+        "increment, and the block slips again. The cycle runs at the hand's mechanical "
+        "bandwidth (~10 Hz); the loop's delays (1 ms control period, 200 Hz current loop: "
+        "3-4 deg each at 10 Hz) are not what sets it (docs/slip_reflex.md).",
+        "no c_F of the sweep makes the grip force oscillate.",
+    ),
 }
 
 
@@ -217,8 +230,8 @@ def _grasp_text(s: dict[str, Any]) -> str:
             "untuned)"
         )
     return (
-        f"The SoftHand's side grasp with the palm {100 * g['dy_m']:+.0f} cm along y (thumb "
-        "tip on the object; palm and fingers wrap the block)"
+        f"The SoftHand's side grasp with the palm {100 * g['dy_m']:+.0f} cm along y, the thumb "
+        "tip on the object, palm and fingers wrapped round it"
     )
 
 

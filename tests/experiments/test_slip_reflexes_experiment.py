@@ -125,6 +125,22 @@ def slip(jobs):
     return s
 
 
+def test_the_sensed_tips_carry_a_sixth_of_the_side_grasp(slip) -> None:
+    """The side grasp (the default): palm, proximal phalanges and the other fingers carry
+    most of the normal force on the object; the thumb and middle F/T tips ~15 % in the holds
+    (the pinch, ``--grasp pinch``: ~56 %; tests/server/test_session_000_grasps.py)."""
+    share = slip["tip_share"]
+    assert slip["set_up"]["grasp"] == {
+        "grasp": "side",
+        "kind": "side",
+        "dx_m": HAND.grasps["block_tape"].dx,
+        "dy_m": HAND.grasps["block_tape"].dy,
+        "dz_m": HAND.grasps["block_tape"].dz,
+    }
+    assert 0.1 < share["median"] < 0.25, share
+    assert len(share["trials"]) >= 8 and max(share["trials"].values()) < 0.5, share
+
+
 def test_fig8_reflexes_hold_what_the_baseline_drops(slip) -> None:
     f8, c = slip["fig8"], slip["claims"]
     assert not f8["baseline"]["held_in_air"]
@@ -205,6 +221,23 @@ def test_fig7_no_oscillation_beyond_the_strings_jerks(slip) -> None:
     assert osc["tied/current/0.2"]["current_rms"] > 5 * osc["tied/current/0"]["current_rms"]
     assert r["0.2"] is None or r["0.2"] < 1.5
     assert c["fig7_current_oscillates_with_sensor_noise"] is False
+
+
+def test_fig7_the_current_reflex_oscillates_above_the_default_gain(slip) -> None:
+    """At c_F = 1 A/N (declared range 0-10 A/N; the default 0.2) the grip force and the
+    current oscillate during the lift: the stick-slip limit cycle of the proportional law
+    (000 eq 4) at the hand's mechanics' few Hz, not the 200 Hz loop's; the creep's standing
+    S_w grows ~2.4 N per A of grip on the side grasp, so the law feeds itself from
+    c_F ~0.4 A/N and the grip runs far above the default's (docs/slip_reflex.md)."""
+    g, osc, c = slip["oscillation_ratio_vs_gain"], slip["oscillation"], slip["claims"]
+    assert g["1"] is not None and g["1"] >= 1.5, g
+    cf, clean = osc["tied/current_cf/1"], osc["tied/current/0"]
+    assert slip["trials"]["tied/current_cf/1"]["held_in_air"]
+    assert cf["current_rms"] > 5 * clean["current_rms"]
+    assert 2.0 <= cf["grip_freq_hz"] <= 30.0
+    assert cf["grip_mean"] > 2 * clean["grip_mean"]
+    assert c["fig7_current_oscillates_at_higher_gain"] is True
+    assert slip["oscillating_c_f_a_per_n"] == 1.0
 
 
 def test_fig9_impedance_follows_the_growing_load(slip) -> None:
