@@ -4,7 +4,8 @@ Each experiment is one module of this package with ``NAME``, ``DESCRIPTION``, op
 ``HANDS`` (the hands it runs on; default the SoftHand), ``run(quick, progress, workers)``
 (returns an object with a JSON-ready ``summary`` dict) and ``write_outputs(result, out_dir)``
 (figure via matplotlib Agg + ``README.md`` table). ``quick=True`` is the shortened
-configuration the tests use.
+configuration the tests use. Optionally ``OPTIONS`` (option -> choices, the first the
+default): ``teleimpedance experiment NAME --OPTION VALUE``, passed to ``run`` as keywords.
 
 Experiments register themselves: :func:`discover_experiments` reads every module on the
 package's path (``__path__``) without importing it and takes those that define a string
