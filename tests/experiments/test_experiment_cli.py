@@ -113,3 +113,51 @@ def test_an_experiment_module_dropped_on_the_package_path_registers_itself(
     with pytest.raises(ValueError, match=r"'lab-demo' is declared by both .*lab_copy.py"):
         pkg.discover_experiments()
     sys.modules.pop("server.experiments.lab_demo", None)
+
+
+OPTIONED_EXPERIMENT = """
+from pathlib import Path
+from types import SimpleNamespace
+
+NAME = "lab-options"
+OPTIONS = {"colour": ("red", "blue")}
+
+
+def run(quick=False, progress=None, workers=1, colour="red"):
+    return SimpleNamespace(summary={"colour": colour})
+
+
+def write_outputs(result, out_dir):
+    return []
+"""
+
+
+def test_an_experiments_options_reach_its_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A module's ``OPTIONS`` become ``--OPTION`` of ``experiment NAME`` (the first choice the
+    default), passed to its ``run``; a value outside the choices exits 2 naming the option
+    and the choices, and another experiment does not take the option."""
+    import json
+    import sys
+
+    import server.experiments as pkg
+
+    extra = tmp_path / "lab"
+    extra.mkdir()
+    (extra / "lab_options.py").write_text(OPTIONED_EXPERIMENT)
+    monkeypatch.setattr(pkg, "__path__", [*pkg.__path__, str(extra)])
+    monkeypatch.delitem(sys.modules, "server.experiments.lab_options", raising=False)
+    assert pkg.experiment_options("lab-options") == {"colour": ("red", "blue")}
+    for argv, colour in (([], "red"), (["--colour", "blue"], "blue")):
+        assert main(["experiment", "lab-options", "--json", *argv]) == 0
+        assert json.loads(capsys.readouterr().out)["colour"] == colour
+    with pytest.raises(SystemExit) as exc:
+        main(["experiment", "lab-options", "--colour", "green"])
+    assert exc.value.code == 2
+    assert "--colour: got 'green'; allowed ['red', 'blue']" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["experiment", "observer", "--colour", "blue"])
+    assert exc.value.code == 2
+    assert "unrecognized arguments: --colour blue" in capsys.readouterr().err
+    sys.modules.pop("server.experiments.lab_options", None)
