@@ -2,10 +2,11 @@
 
 ::
 
-    approach   the SoftHand's pinch from above (``sim/hands/softhand.py`` PINCH_GRASPS: the
-               thumb tip against the index, middle and ring tips, so that the two F/T tips
-               carry the grip as 000's ThimbleSenses, docs/slip_reflex.md), or its side
-               grasp (``grasp="side"``, GRASPS), plus ``approach_dy``; hand released (``open``)
+    approach   the SoftHand's side grasp (``sim/hands/softhand.py`` GRASPS, the default), or
+               its pinch from above (``grasp="pinch"``, PINCH_GRASPS: the thumb tip against
+               the index, middle and ring tips, so that the two F/T tips carry the grip as
+               000's ThimbleSenses, docs/slip_reflex.md), plus ``approach_dy``; hand
+               released (``open``)
     grasp      the mode's controller closes the hand with I_FF; the reflex arms by itself
                once the grasp settles (or at lift-off at the latest, 000: "during Lift-off")
     lift       15 cm, minimum jerk
