@@ -98,9 +98,10 @@ READING: dict[str, tuple[str, str]] = {
     ),
     "fig7_current_oscillates_clean_loop": (
         "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop.",
-        "not as 000 Fig. 7: the plant's current loop is clean (its 0.01 A sensor noise is "
-        "only on the reading), so the Current reflex's grip-force residual stays at the "
-        "baseline's, which is the jerk of the strings going taut.",
+        "not as 000 Fig. 7 at the default c_F (0.2 A/N): the plant's current loop is clean "
+        "(its 0.01 A sensor noise is only on the reading), so the Current reflex's "
+        "grip-force residual stays at the baseline's, which is the jerk of the strings going "
+        "taut (a higher c_F: below).",
     ),
     "fig7_current_oscillates_with_sensor_noise": (
         "in-loop current-sensor noise of the sigma reported makes the grip force oscillate.",
@@ -108,6 +109,94 @@ READING: dict[str, tuple[str, str]] = {
         "drive current (its residual grows with sigma behind the 200 Hz loop) but the "
         "tendon, the soft fingers and the contacts filter it out of the grip force; instead "
         "some noisy lifts lose the blocks (column 'held'), the grasp failure 000 warns of.",
+    ),
+    "fig7_current_oscillates_at_higher_gain": (
+        "as 000 Fig. 7, with a higher gain: at the c_F reported (within the declared "
+        "0-10 A/N) the Current reflex's grip force and current oscillate during the lift "
+        "(rows current_cf). It is the stick-slip limit cycle of the proportional law: a slip "
+        "raises the current by c_F S_w, the grip stops the slip, S_w drops to 0, so does the "
+        "increment, and the block slips again. The cycle runs at the hand's mechanics (the "
+        "rows' dominant frequency, a few Hz), not at the loop's delays (1 ms control period, "
+        "200 Hz current loop: a few degrees at 10 Hz). On the side grasp the tips' creep adds "
+        "a standing S_w that grows ~2.4 N per A of grip, so above c_F ~0.4 A/N the law also "
+        "feeds itself: the grip runs far above the default's (docs/slip_reflex.md).",
+        "no c_F of the sweep makes the grip force oscillate.",
+    ),
+}
+
+#: The pinch's readings where they differ from the side grasp's (``--grasp pinch``; its
+#: reflex gains are the side grasp's, docs/slip_reflex.md "The pinch (option)").
+PINCH_READING: dict[str, tuple[str, str]] = {
+    "fig8_all_reflexes_hold_tape_block": (
+        "as 000: Current, Pose and Impedance all keep it through lift, hold and push.",
+        "not as 000: the Current reflex loses the tape block (Pose and Impedance keep it). "
+        "At the default c_F (0.2 A/N) its proportional increment (000 eq 4) lasts only while "
+        "S_w > 0: when the tips stop slipping the current falls back and the block slides "
+        "again, and it slides out during the lift (see Fig. 7 for a higher c_F).",
+    ),
+    "fig8_pose_and_impedance_stop_slip": (
+        "as 000 Fig. 8: no slip event, the block moves < 5 mm in the palm.",
+        "not as 000: Pose and Impedance keep the block but stop its slip only after a few "
+        "mm (see the table; bound 5 mm and no slip event): on the pinch the whole load is on "
+        "the sensed tips, which slide in short bursts before S_w > 0 raises the grip.",
+    ),
+    "fig8_impedance_lower_peak_force": (
+        "as 000 Fig. 8 (footnote 8): Impedance reaches the hold with a lower peak grip.",
+        "not as 000: Impedance peaked above Pose (its mean grip is lower): the slip bursts "
+        "on the pinch give S_w peaks that Impedance turns into both a pose and a K increment "
+        "(footnote 8's argument is for one steady S_w).",
+    ),
+    "fig10_baseline_loses_tape_and_wood": (
+        "as 000: without the reflex the tape and wood blocks are lost at the sandpaper's "
+        "I_FF. With the pinch the sensed tips carry the grip, so the lift threshold is set "
+        "by friction (it was set by the hand closing against its own ligaments in the side "
+        "grasp, where palm and finger contacts carried it).",
+        "not as 000: the baseline keeps the wood block at the sandpaper's I_FF (the grip's "
+        "friction, not the tips', sets the threshold: see docs/slip_reflex.md).",
+    ),
+    "fig10_reflex_only_for_slippery": (
+        "as 000 Fig. 10: K and q_d rise most for tape, less for wood, hardly for sandpaper "
+        "(mean dK < 1 Nm/rad).",
+        "not as 000: the increments of K and q_d are not ordered tape > wood > sandpaper "
+        "with sandpaper's mean dK < 1 Nm/rad: on the pinch the sandpaper block also slides "
+        "during the lift (4 cm in the palm in the baseline's lift, which still keeps it), so "
+        "the reflex acts on it as well.",
+    ),
+    "fig10_normal_force_tape_wood_sandpaper": (
+        "as 000 §II and Fig. 10: the lower the friction, the higher the grip.",
+        "not as 000: the hold's grip is not ordered tape > wood > sandpaper (see the table; "
+        "sandpaper's is the lowest, tape's and wood's differ by less than their slip "
+        "bursts).",
+    ),
+    "fig10_safety_margin_in_human_range": (
+        "as 000 §II: every surface's tip margin lies in the human 16-42 %.",
+        "not as the humans of 000 §II: the margins are in the table. With the pinch the "
+        "sensed tips carry the grip, so the reflex settles with margin on every surface "
+        "(the side grasp left tape and wood near 0 %), but not all inside 16-42 %: the "
+        "proportional law sets the grip by the slip it saw during the lift, not by a target "
+        "margin.",
+    ),
+    "fig9_baseline_loses_tied_blocks": (
+        "as 000: without the reflex the tied blocks are lost.",
+        "not as 000: at this I_FF the baseline keeps the tied blocks too (with less grip and "
+        "more slip, see the table). On the pinch the threshold of the tied blocks is between "
+        "0.45 A (lost) and 0.5 A, as for the single blocks: the chain's load grows by 1 N "
+        "per block, and the strings going taut one by one let the grip follow it.",
+    ),
+    "fig7_current_oscillates_clean_loop": (
+        "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop.",
+        "not as 000 Fig. 7 at the default c_F (0.2 A/N): the Current reflex's grip-force "
+        "residual stays at the baseline's, which is the jerk of the strings going taut.",
+    ),
+    "fig7_current_oscillates_at_higher_gain": (
+        "as 000 Fig. 7, with a higher gain: at the c_F reported (within the declared "
+        "0-10 A/N) the Current reflex's grip force and current oscillate during the lift "
+        "(rows current_cf). It is the stick-slip limit cycle of the proportional law: a slip "
+        "raises the current by c_F S_w, the grip stops the slip, S_w drops to 0, so does the "
+        "increment, and the block slips again. The cycle runs at the hand's mechanical "
+        "bandwidth (~10 Hz); the loop's delays (1 ms control period, 200 Hz current loop: "
+        "3-4 deg each at 10 Hz) are not what sets it (docs/slip_reflex.md).",
+        "no c_F of the sweep makes the grip force oscillate.",
     ),
 }
 
@@ -129,6 +218,21 @@ def _plot_runs(ax: Any, runs: dict[str, TrialResult], keys: tuple[str, ...], lif
         t = a["t"] - (r.phase_start("lift") if lift0 else 0.0)
         for row, k in zip(ax, keys, strict=True):
             row.plot(t, a[k], lw=0.9, label=label)
+
+
+def _grasp_text(s: dict[str, Any]) -> str:
+    """The README's sentence on the trials' grasp (``set_up.grasp``)."""
+    g = s["set_up"]["grasp"]
+    if g["grasp"] == "pinch":
+        return (
+            "The SoftHand's pinch from above (sim/hands/softhand.py `PINCH`: the thumb tip "
+            "against the index, middle and ring tips; its reflex gains are the side grasp's, "
+            "untuned)"
+        )
+    return (
+        f"The SoftHand's side grasp with the palm {100 * g['dy_m']:+.0f} cm along y, the thumb "
+        "tip on the object, palm and fingers wrapped round it"
+    )
 
 
 def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
@@ -184,7 +288,7 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
     for a, lab in zip(ax, labels, strict=True):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
-    ax[0].legend(fontsize=7, title="mode/σ [A]")
+    ax[0].legend(fontsize=7, title="mode/σ [A] or current_cf/c_F [A/N]")
     ax[-1].set_xlabel("time since lift-off [s]")
     fig.suptitle(f"000 Fig. 7: tied blocks, Current reflex, I_FF {I_FF_TIED} A")
     fig.tight_layout()
@@ -193,13 +297,16 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
     plt.close(fig)
     # README
     f8 = s["fig8"]
+    grasp = s["set_up"]["grasp"]["grasp"]
+    reading = {**READING, **PINCH_READING} if grasp == "pinch" else READING
     L = [
         f"# {NAME}: 000 slip-prevention reflexes (Figs. 7-10) on the plant\n",
         "Generated by `teleimpedance experiment slip-reflexes` "
         "(`server/experiments/slip_reflexes.py`, trials `server/experiments/slip_trial.py`); "
-        "figures `fig8_modes.png`, `fig10_surfaces.png`, `fig7_tied_blocks.png`. The SoftHand's "
-        f"side grasp with the palm {100 * s['set_up']['approach_dy_m']:+.0f} cm along y (thumb "
-        f"tip on the object), lift {100 * s['set_up']['lift_m']:.0f} cm, hold 1 s, push "
+        "figures `fig8_modes.png`, `fig10_surfaces.png`, `fig7_tied_blocks.png`. "
+        f"{_grasp_text(s)} (`--grasp {grasp}`; the two sensed tips carry "
+        f"{100 * s['tip_share']['median']:.0f} % of the grip, median over the trials' "
+        f"holds), lift {100 * s['set_up']['lift_m']:.0f} cm, hold 1 s, push "
         f"{PUSH[0]:g} N down for {PUSH[1]:g} s, hold 1 s, place; default gains "
         "(docs/slip_reflex.md). Grip = total normal force of the hand on the object; tip F_n = "
         "the two sensed tips. One seed (0).\n",
@@ -255,19 +362,13 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
     L += [
         "",
         f"## Fig. 7: tied blocks, I_FF {I_FF_TIED} A, grip-force oscillation during lift-off\n",
-        "| trial (mode/σ [A]) | held | grip mean [N] | residual RMS [N] | p-p [N] | dominant "
-        "[Hz] | ratio to baseline | drive-current residual RMS [A] |",
+        "| trial (mode/σ [A], or current_cf/c_F [A/N]) | held | grip mean [N] | residual RMS "
+        "[N] | p-p [N] | dominant [Hz] | ratio to baseline | drive-current residual RMS [A] |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    ratios = s["oscillation_ratio_vs_baseline"]
-    ref_rms = s["oscillation"]["tied/baseline/0"]["grip_rms"]
     for k, o in s["oscillation"].items():
         name = k.removeprefix("tied/")
-        sig = name.split("/")[1]
-        if name.startswith("current"):
-            r = ratios.get(sig)
-        else:
-            r = o["grip_rms"] / ref_rms if o.get("grip_rms") and ref_rms else None
+        r = s["oscillation_ratio"].get(k)
         L.append(
             f"| {name} | {_fmt(s['trials'][k]['held_in_air'])} | {_fmt(o.get('grip_mean'), 1)} | "
             f"{_fmt(o.get('grip_rms'), 3)} | {_fmt(o.get('grip_p2p'))} | "
@@ -275,7 +376,7 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         )
     L += ["", "## Against 000\n"]
     c = s["claims"]
-    for key, (ok_text, bad_text) in READING.items():
+    for key, (ok_text, bad_text) in reading.items():
         L.append(f"- `{key}`: " + (ok_text if c[key] else bad_text))
     L += ["", claims_line(s["claims"])]
     p = out_dir / "README.md"

@@ -14,14 +14,26 @@ import math
 import numpy as np
 import pytest
 
-from server.experiments.slip_reflexes import HUMAN_MARGIN, STOPPED_DISP, oscillation
+from server.experiments import experiment_options
+from server.experiments.cli import experiment_main
+from server.experiments.slip_reflexes import (
+    HUMAN_MARGIN,
+    OPTIONS,
+    STOPPED_DISP,
+    oscillation,
+    run,
+    trial_plan,
+)
 from server.experiments.slip_trial import (
+    GRASP_KINDS,
     SLIP_SPEED,
     TRACE_DT,
     TrialConfig,
     TrialResult,
     slip_events,
 )
+from sim.errors import ConfigError
+from sim.hands.softhand import HAND, PINCH
 
 SLIP_CLAIMS = {
     "fig8_baseline_loses_tape_block",
@@ -40,6 +52,7 @@ SLIP_CLAIMS = {
     "fig9_impedance_raises_k_with_the_load",
     "fig7_current_oscillates_clean_loop",
     "fig7_current_oscillates_with_sensor_noise",
+    "fig7_current_oscillates_at_higher_gain",
 }
 
 
@@ -74,12 +87,58 @@ def test_slip_events_count_debounced_runs() -> None:
     assert slip_events(v) == 2
 
 
+def test_a_trial_takes_the_side_grasp_or_the_pinch() -> None:
+    """The side grasp by default (the SoftHand's GRASPS), the pinch (PINCH_GRASPS for the
+    four block objects, the hand's own grasps for the rest) on request; anything else is
+    refused with the choices."""
+    side, pinch = TrialConfig().grasps, TrialConfig(grasp="pinch").grasps
+    assert TrialConfig().grasp == "side"
+    for obj in ("block_tape", "block_wood", "block_sandpaper", "tied_blocks"):
+        assert side[obj] == HAND.grasps[obj] and side[obj].kind == "side", obj
+        assert pinch[obj] == PINCH, obj
+    assert pinch["egg"] == side["egg"]
+    with pytest.raises(ConfigError, match=r"grasp must be one of \('side', 'pinch'\)"):
+        TrialConfig(grasp="power")
+
+
+def test_the_grasp_option_of_the_experiment(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--grasp side|pinch`` (the module's OPTIONS, side first: the default) reaches every
+    trial of the plan; a bad value is refused, naming the option and its choices, by the CLI
+    (exit 2, before any trial) and by ``run``."""
+    assert experiment_options("slip-reflexes") == OPTIONS == {"grasp": GRASP_KINDS}
+    for grasp in GRASP_KINDS:
+        assert {c.grasp for c in trial_plan(True, grasp).values()} == {grasp}
+    assert {c.grasp for c in trial_plan(False).values()} == {"side"}
+    with pytest.raises(SystemExit) as exc:
+        experiment_main(["slip-reflexes", "--quick", "--grasp", "power"])
+    assert exc.value.code == 2
+    assert "--grasp: got 'power'; allowed ['side', 'pinch']" in capsys.readouterr().err
+    with pytest.raises(ValueError, match=r"--grasp: got 'power'; allowed \['side', 'pinch'\]"):
+        run(quick=True, grasp="power")
+
+
 # ---------------------------------------------------------------- slip-reflexes
 @pytest.fixture(scope="module")
 def slip(jobs):
     s = jobs.result("slip-reflexes")
     assert set(s["claims"]) == SLIP_CLAIMS
     return s
+
+
+def test_the_sensed_tips_carry_a_sixth_of_the_side_grasp(slip) -> None:
+    """The side grasp (the default): palm, proximal phalanges and the other fingers carry
+    most of the normal force on the object; the thumb and middle F/T tips ~15 % in the holds
+    (the pinch, ``--grasp pinch``: ~56 %; tests/server/test_session_000_grasps.py)."""
+    share = slip["tip_share"]
+    assert slip["set_up"]["grasp"] == {
+        "grasp": "side",
+        "kind": "side",
+        "dx_m": HAND.grasps["block_tape"].dx,
+        "dy_m": HAND.grasps["block_tape"].dy,
+        "dz_m": HAND.grasps["block_tape"].dz,
+    }
+    assert 0.1 < share["median"] < 0.25, share
+    assert len(share["trials"]) >= 8 and max(share["trials"].values()) < 0.5, share
 
 
 def test_fig8_reflexes_hold_what_the_baseline_drops(slip) -> None:
@@ -110,6 +169,7 @@ def test_fig7_oscillation_reported(slip) -> None:
         "tied/impedance/0",
         "tied/current/0",
         "tied/current/0.2",
+        "tied/current_cf/1",
     }
     for o in osc.values():
         assert o["grip_rms"] is not None and o["grip_rms"] > 0.0
@@ -161,6 +221,23 @@ def test_fig7_no_oscillation_beyond_the_strings_jerks(slip) -> None:
     assert osc["tied/current/0.2"]["current_rms"] > 5 * osc["tied/current/0"]["current_rms"]
     assert r["0.2"] is None or r["0.2"] < 1.5
     assert c["fig7_current_oscillates_with_sensor_noise"] is False
+
+
+def test_fig7_the_current_reflex_oscillates_above_the_default_gain(slip) -> None:
+    """At c_F = 1 A/N (declared range 0-10 A/N; the default 0.2) the grip force and the
+    current oscillate during the lift: the stick-slip limit cycle of the proportional law
+    (000 eq 4) at the hand's mechanics' few Hz, not the 200 Hz loop's; the creep's standing
+    S_w grows ~2.4 N per A of grip on the side grasp, so the law feeds itself from
+    c_F ~0.4 A/N and the grip runs far above the default's (docs/slip_reflex.md)."""
+    g, osc, c = slip["oscillation_ratio_vs_gain"], slip["oscillation"], slip["claims"]
+    assert g["1"] is not None and g["1"] >= 1.5, g
+    cf, clean = osc["tied/current_cf/1"], osc["tied/current/0"]
+    assert slip["trials"]["tied/current_cf/1"]["held_in_air"]
+    assert cf["current_rms"] > 5 * clean["current_rms"]
+    assert 2.0 <= cf["grip_freq_hz"] <= 30.0
+    assert cf["grip_mean"] > 2 * clean["grip_mean"]
+    assert c["fig7_current_oscillates_at_higher_gain"] is True
+    assert slip["oscillating_c_f_a_per_n"] == 1.0
 
 
 def test_fig9_impedance_follows_the_growing_load(slip) -> None:
