@@ -6,15 +6,19 @@ from __future__ import annotations
 import os
 import re
 import signal
-import subprocess
-import sys
 import time
 
 import httpx
 import pytest
-from server_helpers import ROOT, free_port, start_serve, stop_proc, wait_http
+from server_helpers import free_port, start_serve, stop_proc, wait_http
 
-from launcher.supervisor import BACKOFF_RESET_S, MAX_RESTART_DELAY, RESTART_DELAY, restart_delay
+from launcher.supervisor import (
+    BACKOFF_RESET_S,
+    MAX_RESTART_DELAY,
+    RESTART_DELAY,
+    restart_delay,
+)
+from launcher.supervisor import main as supervisor_main
 
 
 def test_engine_restarted_after_kill_and_clean_stop(tmp_path) -> None:
@@ -123,16 +127,21 @@ def _alive_after(pid: int, timeout: float) -> bool:
         (["--object", "anvil"], "--object 'anvil' unknown"),
         (["--rt-priority", "100"], "--rt-priority must be in [0, 99]"),
         (["--spin-us", "5000"], "--spin-us must be in [0, 1000] us"),
+        (["--notice-seconds", "0.5"], "--notice-seconds: got 0.5; allowed [1, 3600] s"),
+        (["--notice-seconds", "nan"], "--notice-seconds: got nan; allowed [1, 3600] s"),
     ],
 )
-def test_serve_refuses_bad_engine_options_before_starting(args, message) -> None:
+def test_serve_refuses_bad_engine_options_before_starting(args, message, capsys) -> None:
     """Exit code 2 naming the option, at once (no engine is started, so none is restarted
-    forever)."""
-    out = subprocess.run(
-        [sys.executable, "-m", "launcher.supervisor", "--headless", "--port", str(free_port()),
-         *args],
-        cwd=ROOT, capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
-    assert out.returncode == 2, out.stderr
-    assert message in out.stderr
-    assert "engine" not in out.stdout  # nothing started
+    forever). ``serve``'s ``main`` in this process: the same code as ``python -m
+    launcher.supervisor`` (which the served-console tests start), without a 10-20 s
+    interpreter start-up and import per case on a loaded 2-core host."""
+    argv = ["--headless", "--port", str(free_port()), *args]
+    try:
+        rc = supervisor_main(argv)
+    except SystemExit as exc:  # argparse's own refusals (invalid choice)
+        rc = exc.code
+    out = capsys.readouterr()
+    assert rc == 2, out.err
+    assert message in out.err
+    assert "engine" not in out.out  # nothing started

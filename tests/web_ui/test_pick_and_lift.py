@@ -9,6 +9,7 @@ from types import SimpleNamespace
 from typing import Any
 
 import pytest
+from panel_stand_ins import Slider
 
 from web_ui.pick_and_lift import (
     OPEN_EDC,
@@ -25,18 +26,10 @@ from web_ui.pick_and_lift import (
 INFO = {"hand": {"motors": [{"name": "m0", "angle_range": [0.0, 3.0]}]}}
 
 
-class _Slider:
-    def __init__(self, v: float) -> None:
-        self.value = v
-
-    def set_quietly(self, v: float) -> None:
-        self.value = v
-
-
 class _Emg:
     def __init__(self) -> None:
         self.cc_mode = SimpleNamespace(value=True)
-        self.fds, self.edc = _Slider(0.8), _Slider(0.4)
+        self.fds, self.edc = Slider(0.8), Slider(0.4)
         self.sent: list[tuple[float, float]] = []
 
     def send_emg(self) -> None:

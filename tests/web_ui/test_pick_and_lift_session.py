@@ -12,6 +12,7 @@ from types import SimpleNamespace
 from typing import Any
 
 import pytest
+from panel_stand_ins import Slider
 
 from server.session import Session
 from web_ui.pick_and_lift import PICK_FDS, PickAndLift
@@ -27,21 +28,13 @@ PICK_S = 12.0
 STATE_EVERY = 10
 
 
-class _Slider:
-    def __init__(self, v: float) -> None:
-        self.value = v
-
-    def set_quietly(self, v: float) -> None:
-        self.value = v
-
-
 class _Emg:
     """The EMG panel's sliders; ``send_emg`` applies them as ``EmgPanel.send_emg`` sends them."""
 
     def __init__(self, session: Session) -> None:
         self._s = session
         self.cc_mode = SimpleNamespace(value=False)
-        self.fds, self.edc = _Slider(0.0), _Slider(0.0)
+        self.fds, self.edc = Slider(0.0), Slider(0.0)
 
     def send_emg(self) -> None:
         payload = {"fds": self.fds.value, "edc": self.edc.value, "source": "synthetic"}
