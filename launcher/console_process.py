@@ -49,8 +49,10 @@ def run_console(
     token: str | None = None,
     headless: bool = False,
     on_ready: Callable[[], None] | None = None,
+    notice_seconds: float | None = None,
 ) -> None:
-    """Serve the REST API (and the viser console) until SIGINT/SIGTERM."""
+    """Serve the REST API (and the viser console) until SIGINT/SIGTERM (`notice_seconds`:
+    the console's longest notice lifetime [s], ``web_ui.console.Console``)."""
     acks = Acks()
     client = BusClient(bus, on_event=acks.on_event)
     stop = threading.Event()
@@ -60,7 +62,10 @@ def run_console(
             from web_ui.console import run
 
             threading.Thread(
-                target=run, args=(client, host, viser_port, stop), name="viser", daemon=True
+                target=run,
+                args=(client, host, viser_port, stop, notice_seconds),
+                name="viser",
+                daemon=True,
             ).start()
         config = uvicorn.Config(app, host=host, port=port, log_level="warning", access_log=False)
         server = _Server(config)

@@ -29,6 +29,7 @@ from server.emg_input import WATCHDOG_ACTIONS, WatchdogConfig
 from server.engine import add_bus_args, bus_config
 from server.scheduling import loop_cpu
 from sim.hands import DEFAULT_HAND, hand_names
+from web_ui.notices import check_max_seconds
 from wire.bus import BusConfig
 from wire.protocol import DEFAULT_ENDPOINT
 
@@ -223,6 +224,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--token", help="bearer token for mutating routes")
     parser.add_argument(
+        "--notice-seconds", type=float,
+        help="console: end every self-ending notice after at most this many seconds, in "
+        "[1, 3600] (default: each its own, 5-60 s; docs/console.md)",
+    )  # fmt: skip
+    parser.add_argument(
         "--no-engine", action="store_true", help="do not start an engine; attach to a running one"
     )
     parser.add_argument("--object", default="mug", help="engine: initial object")
@@ -265,6 +271,12 @@ def main(argv: list[str] | None = None) -> int:
             f"{list(controller_names())}",
             file=sys.stderr,
         )
+        return 2
+    try:
+        check_max_seconds(args.notice_seconds)
+    except ValueError as exc:
+        print(f"teleimpedance serve: --{exc}".replace("notice_seconds", "notice-seconds", 1),
+              file=sys.stderr)  # fmt: skip
         return 2
     if not is_loopback(args.host):
         if not args.allow_remote:
@@ -331,6 +343,7 @@ def main(argv: list[str] | None = None) -> int:
             token=token,
             headless=args.headless,
             on_ready=ready,
+            notice_seconds=args.notice_seconds,
         )
     finally:
         if sup is not None:

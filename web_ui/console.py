@@ -75,9 +75,13 @@ class Console:
     Args:
         server: The viser server (bound by the caller; loopback by default).
         client: The bus client (state subscription included).
+        notice_seconds: Longest lifetime [s] of a notice that ends by itself (None: each
+            keeps its own; ``serve --notice-seconds``, :class:`~web_ui.notices.NoticeBoard`).
     """
 
-    def __init__(self, server: viser.ViserServer, client: BusClient) -> None:
+    def __init__(
+        self, server: viser.ViserServer, client: BusClient, notice_seconds: float | None = None
+    ) -> None:
         self.server, self.client = server, client
         self._lock = threading.Lock()
         self._viz: tuple[float, dict[str, Any]] | None = None
@@ -85,7 +89,7 @@ class Console:
         self._want_info = threading.Event()
         self._want_info.set()
         self._new_info: dict[str, Any] | None = None
-        self.notices = NoticeBoard()
+        self.notices = NoticeBoard(notice_seconds)
         self._notice_lock = threading.Lock()
         self.sender = CommandSender(client, self.notify)
         self.replica: Replica | None = None
@@ -397,12 +401,19 @@ class Console:
         self._info_thread.join(timeout=3.0)
 
 
-def run(client: BusClient, host: str, port: int, stop: threading.Event) -> None:
-    """The hook of ``launcher/console_process.py``: serve the console until `stop` is set."""
+def run(
+    client: BusClient,
+    host: str,
+    port: int,
+    stop: threading.Event,
+    notice_seconds: float | None = None,
+) -> None:
+    """The hook of ``launcher/console_process.py``: serve the console until `stop` is set
+    (`notice_seconds`: :class:`Console`)."""
     server = viser.ViserServer(host=host, port=port, verbose=False)
     console = None
     try:
-        console = Console(server, client)
+        console = Console(server, client, notice_seconds)
         console.run(stop)
     finally:
         if console is not None:

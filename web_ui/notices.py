@@ -6,7 +6,9 @@ events clear keys (a ``reset`` clears a drop, damage, rejections and disturbance
 accepted command of the same kind clears its rejection; ``emg_fresh`` clears ``emg_stale``;
 ``disturbance_end`` or the disturbance's own duration ends its notice). Every notice that is
 not a standing condition also expires (:data:`INFO_TTL_S`, :data:`REJECTION_TTL_S`, ...), so a
-browser opened later sees what is true now, not another user's old message.
+browser opened later sees what is true now, not another user's old message. A board made with
+``max_seconds`` (``teleimpedance serve --notice-seconds S``) ends each of those after at most
+``S`` seconds; standing conditions (a drop, damage, stale EMG) still end only when superseded.
 
 ===================  ===========================  =======  ======================================
 event                key                          level    ends
@@ -50,6 +52,8 @@ FAULT_TTL_S = 60.0
 SHORT_TTL_S = 5.0
 #: Notices shown at most (newest first).
 MAX_SHOWN = 6
+#: Allowed range of a board's ``max_seconds`` (``serve --notice-seconds``) [s].
+MAX_SECONDS_RANGE = (1.0, 3600.0)
 
 #: Text badge per level (renders in any font, unlike emoji under headless Chromium).
 BADGES = {"ok": "[OK]", "info": "[i]", "warn": "[!]", "error": "[X]"}
@@ -197,13 +201,34 @@ def friction_notice(ev: dict[str, Any], now: float) -> Notice:
     return Notice("friction", "ok", "Friction estimate", text, now, now + INFO_TTL_S)
 
 
+def check_max_seconds(max_seconds: float | None) -> float | None:
+    """`max_seconds` if None or finite within :data:`MAX_SECONDS_RANGE` [s], else ValueError
+    naming the field and the range."""
+    lo, hi = MAX_SECONDS_RANGE
+    if max_seconds is None:
+        return None
+    if isinstance(max_seconds, bool) or not isinstance(max_seconds, int | float):
+        raise ValueError(
+            f"notice_seconds: got {max_seconds!r}; allowed a number in [{lo:g}, {hi:g}] s"
+        )
+    if not (math.isfinite(max_seconds) and lo <= max_seconds <= hi):
+        raise ValueError(f"notice_seconds: got {max_seconds!r}; allowed [{lo:g}, {hi:g}] s")
+    return float(max_seconds)
+
+
 class NoticeBoard:
     """The current notices of one console (shared by every browser).
 
     Not thread-safe: the console calls it from its render thread only.
+
+    Args:
+        max_seconds: Longest lifetime [s] of a notice that ends by itself (None: each keeps
+            its own, :data:`INFO_TTL_S`, :data:`REJECTION_TTL_S`, ...); within
+            :data:`MAX_SECONDS_RANGE`. Standing conditions are not affected.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, max_seconds: float | None = None) -> None:
+        self.max_seconds = check_max_seconds(max_seconds)
         self._by_key: dict[str, Notice] = {}
         self._timed: dict[str, float] = {}  # timed disturbance kind -> its end (monotonic) [s]
         #: Incremented whenever the set of notices changes (for cheap redraw checks).
@@ -218,7 +243,11 @@ class NoticeBoard:
             self.version += 1
 
     def post(self, notice: Notice) -> Notice:
-        """Show `notice`, replacing any with the same key; returns it."""
+        """Show `notice`, replacing any with the same key; returns it (its end brought
+        forward to ``max_seconds`` after it was raised, if the board has one)."""
+        if self.max_seconds is not None and math.isfinite(notice.expires):
+            ends = min(notice.expires, notice.t + self.max_seconds)
+            notice = dataclasses.replace(notice, expires=ends)
         self._by_key[notice.key] = notice
         self.version += 1
         return notice

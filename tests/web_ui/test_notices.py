@@ -3,6 +3,10 @@ them, and that old ones expire so a browser opened later sees only current ones.
 
 from __future__ import annotations
 
+import math
+
+import pytest
+
 from web_ui.notices import (
     BADGES,
     INFO_TTL_S,
@@ -70,6 +74,29 @@ def test_old_notices_expire_but_standing_conditions_stay():
     fresh = b.on_event({"type": "emg_fresh"}, late)
     assert fresh is not None and fresh.level == "ok"
     assert _keys(b, late + 600.0) == set()
+
+
+def test_max_seconds_shortens_self_ending_notices_only():
+    """``serve --notice-seconds 3``: rejections, lifts and console messages end after 3 s,
+    a shorter timed disturbance keeps its own end, standing conditions stay."""
+    b = NoticeBoard(max_seconds=3.0)
+    b.on_event({"type": "rejected", "command": "emg", "field": "fds", "reason": "r"}, 0.0)
+    b.on_event({"type": "object_dropped", "object": "mug"}, 0.0)
+    b.on_event({"type": "emg_stale", "action": "hold"}, 0.0)
+    b.on_event({"type": "disturbance", "kind": "force", "magnitude": 5.0, "duration": 0.05}, 0.0)
+    b.post(Notice("console:x", "error", "X", "a console message", 0.0, 60.0))
+    assert _keys(b, 1.2) == {"rejected:emg", "object", "emg", "console:x"}
+    assert _keys(b, 2.9) == {"rejected:emg", "object", "emg", "console:x"}
+    assert _keys(b, 3.0) == {"object", "emg"}
+    d = NoticeBoard()
+    d.on_event({"type": "rejected", "command": "emg", "field": "fds", "reason": "r"}, 0.0)
+    assert _keys(d, 3.0) == {"rejected:emg"}  # the default keeps REJECTION_TTL_S
+
+
+@pytest.mark.parametrize("bad", [0.5, 3601.0, math.nan, math.inf, -1.0, True, "5"])
+def test_max_seconds_out_of_range_is_refused_naming_the_field(bad):
+    with pytest.raises(ValueError, match=r"notice_seconds: got .*allowed .*\[1, 3600\] s"):
+        NoticeBoard(max_seconds=bad)
 
 
 def test_timed_disturbance_ends_with_its_event_or_its_duration():
