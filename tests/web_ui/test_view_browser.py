@@ -1,10 +1,14 @@
-"""The 3D view in real headless Chromium (1600×900): the hand camera frames the hand, and a
-grasp made over REST shows per-finger force arrows and newton labels.
+"""The 3D view in real headless Chromium (1600×900 CSS px at device scale 0.5): the hand
+camera frames the hand, and a grasp made over REST shows per-finger force arrows and newton
+labels.
 
 One engine subprocess, one in-process console (its scene handles are read to check the labels:
 viser draws labels into the WebGL canvas, not the DOM) and the real REST app on uvicorn, all
 on loopback. To find the hand in a screenshot its geoms are recoloured magenta (the console's
 display colours only; the engine is untouched) and the magenta pixels' bounding box measured.
+The page keeps the console's 1600×900 layout (panel widths, camera aspect) but renders and
+captures at device scale :data:`SCALE`: a quarter of the pixels for SwiftShader to draw and
+encode (each full-size capture took up to a minute on a loaded 2-core host).
 """
 
 from __future__ import annotations
@@ -23,12 +27,15 @@ from server_helpers import EngineProc, free_port, wait_http
 
 from wire.bus import BusClient, BusConfig
 
-#: Each 1600x900 capture takes up to a minute under SwiftShader on a loaded 2-core host.
+#: A capture may take a minute under SwiftShader on a loaded 2-core host.
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(900)]
 sync_api = pytest.importorskip("playwright.sync_api")
 Image = pytest.importorskip("PIL.Image")
 require_chromium()
+#: The page's layout size [CSS px].
 SIZE = (1600, 900)
+#: Device pixels per CSS px of the page (its canvas and captures; the layout stays SIZE).
+SCALE = 0.5
 MAGENTA = (1.0, 0.0, 1.0)
 
 
@@ -79,7 +86,9 @@ def api(engine: EngineProc) -> Iterator[Api]:
 def page(running: RunningConsole) -> Iterator:
     with sync_api.sync_playwright() as p:
         browser = launch(p)
-        ctx = browser.new_context(viewport={"width": SIZE[0], "height": SIZE[1]})
+        ctx = browser.new_context(
+            viewport={"width": SIZE[0], "height": SIZE[1]}, device_scale_factor=SCALE
+        )
         pg = ctx.new_page()
         pg.set_default_timeout(PAGE_TIMEOUT_MS)
         pg.goto(running.url)
@@ -90,8 +99,8 @@ def page(running: RunningConsole) -> Iterator:
 
 
 def _png(pg) -> np.ndarray:
-    # the DevTools capture: Playwright's page.screenshot waits for a frame that a loaded
-    # 2-core host under SwiftShader at 1600x900 may not deliver within minutes
+    # the DevTools capture (device pixels: SIZE x SCALE): Playwright's page.screenshot waits
+    # for a frame that a loaded 2-core host under SwiftShader may not deliver within minutes
     cdp = pg.context.new_cdp_session(pg)
     try:
         shot = base64.b64decode(cdp.send("Page.captureScreenshot", {"format": "png"})["data"])
@@ -105,16 +114,22 @@ VIEW_X = (410, 1160)
 
 
 def magenta_box(img: np.ndarray) -> tuple[int, int, int, int] | None:
-    """Bounding box (x0, y0, x1, y1) [px] of the magenta (shaded) pixels of the 3D view
-    (columns :data:`VIEW_X`), None if fewer than 50."""
-    x0, x1 = VIEW_X
+    """Bounding box (x0, y0, x1, y1) [CSS px] of the magenta (shaded) pixels of the 3D view
+    (columns :data:`VIEW_X` [CSS px]) in a capture of the page at any device scale (its width
+    over ``SIZE[0]``), None if fewer than 50 device pixels."""
+    scale = img.shape[1] / SIZE[0]  # device px per CSS px
+    x0, x1 = (round(x * scale) for x in VIEW_X)
     view = img[:, x0:x1]
     r, g, b = view[..., 0], view[..., 1], view[..., 2]
     mask = (r > 60) & (b > 60) & (r > 1.6 * g + 15) & (b > 1.6 * g + 15)
     ys, xs = np.nonzero(mask)
     if len(xs) < 50:
         return None
-    return int(xs.min()) + x0, int(ys.min()), int(xs.max()) + x0, int(ys.max())
+
+    def css(v: int) -> int:
+        return round(v / scale)
+
+    return css(xs.min() + x0), css(ys.min()), css(xs.max() + x0), css(ys.max())
 
 
 def inside(box: tuple[int, int, int, int]) -> bool:
