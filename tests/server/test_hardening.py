@@ -295,7 +295,9 @@ def test_schemathesis_finds_no_server_error_and_no_schema_violation(
     api: ConsoleProc, fresh: EngineProc, tmp_path: Path
 ) -> None:
     """A bounded schemathesis run (positive and negative data, <= 40 examples per operation)
-    against the REST API on loopback: no 5xx, every status and body as declared."""
+    against the REST API on loopback: no 5xx, every status and body as declared. Bounded by
+    the examples, not by ``--max-time`` (a time budget makes schemathesis repeat fuzzing until
+    it is spent: always 40 s, whatever the examples)."""
     exe = shutil.which("schemathesis", path=str(Path(sys.executable).parent))
     assert exe is not None, "schemathesis is a test dependency (pyproject [test])"
     checks = "not_a_server_error,status_code_conformance,content_type_conformance,"
@@ -303,7 +305,7 @@ def test_schemathesis_finds_no_server_error_and_no_schema_violation(
     r = subprocess.run(
         [exe, "run", api.url + "/openapi.json", "--checks", checks, "--max-examples", "40",
          "--workers", "1", "--seed", "13", "--phases", "examples,coverage,fuzzing",
-         "--max-time", "40", "--request-timeout", "5", "--no-color",
+         "--request-timeout", "5", "--no-color",
          "--generation-database", "none", "--warnings", "off"],
         cwd=tmp_path, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
