@@ -15,6 +15,10 @@ from console_helpers import wait_for
 from server_helpers import ROOT, free_port, with_test_args
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+#: ``--notice-seconds`` of the session's served console (tests/web_ui/conftest.py) [s]: its
+#: rejections and messages end after this long instead of 15-60 s (a test that waits for one
+#: to expire waits this long); long enough for a test on a loaded host to see each one.
+SERVED_NOTICE_S = 8.0
 #: Generous: SwiftShader on 2 cores renders slowly (feasibility §2.4).
 PAGE_TIMEOUT_MS = 45_000
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import pytest
-from browser_helpers import Serve
+from browser_helpers import SERVED_NOTICE_S, Serve
 from console_helpers import RunningConsole, wait_for
 from server_helpers import EngineProc, start_engine, stop_engine, stop_proc, wait_http
 
@@ -41,9 +41,11 @@ def playwright() -> Iterator:
 @pytest.fixture(scope="session")
 def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Serve]:
     """One ``teleimpedance serve`` (supervised engine + REST + viser, ``--recordings-dir`` a
-    temporary directory) for the session's browser modules; each module puts it in the state
-    it starts from with ``browser_helpers.known_state`` so their order does not matter."""
-    s = Serve(("--recordings-dir", str(tmp_path_factory.mktemp("recordings"))))
+    temporary directory, notices ending after ``SERVED_NOTICE_S``) for the session's browser
+    modules; each module puts it in the state it starts from with
+    ``browser_helpers.known_state`` so their order does not matter."""
+    recordings = str(tmp_path_factory.mktemp("recordings"))
+    s = Serve(("--recordings-dir", recordings, "--notice-seconds", str(SERVED_NOTICE_S)))
     try:
         wait_http(f"{s.api}/api/health", timeout=150.0)  # generous: a loaded 2-core host
         yield s

@@ -35,10 +35,14 @@ def browser(playwright, serve: Serve):
 
 
 class Page:
-    """One browser tab on the console, collecting console errors."""
+    """One browser tab on the console, collecting console errors (`size` [CSS px]; `scale`:
+    device pixels per CSS px, < 1 for a page that only reads controls: less to render)."""
 
-    def __init__(self, browser, url: str, size: tuple[int, int] = (1100, 700)) -> None:
-        self.ctx = browser.new_context(viewport={"width": size[0], "height": size[1]})
+    def __init__(
+        self, browser, url: str, size: tuple[int, int] = (1100, 700), scale: float = 1.0
+    ) -> None:
+        viewport = {"width": size[0], "height": size[1]}
+        self.ctx = browser.new_context(viewport=viewport, device_scale_factor=scale)
         self.page = self.ctx.new_page()
         self.errors: list[str] = []
         self.page.on("pageerror", lambda e: self.errors.append(f"pageerror: {e}"))
@@ -111,9 +115,9 @@ def test_fds_edc_change_stiffness_seen_through_rest(page: Page, serve: Serve):
 
 def test_two_browsers_see_the_same_controls(playwright, page: Page, serve: Serve):
     # A second Chromium process: two WebGL pages sharing one SwiftShader GPU process starve
-    # each other on 2 cores.
+    # each other on 2 cores. It reads controls only: rendered at device scale 0.5.
     second = _launch(playwright)
-    other = Page(second, serve.url)
+    other = Page(second, serve.url, scale=0.5)
     try:
         page.type_value("FDS (flexor)", 0.4)
         box = other.number_input("FDS (flexor)")

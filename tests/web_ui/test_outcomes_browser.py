@@ -6,11 +6,15 @@ opened later does not see an old rejection (issue 18 items 2, 3, 6)."""
 from __future__ import annotations
 
 import pytest
-from browser_helpers import PAGE_TIMEOUT_MS, Serve, known_state, require_chromium
+from browser_helpers import (
+    PAGE_TIMEOUT_MS,
+    SERVED_NOTICE_S,
+    Serve,
+    known_state,
+    require_chromium,
+)
 from browser_helpers import launch as _launch
 from console_helpers import wait_for
-
-from web_ui.notices import REJECTION_TTL_S
 
 pytestmark = pytest.mark.browser
 sync_api = pytest.importorskip("playwright.sync_api")
@@ -103,7 +107,9 @@ def test_a_browser_opened_later_does_not_show_an_old_rejection(playwright, page,
     bad = {"params": {"another_missing_gain": 1.0}}
     assert serve.call("PUT", "/api/controller", bad).status_code != 200
     assert wait_for(lambda: _shows(page, "another_missing_gain"), 20.0, every=0.25)
-    gone = wait_for(lambda: not _shows(page, "another_missing_gain"), REJECTION_TTL_S + 20.0, 0.5)
+    # the served console's rejections end after SERVED_NOTICE_S (serve --notice-seconds; the
+    # default REJECTION_TTL_S, 20 s, is the pure board's, tests/web_ui/test_notices.py)
+    gone = wait_for(lambda: not _shows(page, "another_missing_gain"), SERVED_NOTICE_S + 20.0, 0.5)
     assert gone, "the rejection did not expire"
     second = _launch(playwright)
     ctx = second.new_context(viewport={"width": 1100, "height": 700})

@@ -99,7 +99,7 @@ def test_bad_text_refused_naming_field_and_range(page: Page, serve: Serve):
 
 def test_gain_set_over_rest_appears_in_a_second_browser(playwright, page: Page, serve: Serve):
     second = _launch(playwright)
-    other = Page(second, serve.url)
+    other = Page(second, serve.url, scale=0.5)  # reads a control only: less to render
     other.page.set_default_timeout(TIMEOUT_MS)
     try:
         r = httpx.put(f"{serve.api}/api/controller", json={"params": {"k_stiff": 25.0}})

@@ -1,18 +1,16 @@
-"""The papers' hands in the console, in real headless Chromium against ``teleimpedance serve
---hand kit_soft`` (one served console for the module; issues 17 and 18): the object picker
+"""The papers' hands in the console, in real headless Chromium against ``teleimpedance serve``
+(the session's served console, tests/web_ui/conftest.py, switched live to the ``kit_soft`` hand
+with ``browser_helpers.known_state``; issues 17 and 18): the object picker
 shows each object's properties and picking one by its label loads it; the controller status
 line shows the grasp-phases phase, and the Intent button *close* starts the grasp (the
 engine's phase leaves idle); the per-motor telemetry has its own plot group."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
-from browser_helpers import PAGE_TIMEOUT_MS, Serve, require_chromium
+from browser_helpers import PAGE_TIMEOUT_MS, Serve, known_state, require_chromium
 from browser_helpers import launch as _launch
 from console_helpers import wait_for
-from server_helpers import stop_proc, wait_http
 
 pytestmark = pytest.mark.browser
 sync_api = pytest.importorskip("playwright.sync_api")
@@ -24,19 +22,17 @@ EGG = "egg · 60 g · 58×44×44 mm · breaks > 15 N"
 
 
 @pytest.fixture(scope="module")
-def serve() -> Iterator[Serve]:
-    s = Serve(("--hand", "kit_soft"))
-    try:
-        wait_http(f"{s.api}/api/health", timeout=150.0)  # generous: a loaded 2-core host
-        yield s
-    finally:
-        stop_proc(s.proc)
+def serve(served: Serve) -> Serve:
+    """The session's served console with the kit_soft hand (its grasp-phases controller) and
+    the mug: the live hand switch rebuilds the console's controls from the engine's info."""
+    known_state(served, hand="kit_soft")
+    return served
 
 
 @pytest.fixture(scope="module")
 def page(playwright, serve: Serve):
     b = _launch(playwright)
-    ctx = b.new_context(viewport={"width": 1600, "height": 900})
+    ctx = b.new_context(viewport={"width": 1100, "height": 700})  # small: SwiftShader CPU
     pg = ctx.new_page()
     pg.set_default_timeout(TIMEOUT_MS)
     pg.goto(serve.url)
