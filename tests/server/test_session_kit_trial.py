@@ -34,7 +34,9 @@ def trial() -> dict:
     heights: dict[str, float] = {}
     for _ in range(30000):  # 30 s at 1 kHz; the protocol takes ~20 s
         s.tick()
-        ph = str(s.snapshot()["controller"]["telemetry"]["phase"])
+        # the controller's telemetry of this tick, which state.controller.telemetry carries
+        # (server/state_builder.py), without building the whole state (a third of a tick)
+        ph = str(s._telemetry["phase"])
         if not phases or phases[-1] != ph:
             phases.append(ph)
         for e in s.pop_events():
