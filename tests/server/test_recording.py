@@ -62,6 +62,11 @@ def test_live_recording_has_every_stream_and_commands(engine: EngineProc) -> Non
 
 
 def test_export_csv(engine: EngineProc, tmp_path) -> None:
+    # the recording is flushed periodically: wait (generously, for a loaded host) until it
+    # holds more than 10 states (9 had been flushed once under load 15)
+    t_end = time.monotonic() + 30.0
+    while len(_topics(engine.record).get("state", ())) <= 10 and time.monotonic() < t_end:
+        time.sleep(0.1)
     counts = export_csv(engine.record, tmp_path)
     assert counts["state"] > 10
     with open(tmp_path / "state.csv") as f:
