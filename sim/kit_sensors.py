@@ -49,6 +49,11 @@ BARO_GAIN = 200.0
 BARO_NOISE, BARO_STEP, BARO_MAX = 0.3, 0.1, 4000.0  # [mbar]
 BARO_SIGMA = 0.006  # footprint [m]
 HALL_NOISE, HALL_STEP, HALL_SIGMA = 0.03, 0.01, 0.008  # [N], [N], [m]
+#: Frame of the Hall sensor's (shear, normal) split: "contact" (the contact's own normal and
+#: friction force, 004 §III-B's assumption that the object's surface normal is the sensor's
+#: normal, the default) or "pad" (the rigid distal phalanx's frame, the former model).
+HALL_FRAMES = ("contact", "pad")
+HALL_FRAME = "contact"
 PROX_RANGE, PROX_NOISE, PROX_STEP = 0.03, 0.005, 1.0 / 4096.0  # [m], [-], [-]
 JOINT_NOISE, JOINT_STEP = 0.02, 0.005  # [rad]
 #: Accelerometer scale [LSB per m/s^2] (1 LSB = 1 mg).
@@ -71,13 +76,19 @@ class KitSensors:
     Args:
         plant: A plant built with ``sim.hands.kit.kit_spec()``.
         seed: Seed of the sensor noise.
+        hall_frame: The Hall sensor's (shear, normal) split, one of ``HALL_FRAMES``
+            (default: the module's ``HALL_FRAME``).
     """
 
     channels = CHANNEL_UNITS
 
-    def __init__(self, plant: Plant, seed: int = 0) -> None:
+    def __init__(self, plant: Plant, seed: int = 0, hall_frame: str | None = None) -> None:
+        hall_frame = HALL_FRAME if hall_frame is None else hall_frame
+        if hall_frame not in HALL_FRAMES:
+            raise ValueError(f"hall_frame: {hall_frame!r}; choose from {list(HALL_FRAMES)}")
         m = plant.model
         self.plant = plant
+        self.hall_frame = hall_frame
         self.rng = np.random.default_rng(seed + 4004)
         spec = plant.hand
         fingers = {f.name: f for f in spec.fingers}
@@ -104,7 +115,9 @@ class KitSensors:
                 (seg * 0.85, 0.0),
             ]
             self._hall_pos[i] = (seg * 0.5, 0.0)
-            self._prox_site.append((m.body(f"{name}_p{n}").id, dist.radius))
+            # ray origin in the distal phalanx frame [m]: 4 mm along it, just off the pad
+            off = np.array([0.004, 0.0, dist.radius + 0.001])
+            self._prox_site.append((m.body(f"{name}_p{n}").id, off))
             self._finger_bodies.append({m.body(f"{name}_p{k}").id for k in range(1, n + 1)})
         self._geom_body = m.geom_bodyid
         self._hand_qadr = plant.hand_qadr
@@ -115,6 +128,14 @@ class KitSensors:
         self._acc_hist = np.zeros((5, 64, 3))  # 2 kHz samples, oldest first [m/s^2]
         self._acc_fingers = [plant.accel_fingers.index(f) for f in FINGERS]
         self._dt_phys = plant.dt
+        # the 1.6 kHz resampling of the 2 kHz history: fixed indices and weights
+        n_h = self._acc_hist.shape[1]
+        t_src = (np.arange(n_h) - (n_h - 1)) * self._dt_phys
+        t_dst = (np.arange(ACCEL_WINDOW) - (ACCEL_WINDOW - 1)) / ACCEL_RATE
+        idx = np.interp(t_dst, t_src, np.arange(n_h))
+        lo = np.floor(idx).astype(int)
+        w = (idx - lo)[None, :, None]
+        self._resample = (lo, np.minimum(lo + 1, n_h - 1), w, 1.0 - w)
         self.reset()
 
     def reset(self) -> None:
@@ -154,15 +175,23 @@ class KitSensors:
             if seg == 1:
                 dx = p[0] - self._hall_pos[i, 0]
                 w = math.exp(-(dx * dx + p[1] * p[1]) / (2 * HALL_SIGMA**2))
-                hall[i] += w * np.array([f_loc[0], f_loc[1], fn])
+                if self.hall_frame == "contact":
+                    # the silicone conforms: normal = the contact's own normal force, shear
+                    # = its friction force, turned into the pad's (x, y) by direction only
+                    t_loc = R.T @ (sign * (frame[1:].T @ self._force[1:3]))
+                    txy = math.hypot(t_loc[0], t_loc[1])
+                    k_t = math.sqrt(float(t_loc @ t_loc)) / txy if txy > 1e-12 else 0.0
+                    hall[i] += w * np.array([k_t * t_loc[0], k_t * t_loc[1], self._force[0]])
+                else:
+                    hall[i] += w * np.array([f_loc[0], f_loc[1], fn])
         return baro, hall
 
     def _proximity(self) -> np.ndarray:
         m, d = self.plant.model, self.plant.data
         out = np.ones(5)
-        for i, (body, r) in enumerate(self._prox_site):
+        for i, (body, off) in enumerate(self._prox_site):
             R = d.xmat[body].reshape(3, 3)
-            pnt = d.xpos[body] + R @ np.array([0.004, 0.0, r + 0.001])
+            pnt = d.xpos[body] + R @ off
             dist = mujoco.mj_ray(m, d, pnt, R[:, 2].copy(), None, 1, body, self._geomid)
             if dist >= 0.0 and self._geom_body[self._geomid[0]] not in self._finger_bodies[i]:
                 out[i] = min(max(1.0 - self._rho * (1.0 - dist / PROX_RANGE), 0.0), 1.0)
@@ -175,13 +204,8 @@ class KitSensors:
         h = self._acc_hist
         h[:, :-n] = h[:, n:]
         h[:, -n:] = new
-        t_src = (np.arange(h.shape[1]) - (h.shape[1] - 1)) * self._dt_phys
-        t_dst = (np.arange(ACCEL_WINDOW) - (ACCEL_WINDOW - 1)) / ACCEL_RATE
-        idx = np.interp(t_dst, t_src, np.arange(h.shape[1]))
-        lo = np.floor(idx).astype(int)
-        hi = np.minimum(lo + 1, h.shape[1] - 1)
-        w = (idx - lo)[None, :, None]
-        return np.round(((1.0 - w) * h[:, lo] + w * h[:, hi]) * ACCEL_LSB)
+        lo, hi, w, w1 = self._resample
+        return np.round((w1 * h[:, lo] + w * h[:, hi]) * ACCEL_LSB)
 
     # ------------------------------------------------------------------ read
     def read(self, accel: np.ndarray) -> TactileFrame:

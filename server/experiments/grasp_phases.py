@@ -4,11 +4,14 @@ One trial per object and controller (004 §IV-A): the arm takes the object's pre
 grasp pose (``approach``), sends the start signal; once the controller is in
 load-lift-hold-replace (the baseline: 3 s after its start, as 004) the arm lifts 15 cm, moves
 15 cm to the right, rotates the hand 45° about its axis (pronation/supination) and back,
-moves back above the grasp position and sends "about to place"; it lowers the object to the
-table and 1 cm further; the grasp-phases controller unloads on its own table-contact
-detection (accelerometers), or, if it misses the event within ``PLACE_TIMEOUT``, is told to
-open (a *missed placing event*); the baseline opens at the end of the lowering (004 placed it
-on the wrist F/T's table contact). Then the arm retreats.
+moves back above the grasp position and, if the object is still held, sends "about to
+place" and lowers the object to the table and 1 cm further; the grasp-phases controller
+unloads on its own table-contact detection (accelerometers), or, if it misses the event
+within ``PLACE_TIMEOUT``, is told to open (a *missed placing event*); the baseline opens at
+the end of the lowering (004 placed it on the wrist F/T's table contact). A dropped object
+is not "placed": the hand opens where it is, so it is not lowered onto an object that fell
+under it (that crushed the paper cup standing on the table after the grasp had lost it).
+Then the arm retreats.
 
 Reported per object and controller: mean motor effort per motor (mean |PWM| from the start
 signal to the end of open & retreat, 004 §IV-B a), dropped (not above 5 cm, or not held,
@@ -54,6 +57,13 @@ PLACE_TIMEOUT = 1.5
 HELD_HEIGHT = 0.05
 #: Replaced: within this of its start on the table [m] and upright within this [deg].
 REPLACED_XY, REPLACED_TILT = 0.03, 20.0
+#: Signals of a traced trial (every 5th tick): time [s], PWM [%] and f_Bar / target [mbar]
+#: per motor, phase index, object height [m], per finger Hall shear |(x, y)| / normal [N] and
+#: largest barometer [mbar], total grip force [N], object position [m], arm segment.
+TRACE_KEYS = (
+    "t", "pwm", "f_bar", "target", "phase", "height",
+    "hall_s", "hall_n", "baro", "grip", "obj", "seg",
+)  # fmt: skip
 #: The paper's numbers (004 §IV-B).
 PAPER = {"effort_pct": 35.64, "baseline_damaged": 9, "controller_damaged": 1, "dropped": 2}
 
@@ -113,9 +123,8 @@ class _Loop:
         self.pwm_sum = np.zeros(3)
         self.n_eff = 0
         self.cost: list[float] = []
-        self.trace: dict[str, list[Any]] = {
-            k: [] for k in ("t", "pwm", "f_bar", "target", "phase", "height")
-        }
+        self.trace: dict[str, list[Any]] = {k: [] for k in TRACE_KEYS}
+        self.seg = "start"
         self.tracing = trace
         self._k = 0
 
@@ -123,6 +132,7 @@ class _Loop:
         p = self.plant
         frame = control_frame(p, p.read_sensors())
         tac = TactileFrame.from_extra(frame.extra)
+        self.tac = tac
         t0 = time.perf_counter()
         pwm = self.ctrl.step(frame.t, frame.motor_angle, tac)
         self.cost.append(time.perf_counter() - t0)
@@ -144,6 +154,13 @@ class _Loop:
             ph = self.ctrl.phase
             tr["phase"].append(float(PHASES.index(ph)) if ph in PHASES else 0.0)
             tr["height"].append(float(p.monitor.height()))
+            h = self.tac.hall
+            tr["hall_s"].append([float(v) for v in np.hypot(h[:, 0], h[:, 1])])
+            tr["hall_n"].append([float(v) for v in h[:, 2]])
+            tr["baro"].append([float(v) for v in self.tac.barometer.max(axis=1)])
+            tr["grip"].append(float(p.monitor.grip_force))
+            tr["obj"].append([float(v) for v in p.monitor.object_position])
+            tr["seg"].append(self.seg)
 
     def run_for(self, seconds: float, until: Any = None) -> bool:
         """Tick for `seconds` [s] or until `until()` is true; returns whether it became true."""
@@ -155,6 +172,7 @@ class _Loop:
         return until is None
 
     def segment(self, name: str, **params: float) -> None:
+        self.seg = name
         self.plant.start_segment(name, **params)
         while self.plant.segment_active:
             self.tick()
@@ -169,6 +187,7 @@ def run_trial(obj: str, controller: str, seed: int = 0, trace: bool = False) -> 
     x0 = p.monitor.object_position.copy()
     L.segment("approach")
     c.start()
+    L.seg = "close"
     L.started = p.time
     if isinstance(c, GraspPhasesController):
         L.run_for(LOAD_TIMEOUT, lambda: c.phase == "load")
@@ -176,19 +195,28 @@ def run_trial(obj: str, controller: str, seed: int = 0, trace: bool = False) -> 
         L.run_for(BASELINE_DELAY)
     L.segment("lift", height=0.15)
     here = p.target
+    L.seg = "carry"
     p.move_to(here.p + [0.0, -0.15, 0.0], here.R, 1.5)  # to the right of the robot
     while p.segment_active:
         L.tick()
     L.run_for(0.5)
     L.segment("rotate", angle_deg=45.0, duration=1.0)
     L.segment("rotate", angle_deg=-45.0, duration=1.0)
+    L.seg = "back"
     p.move_to(here.p, here.R, 1.5)
     while p.segment_active:
         L.tick()
     held = p.monitor.height() > HELD_HEIGHT and p.monitor.grip_force > 0.0
     dropped = not held
     missed = False
-    if isinstance(c, GraspPhasesController):
+    if dropped:  # nothing to place: open and retreat here, above the grasp position
+        L.seg = "open"
+        if isinstance(c, GraspPhasesController):
+            c.retreat()
+        else:
+            c.release()
+        L.run_for(3.0, lambda: c.phase == "open")
+    elif isinstance(c, GraspPhasesController):
         c.about_to_place()
         L.segment("place", height=0.16, duration=2.2)
         if not L.run_for(PLACE_TIMEOUT, lambda: c.phase in ("unload", "retreat", "open")):

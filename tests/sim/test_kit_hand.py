@@ -5,6 +5,8 @@ responding to contact."""
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 import pytest
@@ -156,7 +158,7 @@ def test_sensors_at_rest_read_no_contact(free: Plant) -> None:
 def test_index_pressing_the_block_reads_on_its_own_sensors(blocked: Plant) -> None:
     """Index at 30 % PWM on the block under its pad: its distal barometers exceed
     theta_contact and match BARO_GAIN x the pad's normal force (footprint <= 1), its Hall
-    sensor reads the normal force, its proximity drops; the other fingers read nothing."""
+    sensor reads the normal force and a shear inside the friction cone, its proximity drops; the other fingers read nothing."""
     blocked.reset()
     _place_block(blocked, "index", depth=-0.003)
     ks = KitSensors(blocked, seed=2)
@@ -169,7 +171,10 @@ def test_index_pressing_the_block_reads_on_its_own_sensors(blocked: Plant) -> No
     assert fn > 0.5
     dist = tac.barometer[i, 2:].max()
     assert THETA_CONTACT < dist <= BARO_GAIN * fn * 1.05 + 1.0
-    assert tac.hall[i, 2] == pytest.approx(fn, rel=0.5)
+    # Hall: the contact's own normal force under its footprint (<= 1, the contact is near the
+    # tip), and a shear within the friction cone of the contact (block and pad: mu = 1)
+    assert 0.3 * fn < tac.hall[i, 2] <= 1.05 * fn + 0.1
+    assert math.hypot(tac.hall[i, 0], tac.hall[i, 1]) <= 1.0 * tac.hall[i, 2] + 0.1
     others = [k for k in range(5) if k != i]
     assert tac.barometer[others].max() < THETA_CONTACT / 5
     assert tac.proximity[i] < 0.2
