@@ -18,10 +18,15 @@ Models (per finger; frames: the phalanx body, x along it, z out of the volar pad
   theta_contact 21 mbar is ~0.1 N and f_min 120 mbar ~0.6 N), plus white noise 0.3 mbar RMS,
   quantised to 0.1 mbar, saturating at 4000 mbar. Dorsal contacts (local z < 0) do not count.
   Offsets are zero (004 calibrates them away by averaging while idle).
-* **Hall 3-D force** at the distal pad centre: the contact force on the distal phalanx
-  (footprint sigma 8 mm) in the pad frame, as (shear x, shear y, normal) [N]; noise
-  0.03 N RMS, quantised to 0.01 N (MLX90393-class after calibration; less sensitive than the
-  barometers, as 004 §III-B says).
+* **Hall 3-D force** at the distal pad centre: the contact forces on the distal phalanx
+  (footprint sigma 8 mm), each split in its own contact frame: normal = the contact's normal
+  force, shear = its friction force, oriented in the pad's (x, y) -> (shear x, shear y,
+  normal) [N]. This is 004 §III-B's assumption that the object's surface normal is the
+  sensor's normal direction (the silicone over the magnet conforms to the object); splitting
+  in the rigid capsule's pad frame instead (``hall_frame="pad"``, the former model) reads
+  the normal force of a contact on the pad's flank as shear (docs/kit_hand.md, "The Hall
+  sensor's frame"). Noise 0.03 N RMS, quantised to 0.01 N (MLX90393-class after
+  calibration; less sensitive than the barometers, as 004 §III-B says).
 * **Proximity** (VCNL4040 at the base of the distal phalanx, looking out of the pad):
   ``r = clip(1 - rho (1 - d / 30 mm), 0, 1)`` with d the ray distance to the first geom that
   is not part of the finger and rho the object's reflectance (``REFLECTANCE``, 1 default);

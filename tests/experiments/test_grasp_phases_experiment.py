@@ -1,5 +1,5 @@
 """``teleimpedance experiment grasp-phases --quick`` (004 §IV on three objects): the claims
-of 004 that the simulated trial reproduces, and the one it does not (strict xfail)."""
+of 004 that the simulated trial reproduces: less motor effort, fewer damaged objects."""
 
 from __future__ import annotations
 
@@ -44,14 +44,14 @@ def test_grasp_phases_uses_less_motor_effort_than_the_max_force_baseline(summary
     assert summary["claims"]["effort_lower_than_baseline"] is True
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="does not reproduce on the simulated KIT hand: both controllers crush the paper cup "
-    "and the empty can; eq 3 reads the edge contacts of these round objects as shear "
-    "(Hall shear >> normal), its target rises towards kp_s = 5000 mbar and the thumb and the "
-    "mechanism run at up to 100 % (cup: 110 N vs a 10 N crush force, before the lift; can: "
-    "50 N vs 25 N); docs/kit_hand.md, the 004 §IV trial",
-)
 def test_grasp_phases_damages_fewer_objects_than_the_baseline(summary: dict) -> None:
+    """004 §IV-B c: the baseline damaged 9 of 31, the grasp-phases controller ~1. On the quick
+    subset the baseline crushes the paper cup and the empty can when it closes (54 N and
+    118 N vs crush forces of 10 and 25 N); the grasp-phases controller grips the can below
+    its crush force (16 N peak; the can is then squeezed out in the lift) and still squeezes
+    the cup past its 10 N (12 N: eq 3 raises the target on the fingers' real slip while the
+    cup stays on the table; docs/kit_hand.md, "The Hall sensor's frame")."""
     c, b = summary["controllers"]["grasp_phases"], summary["controllers"]["max_force"]
+    assert "can_333_empty" in b["damaged"] and "can_333_empty" not in c["damaged"]
     assert len(c["damaged"]) < len(b["damaged"])
+    assert summary["claims"]["fewer_damaged_than_baseline"] is True
