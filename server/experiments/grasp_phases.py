@@ -64,6 +64,8 @@ TRACE_KEYS = (
     "t", "pwm", "f_bar", "target", "phase", "height",
     "hall_s", "hall_n", "baro", "grip", "obj", "seg",
 )  # fmt: skip
+#: The object whose trials are traced for the Fig. 3-like figure (if in the run).
+TRACE_OBJECT = "paper_cup"
 #: The paper's numbers (004 §IV-B).
 PAPER = {"effort_pct": 35.64, "baseline_damaged": 9, "controller_damaged": 1, "dropped": 2}
 
@@ -282,7 +284,8 @@ def run(
     unknown = sorted(set(objects) - set(KIT_OBJECTS))
     if unknown or not objects:
         raise ValueError(f"objects: {unknown or 'none'}; choose from {list(KIT_OBJECTS)}")
-    jobs = [(o, c, 0, o == objects[0]) for o in objects for c in CONTROLLERS]
+    traced = TRACE_OBJECT if TRACE_OBJECT in objects else objects[0]
+    jobs = [(o, c, 0, o == traced) for o in objects for c in CONTROLLERS]
     if progress is not None:
         progress.total = len(jobs)
     w0 = time.perf_counter()
