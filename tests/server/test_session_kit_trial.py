@@ -1,7 +1,7 @@
 """The 004 §IV scripted trial as an engine protocol (``kit_trial``): a real Session runs it on
-the empty 333 ml can with the KIT hand and its grasp-phases controller, the protocol's
+the ice cone with the KIT hand and its grasp-phases controller, the protocol's
 intents (start, "about to place", open) reach the controller at their segments, its phases
-progress reach & close -> load -> unload -> open, and the can is lifted and carried through
+progress reach & close -> load -> unload -> open, and the cone is lifted and carried through
 the 45° disturbance. (Not the mug: the grasp-phases controller does not hold the 350 g mug in
 the KIT hand's side grasps, docs/kit_hand.md "Grasp poses".)"""
 
@@ -14,7 +14,7 @@ from server.session import Session
 from wire.commands import PROTOCOL_INTENTS, PROTOCOLS, parse_command
 
 #: A 004 Fig. 4 object the KIT hand holds through the trial with its own grasp pose.
-OBJECT = "can_333_empty"
+OBJECT = "ice_cone"
 
 
 def test_protocol_intents_name_steps_of_their_protocols() -> None:
