@@ -37,6 +37,12 @@ def page(playwright, serve: Serve):
     pg.set_default_timeout(TIMEOUT_MS)
     pg.goto(serve.url)
     pg.get_by_text("engine up").first.wait_for(timeout=2 * PAGE_TIMEOUT_MS)
+    # The console rebuilds its panels from the new hand's info a moment after the engine
+    # switched (its own info query): a click on a picker whose options are being replaced
+    # is lost, as a user's would be. Start once the grasp-phases controls are shown.
+    pg.get_by_role("tab", name="Controller").click()
+    shown = wait_for(lambda: "grasp_phases" in pg.inner_text("body"), 60.0, every=0.25)
+    assert shown, pg.inner_text("body")[:1500]
     yield pg
     ctx.close()
     b.close()
