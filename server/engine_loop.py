@@ -40,7 +40,7 @@ from controllers.registry import controller_names
 from server.emg_block import decode_block
 from server.engine_bus import EngineBus, Received
 from server.loop_profile import PartCost, ThreadSched
-from server.pacing import SPIN_S, Histogram, Pacer
+from server.pacing import SPIN_S, Histogram, Pacer, window_percentiles
 from server.recording import Recorder
 from server.session import Session
 from sim.hands import hand_names
@@ -73,6 +73,12 @@ from wire.protocol import (
 REJECTED_PER_S = 50
 #: Timing statistics are recomputed every this many ticks.
 STATS_EVERY = 100
+#: ...in three stages, this many ticks after the "stats" phase: the window statistics, the
+#: run-long histograms, the loop profile (and the switch to the new figures). At once they
+#: cost one tick ~0.8-1.1 ms on this VM, which made every 100th tick late by ~1 ms: the
+#: lateness p99 of an idle engine under SCHED_FIFO (docs/engine.md). The stage ticks fall on
+#: phases 6, 9 and 2 of the 10-tick jobs (state at 5, vibro at 7; the session's at 3 and 8).
+STATS_STAGES = (0, 3, 6)
 #: Tick offset of each periodic job within its period. Chosen so that the 10-tick jobs of the
 #: engine (state at 5, vibro at 7) and of the session (object flags at 3, MuJoCo warnings at
 #: 8; server/session.py) never share a tick (the synthetic EMG block keeps its own 10-tick
@@ -146,6 +152,7 @@ class Engine:
         self._every = {k: (n, PHASES[k] % n) for k, n in every.items()}
         self._vibro: list[np.ndarray] = []
         self._timing: dict[str, Any] = {}
+        self._timing_next: dict[str, Any] = {}  # being built by the stages
         self._latency = np.zeros(2000)
         self._n_latency = 0
         self.run_latency = Histogram()
@@ -385,28 +392,43 @@ class Engine:
     def run_stats(self) -> dict[str, float]:
         """Percentiles [ms] over the whole run (histograms with 10 us bins)."""
         p = self.pacer
+        l50, l99, l999 = p.run_lateness.percentiles((50, 99, 99.9))
+        c50, c99 = p.run_cost.percentiles((50, 99))
         out = {
-            "lateness_p50_ms": p.run_lateness.percentile(50) * 1e3,
-            "lateness_p99_ms": p.run_lateness.percentile(99) * 1e3,
-            "lateness_p999_ms": p.run_lateness.percentile(99.9) * 1e3,
-            "tick_cost_p50_ms": p.run_cost.percentile(50) * 1e3,
-            "tick_cost_p99_ms": p.run_cost.percentile(99) * 1e3,
+            "lateness_p50_ms": l50 * 1e3,
+            "lateness_p99_ms": l99 * 1e3,
+            "lateness_p999_ms": l999 * 1e3,
+            "tick_cost_p50_ms": c50 * 1e3,
+            "tick_cost_p99_ms": c99 * 1e3,
         }
         if self.run_latency.n:
-            out["emg_latency_p50_ms"] = self.run_latency.percentile(50) * 1e3
-            out["emg_latency_p99_ms"] = self.run_latency.percentile(99) * 1e3
+            e50, e99 = self.run_latency.percentiles((50, 99))
+            out["emg_latency_p50_ms"] = e50 * 1e3
+            out["emg_latency_p99_ms"] = e99 * 1e3
         return {k: round(v, 3) for k, v in out.items()}
 
-    def _update_timing(self) -> None:
+    def _update_timing(self, stage: int | None = None) -> None:
+        """Recompute the ``timing`` figures: one of the :data:`STATS_STAGES` (0, 1, 2; the
+        last publishes the new figures), or all at once (None)."""
+        for j in range(len(STATS_STAGES)) if stage is None else (stage,):
+            getattr(self, f"_timing_stage{j}")()
+
+    def _timing_stage0(self) -> None:
         st: dict[str, Any] = dict(self.pacer.stats().as_dict())
         n = min(self._n_latency, len(self._latency))
         if n:
-            p50, p99 = np.percentile(self._latency[:n], (50, 99))
-            st["emg_latency_p50_ms"] = round(float(p50) * 1e3, 4)
-            st["emg_latency_p99_ms"] = round(float(p99) * 1e3, 4)
+            p50, p99 = window_percentiles(self._latency[:n], (50, 99))
+            st["emg_latency_p50_ms"] = round(p50 * 1e3, 4)
+            st["emg_latency_p99_ms"] = round(p99 * 1e3, 4)
             st["emg_latency_n"] = int(self._n_latency)
         st["uptime_s"] = round(time.monotonic() - self._t_start, 3)
-        st["run"] = self.run_stats()
+        self._timing_next = st
+
+    def _timing_stage1(self) -> None:
+        self._timing_next["run"] = self.run_stats()
+
+    def _timing_stage2(self) -> None:
+        st = self._timing_next
         st["rejected"] = self.rejected
         st["accepted"] = self.accepted
         st["scheduling"] = {**self.scheduling, "spin_us": round(self.pacer.spin * 1e6, 1)}
@@ -478,8 +500,9 @@ class Engine:
             if k % n == ph:
                 self._publish("viz", s.viz())
             n, ph = every["stats"]
-            if k % n == ph:
-                self._update_timing()
+            j = (k - ph) % n
+            if j in STATS_STAGES:
+                self._update_timing(STATS_STAGES.index(j))
             n, ph = every["state"]
             if k % n == ph:
                 snap = s.snapshot()

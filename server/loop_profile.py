@@ -25,6 +25,8 @@ import time
 
 import numpy as np
 
+from server.pacing import window_percentiles
+
 #: The parts of a tick, in order.
 PARTS = ("intake", "tick", "publish")
 
@@ -37,36 +39,39 @@ class PartCost:
     """
 
     def __init__(self, window: int = 2000) -> None:
-        self._cost = np.zeros((window, len(PARTS) + 1))
+        #: One row per part (and the intake's CPU time), one column per tick: rows are
+        #: contiguous, so the statistics are four 1-D sorts (~60 us in all, against ~350 us
+        #: for ``np.percentile``/``mean``/``max`` along the first axis of a (2000, 4) array).
+        self._cost = np.zeros((len(PARTS) + 1, window))
         self._i = 0
 
     def add(self, intake: float, tick: float, publish: float, intake_cpu: float = 0.0) -> None:
         """One tick's part costs [s] (wall time) and its intake's CPU time [s]."""
-        row = self._cost[self._i % len(self._cost)]
-        row[0], row[1], row[2], row[3] = intake, tick, publish, intake_cpu
+        k = self._i % self._cost.shape[1]
+        c = self._cost
+        c[0, k], c[1, k], c[2, k], c[3, k] = intake, tick, publish, intake_cpu
         self._i += 1
 
     def as_dict(self) -> dict[str, dict[str, float]]:
         """``{part: {"mean_us", "p50_us", "p99_us", "max_us"}}`` over the window (empty
         before the first tick); ``intake`` also has ``cpu_mean_us`` (CPU time per tick) and
         ``cpu_max_us``."""
-        n = min(self._i, len(self._cost))
+        n = min(self._i, self._cost.shape[1])
         if n == 0:
             return {}
-        c = self._cost[:n] * 1e6
-        mean, peak = c.mean(axis=0), c.max(axis=0)
-        p50, p99 = np.percentile(c, (50, 99), axis=0)
-        out = {
-            p: {
-                "mean_us": round(float(mean[j]), 1),
-                "p50_us": round(float(p50[j]), 1),
-                "p99_us": round(float(p99[j]), 1),
-                "max_us": round(float(peak[j]), 1),
+        out: dict[str, dict[str, float]] = {}
+        for j, p in enumerate(PARTS):
+            row = self._cost[j, :n]
+            p50, p99 = window_percentiles(row, (50, 99))
+            out[p] = {
+                "mean_us": round(float(row.mean()) * 1e6, 1),
+                "p50_us": round(p50 * 1e6, 1),
+                "p99_us": round(p99 * 1e6, 1),
+                "max_us": round(float(row.max()) * 1e6, 1),
             }
-            for j, p in enumerate(PARTS)
-        }
-        out["intake"]["cpu_mean_us"] = round(float(mean[3]), 1)
-        out["intake"]["cpu_max_us"] = round(float(peak[3]), 1)
+        cpu = self._cost[3, :n]
+        out["intake"]["cpu_mean_us"] = round(float(cpu.mean()) * 1e6, 1)
+        out["intake"]["cpu_max_us"] = round(float(cpu.max()) * 1e6, 1)
         return out
 
 

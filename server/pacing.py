@@ -37,6 +37,23 @@ HIST_BIN = 10e-6
 HIST_BINS = 10_000
 
 
+def window_percentiles(x: np.ndarray, qs: tuple[float, ...]) -> list[float]:
+    """Percentiles of the 1-D window `x` as ``np.percentile(x, qs)`` (linear interpolation),
+    from one sort: ~10 us for 2000 samples where ``np.percentile`` takes ~40 us per call on
+    this VM, so that the timing statistics fit beside a tick (server/engine_loop.py)."""
+    n = len(x)
+    if n == 0:
+        return [0.0 for _ in qs]
+    v = np.sort(x)
+    out = []
+    for q in qs:
+        pos = q / 100.0 * (n - 1)
+        lo = int(pos)
+        hi = min(lo + 1, n - 1)
+        out.append(float(v[lo] + (v[hi] - v[lo]) * (pos - lo)))
+    return out
+
+
 class Histogram:
     """Run-long histogram of durations [s] (10 us bins, last bin = overflow); O(1) per add."""
 
@@ -58,10 +75,14 @@ class Histogram:
 
     def percentile(self, q: float) -> float:
         """The `q`-th percentile [s] (upper edge of its bin); 0 when empty."""
+        return self.percentiles((q,))[0]
+
+    def percentiles(self, qs: tuple[float, ...]) -> list[float]:
+        """The `qs`-th percentiles [s] from one cumulative sum (~30 us for 10 000 bins)."""
         if self.n == 0:
-            return 0.0
-        k = int(np.searchsorted(np.cumsum(self.counts), q / 100.0 * self.n))
-        return (k + 1) * HIST_BIN
+            return [0.0 for _ in qs]
+        ks = np.searchsorted(np.cumsum(self.counts), [q / 100.0 * self.n for q in qs])
+        return [(int(k) + 1) * HIST_BIN for k in ks]
 
 
 @dataclass(frozen=True)
@@ -180,8 +201,8 @@ class Pacer:
         span = float(wall.max() - wall.min())
         dt = self.period if sim_dt_per_tick is None else sim_dt_per_tick
         rtf = (n - 1) * dt / span if span > 0 else 0.0
-        c50, c99 = np.percentile(cost, (50, 99))
-        l50, l99 = np.percentile(late, (50, 99))
+        c50, c99 = window_percentiles(cost, (50, 99))
+        l50, l99 = window_percentiles(late, (50, 99))
         return TimingStats(
             float(rtf), float(c50), float(c99), float(l50), float(l99),
             self.overruns, self.stalls, self._i,

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from server.pacing import HIST_BIN, STALL_PERIODS, Histogram, Pacer
+from server.pacing import HIST_BIN, STALL_PERIODS, Histogram, Pacer, window_percentiles
 
 
 def test_histogram_percentiles_match_numpy_within_a_bin() -> None:
@@ -21,6 +21,19 @@ def test_histogram_percentiles_match_numpy_within_a_bin() -> None:
         assert h.percentile(q) == pytest.approx(np.percentile(x, q), abs=tol * HIST_BIN)
     h.add(10.0)  # overflow lands in the last bin, not out of range
     assert h.n == len(x) + 1
+
+
+def test_window_percentiles_are_numpys_from_one_sort() -> None:
+    rng = np.random.default_rng(1)
+    for n in (1, 2, 7, 2000):
+        x = rng.exponential(0.3e-3, n)
+        qs = (0, 50, 99, 99.9, 100)
+        assert window_percentiles(x, qs) == pytest.approx(np.percentile(x, qs), rel=1e-12)
+    assert window_percentiles(np.zeros(0), (50, 99)) == [0.0, 0.0]
+    h = Histogram()
+    for v in rng.exponential(0.3e-3, 5000):
+        h.add(float(v))
+    assert h.percentiles((50, 99, 99.9)) == [h.percentile(q) for q in (50, 99, 99.9)]
 
 
 def test_pacer_holds_the_period_and_reanchors_after_a_stall() -> None:
