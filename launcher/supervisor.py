@@ -273,10 +273,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     try:
-        check_max_seconds(args.notice_seconds)
+        check_max_seconds(args.notice_seconds, field="--notice-seconds")
     except ValueError as exc:
-        print(f"teleimpedance serve: --{exc}".replace("notice_seconds", "notice-seconds", 1),
-              file=sys.stderr)  # fmt: skip
+        print(f"teleimpedance serve: {exc}", file=sys.stderr)
         return 2
     if not is_loopback(args.host):
         if not args.allow_remote:

@@ -201,18 +201,15 @@ def friction_notice(ev: dict[str, Any], now: float) -> Notice:
     return Notice("friction", "ok", "Friction estimate", text, now, now + INFO_TTL_S)
 
 
-def check_max_seconds(max_seconds: float | None) -> float | None:
+def check_max_seconds(max_seconds: float | None, field: str = "notice_seconds") -> float | None:
     """`max_seconds` if None or finite within :data:`MAX_SECONDS_RANGE` [s], else ValueError
-    naming the field and the range."""
+    naming `field` (``--notice-seconds`` on the command line) and the range."""
     lo, hi = MAX_SECONDS_RANGE
     if max_seconds is None:
         return None
-    if isinstance(max_seconds, bool) or not isinstance(max_seconds, int | float):
-        raise ValueError(
-            f"notice_seconds: got {max_seconds!r}; allowed a number in [{lo:g}, {hi:g}] s"
-        )
-    if not (math.isfinite(max_seconds) and lo <= max_seconds <= hi):
-        raise ValueError(f"notice_seconds: got {max_seconds!r}; allowed [{lo:g}, {hi:g}] s")
+    number = not isinstance(max_seconds, bool) and isinstance(max_seconds, int | float)
+    if not (number and math.isfinite(max_seconds) and lo <= max_seconds <= hi):
+        raise ValueError(f"{field}: got {max_seconds!r}; allowed [{lo:g}, {hi:g}] s")
     return float(max_seconds)
 
 
