@@ -11,7 +11,7 @@ their own for any hand.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -43,6 +43,7 @@ class HandSensors(Protocol):
         ...
 
 
+@runtime_checkable
 class PadFsr(Protocol):
     """A hand's own model of its FSR pads (e.g. the IH2's sliding-sensitive FSRs,
     ``sim.hands.ih2.PadSensors``): a :class:`HandSensors` that also has this method replaces

@@ -120,8 +120,8 @@ class Plant:
             return
         if entry.sensors is not None:
             self.hand_sensors = entry.sensors(self)
-            if callable(getattr(self.hand_sensors, "read_fsr", None)):
-                self.pad_fsr = self.hand_sensors  # type: ignore[assignment]
+            if isinstance(self.hand_sensors, PadFsr):
+                self.pad_fsr = self.hand_sensors
         if entry.drive is not None:
             self.drive = entry.drive(self)
 
