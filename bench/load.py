@@ -18,7 +18,13 @@ this process one load generator per phase, each for ``seconds``:
 The engine's 2 s windows (``state.timing``: RTF and lateness p99 of the last 2000 ticks) are
 sampled every second of each phase (the first 2 s of a phase are left out so that every
 window lies inside it; phases under 3 s have none: n/a); reported: the phase's RTF
-(simulation over wall time), the lowest window RTF and the highest window lateness p99.
+(simulation over wall time), the lowest window RTF and the highest window lateness p99 (one
+VM stall of a few ms in any window sets it). The goal as the issue states it is the phase's
+own figure: the engine counts, exactly, the ticks that started more than 0.5 ms and 1 ms late
+(``timing.late_over_500us``, ``timing.late_over_1ms``, server/pacing.py), and their share of
+the phase's ticks (counters read at its start and end) decides it: the phase's lateness p99
+is below 1 ms exactly when fewer than 1 % of its ticks were more than 1 ms late (below
+0.5 ms with the other counter), shown as ``< 0.5 ms``, ``0.5-1 ms`` or ``> 1 ms``.
 
 A second table (:func:`markdown_loop`) says where the loop thread's time went in the
 phase's last 2 s window (``state.timing.loop``, server/loop_profile.py): the cost per tick
@@ -237,6 +243,8 @@ def bench_under_load(
             cpu = {k: round((_cpu_s(pid) - cpu0[k]) / (w1 - w0), 2) for k, pid in pids.items()}
             assert s0 is not None and s1 is not None
             last = windows[-1] if windows else {}
+            t0, t1 = s0["timing"], s1["timing"]
+            ticks = t1.get("ticks", 0) - t0.get("ticks", 0)
             rows.append(
                 {
                     "phase": name,
@@ -247,6 +255,11 @@ def bench_under_load(
                     "lateness_p99_max_ms": max(
                         (w["lateness_p99_ms"] for w in windows), default=None
                     ),
+                    "ticks": ticks,
+                    **{
+                        f"{k}_pct": late_share(t0, t1, k)
+                        for k in ("late_over_500us", "late_over_1ms")
+                    },
                     "tick_cost_p50_ms": last.get("tick_cost_p50_ms"),
                     "loop": last.get("loop", {}),
                     "cpu": cpu,
@@ -265,16 +278,49 @@ def bench_under_load(
     return rows
 
 
+def late_share(t0: dict[str, Any], t1: dict[str, Any], key: str) -> float | None:
+    """Share [%] of the ticks between the ``state.timing`` objects `t0` and `t1` counted by
+    the counter `key` (e.g. ``late_over_1ms``); None when either lacks it or no tick ran."""
+    if key not in t0 or key not in t1:
+        return None
+    ticks = t1.get("ticks", 0) - t0.get("ticks", 0)
+    if ticks <= 0:
+        return None
+    return round(100.0 * (t1[key] - t0[key]) / ticks, 3)
+
+
+def phase_p99(r: dict[str, Any]) -> str:
+    """The phase's lateness p99 from its late-tick shares: ``< 0.5 ms``, ``0.5-1 ms``,
+    ``> 1 ms`` (fewer than 1 % of the ticks over a threshold <=> the p99 is below it)."""
+    half, one = r.get("late_over_500us_pct"), r.get("late_over_1ms_pct")
+    if half is None or one is None:
+        return "n/a"
+    if half < 1.0:
+        return "< 0.5 ms"
+    return "0.5-1 ms" if one < 1.0 else "> 1 ms"
+
+
 def markdown_load(rows: list[dict[str, Any]]) -> list[str]:
+    """The goals per phase: RTF, the phase's late ticks and lateness p99 (the issue's
+    figures), the lowest window RTF and the highest window lateness p99 (module doc)."""
     out = [
-        f"| load | sent/s | RTF [>= {RTF_GOAL}] | lowest 2 s window RTF | highest window "
-        f"lateness p99 [< {LATENESS_P99_GOAL_MS:g} ms] |",
-        "|---|---|---|---|---|",
+        f"| load | sent/s | RTF [>= {RTF_GOAL}] | ticks > 1 ms late [< 1 %] | ticks > 0.5 ms "
+        f"late | phase lateness p99 [< {LATENESS_P99_GOAL_MS:g} ms] | lowest 2 s window RTF "
+        "| highest window lateness p99 |",
+        "|---|---|---|---|---|---|---|---|",
     ]
+
+    def pct(x: Any) -> str:
+        return "n/a" if x is None else f"{x:g} %"
+
     for r in rows:
         win = "n/a" if r["rtf_window_min"] is None else r["rtf_window_min"]
         late = "n/a" if r["lateness_p99_max_ms"] is None else f"{r['lateness_p99_max_ms']} ms"
-        out.append(f"| {r['phase']} | {r['sent_per_s']} | {r['rtf']} | {win} | {late} |")
+        out.append(
+            f"| {r['phase']} | {r['sent_per_s']} | {r['rtf']} "
+            f"| {pct(r.get('late_over_1ms_pct'))} | {pct(r.get('late_over_500us_pct'))} "
+            f"| {phase_p99(r)} | {win} | {late} |"
+        )
     return out
 
 

@@ -29,13 +29,13 @@ from server.pacing import RT_SPIN_S, SPIN_S
 from server.scheduling import (
     AUTO_PRIORITY,
     RT_PRIORITY_VALUES,
+    cpu_budget,
     loop_cpu,
     loop_spin,
     parse_rt_priority,
     pin_loop,
     pin_threads,
     schedule_loop,
-    usable_cpus,
 )
 from server.session import Session
 from sim.hands import DEFAULT_HAND, hand_names
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         given = sys.argv[1:] if argv is None else argv
         args = parser.parse_args([a for a in given if a != "--standby"] + json.loads(line))
     try:
-        cpus = usable_cpus()  # before any pinning narrows this thread's mask
+        cpus = cpu_budget()  # before any pinning narrows this thread's mask
         pinned = loop_cpu(args.cpu)
         rt_priority = parse_rt_priority(args.rt_priority)
         if args.spin_us is not None and not 0.0 <= args.spin_us <= 1e3:

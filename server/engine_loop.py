@@ -73,17 +73,22 @@ from wire.protocol import (
 REJECTED_PER_S = 50
 #: Timing statistics are recomputed every this many ticks.
 STATS_EVERY = 100
-#: ...in three stages, this many ticks after the "stats" phase: the window statistics, the
-#: run-long histograms, the loop profile (and the switch to the new figures). At once they
-#: cost one tick ~0.8-1.1 ms on this VM, which made every 100th tick late by ~1 ms: the
-#: lateness p99 of an idle engine under SCHED_FIFO (docs/engine.md). The stage ticks fall on
-#: phases 6, 9 and 2 of the 10-tick jobs (state at 5, vibro at 7; the session's at 3 and 8).
-STATS_STAGES = (0, 3, 6)
-#: Tick offset of each periodic job within its period. Chosen so that the 10-tick jobs of the
-#: engine (state at 5, vibro at 7) and of the session (object flags at 3, MuJoCo warnings at
-#: 8; server/session.py) never share a tick (the synthetic EMG block keeps its own 10-tick
-#: counter, which pauses while an external stream has control).
-PHASES = {"state": 5, "cuff": 1, "vibro": 7, "viz": 12, "stats": 46}
+#: ...in four stages, this many ticks after the "stats" phase: the window statistics (+ EMG
+#: latency), the run-long histograms, the loop profile of the parts, the kernel counters (and
+#: the switch to the new figures). At once they cost one tick ~0.8-1.1 ms on this VM, which made
+#: every 100th tick late by ~1 ms: the lateness p99 of an idle engine under SCHED_FIFO
+#: (docs/engine.md). Each stage tick (47, 55, 59, 67) is one that no other job uses (below).
+STATS_STAGES = (0, 8, 12, 20)
+#: Tick offset of each periodic job within its period, measured per job in CPU time
+#: (``python -m bench.tickprofile``, docs/engine.md "Staggered periodic jobs"). ``haptics/cuff``
+#: (every 4 ticks at 1) takes the odd ticks of each 20 in turn (1, 5, 9, 13, 17), so the dearer
+#: 10-tick jobs take even ones: ``haptics/vibro`` 0, the ``state`` snapshot 2 (sent at the start
+#: of tick 3, before that tick's commands are applied, so that every ``accepted`` event still
+#: comes before the first state that shows its command), the session's object flags 4 and
+#: MuJoCo warnings 8 (server/session.py), ``viz`` 6 of 20; the synthetic EMG block runs at 1
+#: (its own 10-tick counter, from the first tick; it pauses while an external stream has
+#: control). Free for the timing stages: 7, 15, 16 and 19 of each 20.
+PHASES = {"state": 2, "cuff": 1, "vibro": 0, "viz": 6, "stats": 47}
 
 
 #: Stems a ``cmd/record`` name may not have: the ``-r<n>`` parts of a restarted engine's
@@ -153,6 +158,7 @@ class Engine:
         self._vibro: list[np.ndarray] = []
         self._timing: dict[str, Any] = {}
         self._timing_next: dict[str, Any] = {}  # being built by the stages
+        self._state_out: dict[str, Any] | None = None  # snapshot to send at the next tick
         self._latency = np.zeros(2000)
         self._n_latency = 0
         self.run_latency = Histogram()
@@ -408,8 +414,8 @@ class Engine:
         return {k: round(v, 3) for k, v in out.items()}
 
     def _update_timing(self, stage: int | None = None) -> None:
-        """Recompute the ``timing`` figures: one of the :data:`STATS_STAGES` (0, 1, 2; the
-        last publishes the new figures), or all at once (None)."""
+        """Recompute the ``timing`` figures: one of the :data:`STATS_STAGES` (0-3; the last
+        publishes the new figures), or all at once (None)."""
         for j in range(len(STATS_STAGES)) if stage is None else (stage,):
             getattr(self, f"_timing_stage{j}")()
 
@@ -428,12 +434,15 @@ class Engine:
         self._timing_next["run"] = self.run_stats()
 
     def _timing_stage2(self) -> None:
+        self._timing_next["loop"] = self.parts.as_dict()
+
+    def _timing_stage3(self) -> None:
         st = self._timing_next
         st["rejected"] = self.rejected
         st["accepted"] = self.accepted
         st["scheduling"] = {**self.scheduling, "spin_us": round(self.pacer.spin * 1e6, 1)}
         self.sched.sample()
-        st["loop"] = {**self.parts.as_dict(), **self.sched.as_dict()}
+        st.setdefault("loop", {}).update(self.sched.as_dict())
         if self.recorder is not None:
             gap = self.recorder.take_gap()
             if gap is not None:  # this engine continues a session a dead one recorded
@@ -457,6 +466,10 @@ class Engine:
         while not self._stop.is_set():
             self.pacer.wait()
             t0 = time.perf_counter()
+            if self._state_out is not None:  # the snapshot of the last tick
+                self._publish("state", self._state_out)
+                self._state_out = None
+            ti = time.perf_counter()
             cpu = 0.0
             received = self.bus.drain()
             if received:
@@ -504,14 +517,14 @@ class Engine:
             if j in STATS_STAGES:
                 self._update_timing(STATS_STAGES.index(j))
             n, ph = every["state"]
-            if k % n == ph:
+            if k % n == ph:  # sent at the start of the next tick (PHASES)
                 snap = s.snapshot()
                 snap["timing"] = self._timing
                 snap["instance"] = self.instance
-                self._publish("state", snap)
+                self._state_out = snap
             for ev in s.pop_events():
                 self._publish_event(ev)
-            self.parts.add(t1 - t0, t2 - t1, time.perf_counter() - t2, cpu)
+            self.parts.add(t1 - ti, t2 - t1, time.perf_counter() - t2 + (ti - t0), cpu)
             self.pacer.done()
             if t_end is not None and time.monotonic() >= t_end:
                 break

@@ -32,6 +32,10 @@ RT_SPIN_S = 100e-6
 #: 1-8 ms about once a second; catching up 20 ms takes ~30 ticks at 0.4 ms each (MuJoCo's
 #: `simulate` re-synchronises after 100 ms).
 STALL_PERIODS = 20
+#: Lateness thresholds [s] whose exceedances are counted exactly (``timing.late_over_500us``,
+#: ``timing.late_over_1ms``): over any stretch of ticks, lateness p99 < 1 ms exactly when fewer
+#: than 1 % of them were more than 1 ms late (the goal of issue 13; bench/load.py).
+LATE_THRESHOLDS = (0.5e-3, 1e-3)
 #: Bin width [s] and count of the run-long histograms (10 us bins up to 100 ms).
 HIST_BIN = 10e-6
 HIST_BINS = 10_000
@@ -96,6 +100,8 @@ class TimingStats:
         lateness_p50: Median wake-up lateness after the deadline [s].
         lateness_p99: 99th percentile lateness [s].
         overruns: Ticks that started more than one period late, since start.
+        late_over_500us: Ticks that started more than 0.5 ms late, since start.
+        late_over_1ms: Ticks that started more than 1 ms late, since start.
         stalls: Re-anchors of the schedule after a stall, since start.
         ticks: Ticks since start.
     """
@@ -108,6 +114,8 @@ class TimingStats:
     overruns: int
     stalls: int
     ticks: int
+    late_over_500us: int = 0
+    late_over_1ms: int = 0
 
     def as_dict(self) -> dict[str, float | int]:
         return {
@@ -119,6 +127,8 @@ class TimingStats:
             "overruns": self.overruns,
             "stalls": self.stalls,
             "ticks": self.ticks,
+            "late_over_500us": self.late_over_500us,
+            "late_over_1ms": self.late_over_1ms,
         }
 
 
@@ -149,6 +159,9 @@ class Pacer:
         self._i = 0
         self.overruns = 0
         self.stalls = 0
+        #: Ticks more than :data:`LATE_THRESHOLDS` late, since start (warm-up included).
+        self.late_over = [0] * len(LATE_THRESHOLDS)
+        self._late_half, self._late_one = LATE_THRESHOLDS
         self._next = time.perf_counter() + period
         self._t_start = 0.0
         self.run_lateness = Histogram()
@@ -167,6 +180,10 @@ class Pacer:
         while now < self._next:
             now = time.perf_counter()
         late = now - self._next
+        if late > self._late_half:
+            self.late_over[0] += 1
+            if late > self._late_one:
+                self.late_over[1] += 1
         if late > self.period:
             self.overruns += 1
         if late > STALL_PERIODS * self.period:
@@ -194,8 +211,9 @@ class Pacer:
         """Statistics of the recent window; RTF assumes ``sim_dt_per_tick`` [s] per tick
         (default: one period)."""
         n = min(self._i, len(self._cost))
+        counts = (self.overruns, self.stalls, self._i, *self.late_over)
         if n < 2:
-            return TimingStats(0.0, 0.0, 0.0, 0.0, 0.0, self.overruns, self.stalls, self._i)
+            return TimingStats(0.0, 0.0, 0.0, 0.0, 0.0, *counts)
         cost, late = self._cost[:n], self._late[:n]
         wall = self._wall[:n]
         span = float(wall.max() - wall.min())
@@ -204,6 +222,5 @@ class Pacer:
         c50, c99 = window_percentiles(cost, (50, 99))
         l50, l99 = window_percentiles(late, (50, 99))
         return TimingStats(
-            float(rtf), float(c50), float(c99), float(l50), float(l99),
-            self.overruns, self.stalls, self._i,
+            float(rtf), float(c50), float(c99), float(l50), float(l99), *counts
         )  # fmt: skip

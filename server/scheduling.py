@@ -8,12 +8,17 @@ ros2_control's controller_manager does for its update thread, when the process h
 :data:`AUTO_MIN_CPUS` CPUs and the kernel permits it (root, ``CAP_SYS_NICE`` or
 ``RLIMIT_RTPRIO`` >= 50: it is simply tried), and falls back to normal scheduling otherwise;
 the choice and its reason are reported (:class:`Scheduling`, ``state.timing.scheduling``).
+The CPUs it counts are the affinity mask's, bounded by a cgroup CPU quota (:func:`cpu_budget`:
+cgroup v2 ``cpu.max``, v1 ``cpu.cfs_quota_us`` / ``cpu.cfs_period_us``, as containers and
+systemd's ``CPUQuota=`` set them).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import sys
+from pathlib import Path
 from typing import Any, NamedTuple
 
 from server.pacing import RT_SPIN_S, SPIN_S
@@ -48,12 +53,141 @@ def parse_rt_priority(text: str) -> int | None:
     return priority
 
 
-def usable_cpus() -> int:
-    """CPUs this process may run on (its affinity mask; ``os.cpu_count()`` where there is no
-    affinity). Call it before :func:`pin_loop`, which narrows the calling thread's mask."""
+#: Where the cgroup file systems are mounted (v2: the unified hierarchy itself, or
+#: ``unified/`` beside the v1 controllers in the hybrid layout; v1: one directory per
+#: controller, ``cpu,cpuacct`` or ``cpu``).
+CGROUP_ROOT = Path("/sys/fs/cgroup")
+#: The calling process's cgroups (``hierarchy:controllers:path`` per line).
+PROC_CGROUP = Path("/proc/self/cgroup")
+
+
+class CpuQuota(NamedTuple):
+    """A cgroup CPU bandwidth limit: `quota_us` of CPU time per `period_us` of wall time."""
+
+    quota_us: int
+    """CPU time allowed per period [us] (over all the cgroup's CPUs)."""
+    period_us: int
+    """Enforcement period [us]."""
+    where: str
+    """The file it was read from (``.../cpu.max`` or ``.../cpu.cfs_quota_us``)."""
+
+    @property
+    def cpus(self) -> float:
+        """The quota in CPUs [-]: ``quota_us / period_us``."""
+        return self.quota_us / self.period_us
+
+    def describe(self) -> str:
+        q = f"{self.quota_us}/{self.period_us} us"
+        return f"cgroup CPU quota {self.cpus:g} CPUs ({q} in {self.where})"
+
+
+def _read_ints(path: Path, n: int) -> list[int] | None:
+    """The first `n` whitespace-separated integers of `path` ("max" read as -1); None when the
+    file is missing or unreadable or holds something else."""
+    try:
+        words = path.read_text().split()
+    except OSError:
+        return None
+    try:
+        vals = [-1 if w == "max" else int(w) for w in words[:n]]
+    except ValueError:
+        return None
+    return vals if len(vals) == n else None
+
+
+def _quota_at(d: Path, v2: bool) -> CpuQuota | None:
+    """The CPU quota set in cgroup directory `d` (None: unlimited, absent or malformed)."""
+    if v2:
+        vals = _read_ints(d / "cpu.max", 2)  # "max 100000" or "150000 100000"
+        where = d / "cpu.max"
+    else:
+        q, p = _read_ints(d / "cpu.cfs_quota_us", 1), _read_ints(d / "cpu.cfs_period_us", 1)
+        vals = None if q is None or p is None else [q[0], p[0]]
+        where = d / "cpu.cfs_quota_us"
+    if vals is None or vals[0] <= 0 or vals[1] <= 0:  # -1 / "max": no limit
+        return None
+    return CpuQuota(vals[0], vals[1], str(where))
+
+
+def _chain(mount: Path, cg_path: str) -> list[Path]:
+    """The cgroup directory of `cg_path` under `mount` and its ancestors up to `mount` (a
+    parent's limit applies to its children). Where the directory is not there (a cgroup
+    namespace shows the container's own cgroup as its root) only `mount` itself."""
+    d = mount / cg_path.strip("/")
+    if not d.is_dir():
+        return [mount] if mount.is_dir() else []
+    out = [d]
+    while d != mount and mount in d.parents:
+        d = d.parent
+        out.append(d)
+    return out
+
+
+def cgroup_cpu_quota(root: Path = CGROUP_ROOT, proc_cgroup: Path = PROC_CGROUP) -> CpuQuota | None:
+    """The tightest CPU quota (fewest CPUs) on this process's cgroup and its ancestors, from
+    cgroup v2 ``cpu.max`` and v1 ``cpu.cfs_quota_us``/``cpu.cfs_period_us``; None when there
+    is none (or no cgroup file system: not Linux). `root` and `proc_cgroup` are where to read
+    (the tests give a directory tree of their own)."""
+    try:
+        lines = proc_cgroup.read_text().splitlines()
+    except OSError:
+        return None
+    found: list[CpuQuota] = []
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        hier, controllers, cg_path = parts
+        if hier == "0" and controllers == "":  # v2: pure, or the hybrid's unified/
+            mounts = [m for m in (root, root / "unified") if (m / "cgroup.controllers").is_file()]
+            v2 = True
+        elif "cpu" in controllers.split(","):
+            names = (controllers, "cpu,cpuacct", "cpu", "cpuacct,cpu")
+            mounts = [root / n for n in dict.fromkeys(names) if (root / n).is_dir()][:1]
+            v2 = False
+        else:
+            continue
+        for mount in mounts:
+            for d in _chain(mount, cg_path):
+                q = _quota_at(d, v2)
+                if q is not None:
+                    found.append(q)
+    return min(found, key=lambda q: q.cpus, default=None)
+
+
+class CpuBudget(NamedTuple):
+    """The CPUs the engine may use: its affinity mask, bounded by a cgroup CPU quota."""
+
+    cpus: int
+    """Usable CPUs: ``min(affinity, ceil(quota))``."""
+    affinity: int
+    """CPUs in the process's affinity mask (``os.cpu_count()`` without one)."""
+    quota: CpuQuota | None
+    """The tightest cgroup CPU quota, or None."""
+
+    def describe(self) -> str:
+        """Where `cpus` comes from, for ``timing.scheduling.reason`` ("" without a quota)."""
+        if self.quota is None:
+            return ""
+        return f" (affinity {self.affinity} CPUs, {self.quota.describe()})"
+
+
+def cpu_budget(root: Path = CGROUP_ROOT, proc_cgroup: Path = PROC_CGROUP) -> CpuBudget:
+    """This process's :class:`CpuBudget` (:func:`cgroup_cpu_quota` reads `root` and
+    `proc_cgroup`). Call it before :func:`pin_loop`, which narrows the calling thread's mask."""
     if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1
+        affinity = len(os.sched_getaffinity(0))
+    else:
+        affinity = os.cpu_count() or 1
+    quota = cgroup_cpu_quota(root, proc_cgroup)
+    cpus = affinity if quota is None else max(1, min(affinity, math.ceil(quota.cpus)))
+    return CpuBudget(cpus, affinity, quota)
+
+
+def usable_cpus() -> int:
+    """CPUs this process may use: its affinity mask, bounded by a cgroup CPU quota
+    (:func:`cpu_budget`)."""
+    return cpu_budget().cpus
 
 
 class Scheduling(NamedTuple):
@@ -125,15 +259,20 @@ def try_fifo(priority: int) -> str | None:
     return None
 
 
-def schedule_loop(requested: int | None, cpus: int) -> Scheduling:
+def schedule_loop(requested: int | None, budget: int | CpuBudget) -> Scheduling:
     """Apply ``--rt-priority`` (`requested`: None for ``auto``) to the calling thread, which
-    will run the loop; `cpus` is :func:`usable_cpus` (taken before any pinning).
+    will run the loop; `budget` is :func:`cpu_budget` (taken before any pinning), or a count
+    of usable CPUs.
 
-    ``auto``: SCHED_FIFO :data:`AUTO_PRIORITY` if `cpus` >= :data:`AUTO_MIN_CPUS` and it is
-    permitted, else normal scheduling (a note on stderr when it was refused). 0: normal
-    scheduling. 1-99: SCHED_FIFO at that priority, or a warning on stderr and normal
-    scheduling when it is refused.
+    ``auto``: SCHED_FIFO :data:`AUTO_PRIORITY` if the usable CPUs are >= :data:`AUTO_MIN_CPUS`
+    and it is permitted, else normal scheduling (a note on stderr when it was refused); the
+    reason names a cgroup quota that bounded the count. 0: normal scheduling. 1-99:
+    SCHED_FIFO at that priority, or a warning on stderr and normal scheduling when refused.
     """
+    if isinstance(budget, CpuBudget):
+        cpus, why = budget.cpus, budget.describe()
+    else:
+        cpus, why = budget, ""
     if requested == 0:
         return Scheduling(0, "0", "--rt-priority 0: normal scheduling requested")
     if requested is None:
@@ -141,8 +280,8 @@ def schedule_loop(requested: int | None, cpus: int) -> Scheduling:
             return Scheduling(
                 0,
                 "auto",
-                f"auto: {cpus} CPU usable by the engine; SCHED_FIFO needs >= {AUTO_MIN_CPUS} "
-                "so that the other threads and processes keep one",
+                f"auto: {cpus} CPU usable by the engine{why}; SCHED_FIFO needs >= "
+                f"{AUTO_MIN_CPUS} so that the other threads and processes keep one",
             )
         refused = try_fifo(AUTO_PRIORITY)
         if refused is not None:
@@ -154,7 +293,7 @@ def schedule_loop(requested: int | None, cpus: int) -> Scheduling:
             )
             return Scheduling(0, "auto", f"auto: SCHED_FIFO {AUTO_PRIORITY} refused ({refused})")
         return Scheduling(
-            AUTO_PRIORITY, "auto", f"auto: SCHED_FIFO permitted and {cpus} CPUs usable"
+            AUTO_PRIORITY, "auto", f"auto: SCHED_FIFO permitted and {cpus} CPUs usable{why}"
         )
     refused = try_fifo(requested)
     if refused is not None:

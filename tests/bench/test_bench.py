@@ -47,7 +47,13 @@ def test_fault_and_load_tables_have_their_rows() -> None:
     assert rows[2].startswith("| kill -9 -> first state at a connected Zenoh client [<= 2 s]")
     load = markdown_load(
         [{"phase": "idle", "sent_per_s": 0.0, "rtf": 1.0, "rtf_window_min": 0.9999,
-          "lateness_p99_max_ms": 0.2}]
+          "lateness_p99_max_ms": 0.2, "late_over_1ms_pct": 0.05, "late_over_500us_pct": 0.3},
+         {"phase": "flood", "sent_per_s": 999.0, "rtf": 0.9991, "rtf_window_min": None,
+          "lateness_p99_max_ms": None, "late_over_1ms_pct": 0.99, "late_over_500us_pct": 1.0},
+         {"phase": "rest", "sent_per_s": 300.0, "rtf": 0.998, "rtf_window_min": 0.99,
+          "lateness_p99_max_ms": 3.1}]
     )  # fmt: skip
-    assert load[2] == "| idle | 0.0 | 1.0 | 0.9999 | 0.2 ms |"
-    assert all(r.count("|") == 6 for r in load)
+    assert load[2] == "| idle | 0.0 | 1.0 | 0.05 % | 0.3 % | < 0.5 ms | 0.9999 | 0.2 ms |"
+    assert load[3] == "| flood | 999.0 | 0.9991 | 0.99 % | 1 % | 0.5-1 ms | n/a | n/a |"
+    assert load[4] == "| rest | 300.0 | 0.998 | n/a | n/a | n/a | 0.99 | 3.1 ms |"
+    assert all(r.count("|") == 9 for r in load)

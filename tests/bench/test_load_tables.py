@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from bench.load import PHASES, bench_under_load, markdown_loop
+from bench.load import PHASES, bench_under_load, late_share, markdown_loop, phase_p99
 
 
 def test_loop_table_has_a_row_per_phase_and_marks_missing_values() -> None:
@@ -31,3 +31,14 @@ def test_unknown_phase_is_refused_naming_the_choices() -> None:
     with pytest.raises(ValueError, match="choose from"):
         bench_under_load(1.0, ("idle", "juggling"))
     assert PHASES == ("idle", "flood", "blocks", "rest")
+
+
+def test_late_share_is_the_phase_share_of_ticks_over_the_threshold() -> None:
+    t0 = {"ticks": 1000, "late_over_1ms": 7, "late_over_500us": 9}
+    t1 = {"ticks": 11000, "late_over_1ms": 57, "late_over_500us": 209}
+    assert late_share(t0, t1, "late_over_1ms") == 0.5  # 50 of 10 000 ticks
+    assert late_share(t0, t1, "late_over_500us") == 2.0
+    assert phase_p99({"late_over_500us_pct": 2.0, "late_over_1ms_pct": 0.5}) == "0.5-1 ms"
+    assert phase_p99({"late_over_500us_pct": 2.0, "late_over_1ms_pct": 1.0}) == "> 1 ms"
+    assert late_share({"ticks": 5}, t1, "late_over_1ms") is None  # an older engine
+    assert late_share(t1, t1, "late_over_1ms") is None  # no tick between

@@ -94,3 +94,22 @@ def test_histogram_takes_any_float_without_overflow() -> None:
     assert h.n == 7
     assert h.counts[0] == 4  # -1e308, -inf, nan, 5 us
     assert h.counts[-1] == 3  # 1e308, inf, and 0.5 s (beyond the 100 ms range)
+
+
+def test_late_ticks_are_counted_exactly_at_both_thresholds() -> None:
+    """``late_over_500us`` / ``late_over_1ms`` count every tick later than 0.5 / 1 ms, as the
+    recorded lateness of each tick says: the exact figure bench/load.py takes the phase's
+    "lateness p99 < 1 ms" from (fewer than 1 % of the ticks > 1 ms late)."""
+    period = 0.005
+    p = Pacer(period, spin=period)
+    for i in range(40):
+        p.wait()
+        if i in (10, 20):
+            time.sleep(period + 0.002)  # the next tick starts >= 2 ms late
+        p.done()
+    late = p._late[:40]
+    assert late[11] > 1e-3 and late[21] > 1e-3
+    assert p.late_over == [int(np.sum(late > 0.5e-3)), int(np.sum(late > 1e-3))]
+    st = p.stats().as_dict()
+    assert st["late_over_1ms"] == p.late_over[1] >= 2
+    assert st["late_over_500us"] == p.late_over[0] >= st["late_over_1ms"]

@@ -8,6 +8,7 @@ from the ``engine_started`` event in the engine's recording."""
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import resource
 import signal
@@ -34,6 +35,8 @@ from server.recording import read_messages
 from server.scheduling import (
     AUTO_MIN_CPUS,
     AUTO_PRIORITY,
+    cgroup_cpu_quota,
+    cpu_budget,
     parse_rt_priority,
     schedule_loop,
     usable_cpus,
@@ -282,3 +285,109 @@ def test_policy_without_a_system_call() -> None:
     assert (zero.fifo, zero.as_dict()["policy"], zero.requested) == (False, "normal", "0")
     one = schedule_loop(None, 1)
     assert (one.fifo, one.as_dict()["policy"], one.requested) == (False, "normal", "auto")
+
+
+# ---------------------------------------------------------------------- cgroup CPU quotas
+def _tree(tmp: Path, proc: str, files: dict[str, str]) -> tuple[Path, Path]:
+    """A cgroup file system under `tmp`/fs with `files` (path: content) and a
+    /proc/self/cgroup of content `proc`; (root, proc file)."""
+    root = tmp / "fs"
+    for rel, text in files.items():
+        f = root / rel
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text(text)
+    (tmp / "cgroup").write_text(proc)
+    return root, tmp / "cgroup"
+
+
+def test_cgroup_v2_cpu_max_bounds_the_usable_cpus_and_the_tightest_ancestor_wins(
+    tmp_path: Path,
+) -> None:
+    root, proc = _tree(
+        tmp_path,
+        "0::/user.slice/app.scope\n",
+        {
+            "cgroup.controllers": "cpuset cpu io memory pids\n",
+            "cpu.max": "max 100000\n",  # the root: no limit
+            "user.slice/cpu.max": "150000 100000\n",  # 1.5 CPUs
+            "user.slice/app.scope/cpu.max": "max 100000\n",
+        },
+    )
+    q = cgroup_cpu_quota(root, proc)
+    assert q is not None and q.cpus == 1.5
+    assert q.where == str(root / "user.slice" / "cpu.max")
+    b = cpu_budget(root, proc)
+    assert b.quota == q and b.cpus == min(b.affinity, 2)  # ceil(1.5)
+    (root / "user.slice/app.scope/cpu.max").write_text("50000 100000\n")  # the child: 0.5
+    b = cpu_budget(root, proc)
+    assert b.quota is not None and b.quota.cpus == 0.5 and b.cpus == 1
+
+
+def test_cgroup_v1_cfs_quota_and_no_limit(tmp_path: Path) -> None:
+    proc = "12:pids:/docker/abc\n4:cpu,cpuacct:/docker/abc\n0::/\n"
+    root, procf = _tree(
+        tmp_path,
+        proc,
+        {
+            "cpu,cpuacct/cpu.cfs_quota_us": "-1\n",
+            "cpu,cpuacct/cpu.cfs_period_us": "100000\n",
+            "cpu,cpuacct/docker/abc/cpu.cfs_quota_us": "250000\n",
+            "cpu,cpuacct/docker/abc/cpu.cfs_period_us": "100000\n",
+        },
+    )
+    q = cgroup_cpu_quota(root, procf)
+    assert q is not None and (q.quota_us, q.period_us, q.cpus) == (250000, 100000, 2.5)
+    (root / "cpu,cpuacct/docker/abc/cpu.cfs_quota_us").write_text("-1\n")
+    assert cgroup_cpu_quota(root, procf) is None  # -1: no limit anywhere
+    b = cpu_budget(root, procf)
+    assert b.quota is None and b.cpus == b.affinity == len(os.sched_getaffinity(0))
+
+
+def test_cgroup_namespace_root_malformed_files_and_no_cgroup_fs(tmp_path: Path) -> None:
+    """In a container the cgroup path names the host's directory, absent here: the mount
+    itself is the process's cgroup. Unreadable values are no limit, not a crash."""
+    root, proc = _tree(
+        tmp_path,
+        "0::/system.slice/docker-1.scope\n",
+        {"cgroup.controllers": "cpu\n", "cpu.max": "100000 100000\n"},
+    )
+    q = cgroup_cpu_quota(root, proc)
+    assert q is not None and q.cpus == 1.0
+    for bad in ("lots 100000", "100000", "0 100000", "100000 0", ""):
+        (root / "cpu.max").write_text(bad)
+        assert cgroup_cpu_quota(root, proc) is None, bad
+    assert cgroup_cpu_quota(tmp_path / "nothing", tmp_path / "no-such-file") is None
+
+
+def test_auto_under_a_one_cpu_quota_is_normal_scheduling_naming_the_quota(
+    tmp_path: Path,
+) -> None:
+    """No system call: a budget of 1 CPU gives normal scheduling before SCHED_FIFO is tried;
+    the reason says the affinity and the quota that bound it."""
+    root, proc = _tree(
+        tmp_path,
+        "0::/engine\n",
+        {"cgroup.controllers": "cpu\n", "engine/cpu.max": "80000 100000\n"},
+    )
+    b = cpu_budget(root, proc)
+    assert b.cpus == 1
+    s = schedule_loop(None, b)
+    assert not s.fifo
+    where = root / "engine" / "cpu.max"
+    assert s.reason == (
+        f"auto: 1 CPU usable by the engine (affinity {b.affinity} CPUs, cgroup CPU quota "
+        f"0.8 CPUs (80000/100000 us in {where})); SCHED_FIFO needs >= 2 so that the other "
+        "threads and processes keep one"
+    )
+
+
+def test_this_machines_budget_is_its_affinity_bounded_by_its_quota() -> None:
+    """The real /sys/fs/cgroup and /proc/self/cgroup (reported in docs/engine.md)."""
+    b = cpu_budget()
+    assert b.affinity == len(os.sched_getaffinity(0))
+    if b.quota is None:
+        assert b.cpus == b.affinity and b.describe() == ""
+    else:
+        assert b.cpus == max(1, min(b.affinity, math.ceil(b.quota.cpus)))
+        assert b.quota.where in b.describe()
+    assert usable_cpus() == b.cpus
