@@ -1,0 +1,44 @@
+"""The per-tick profile (bench/tickprofile.py): a real in-process engine whose every tick is
+recorded with the CPU time of its parts, and the summary that finds periodic jobs and the
+causes of the dearest ticks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bench.tickprofile import SESSION_PARTS, WARMUP_TICKS, profile, summary
+
+
+def test_a_real_engine_is_recorded_tick_by_tick_with_parts_inside_their_whole() -> None:
+    col, sched = profile(4.0, rt_priority="0")  # normal scheduling: tests share 2 cores
+    assert sched["policy"] == "normal"
+    ticks = col["tick"]
+    n = len(ticks)
+    assert n >= 200  # 4 s at 1 kHz less the 2 s warm-up, on a loaded host too
+    assert np.all(np.diff(ticks) == 1) and ticks[0] == WARMUP_TICKS + 1  # none missed
+    eps = 5e-6  # the clock reads inside and outside the wrappers
+    inside = sum(col[k] for k in SESSION_PARTS)
+    assert np.all(inside <= col["session_tick"] + eps)
+    assert np.all(col["session_tick"] <= col["cpu"] + eps)
+    assert np.all(col["snapshot"][(ticks % 10) != 2] == 0.0)  # the state's tick (PHASES)
+    assert np.all(col["snapshot"][(ticks % 10) == 2] > 0.0)
+    assert np.all(col["pub_state"][(ticks % 10) == 3] > 0.0)  # sent at the next tick
+    assert np.all(col["mj_step"] > 0.0)
+
+
+def test_summary_finds_a_periodic_job_and_blames_it_for_the_spikes() -> None:
+    rng = np.random.default_rng(0)
+    n = 4000
+    ticks = np.arange(1, n + 1, dtype=float)
+    base = {k: rng.uniform(5e-6, 15e-6, n) for k in SESSION_PARTS}
+    job = np.where(ticks % 10 == 7, 600e-6, 0.0)  # a 600 us job every 10 ticks at phase 7
+    base["watch_flags"] = base["watch_flags"] + job
+    sess = sum(base.values())
+    col = {**base, "session_tick": sess, "cpu": sess + 300e-6, "tick": ticks}
+    col["late"] = np.zeros(n)
+    col["cost"] = col["cpu"]
+    out = summary(col, spike_us=800.0)
+    assert out["periodic_parts"]["watch_flags"][:2] == (10, 7)
+    assert out["cpu_by_tick_mod_10_us"].index(max(out["cpu_by_tick_mod_10_us"])) == 7
+    assert out["spikes"] == n // 10
+    assert all(k.startswith("watch_flags") for k in out["spike_causes"])
