@@ -4,8 +4,9 @@ Two cheap in-process measurements, both read by the loop thread itself:
 
 * :class:`PartCost` — the wall time [s] of each part of a tick (``intake``: drain, validate
   and apply the commands; ``tick``: ``Session.tick``; ``publish``: the streams and events
-  due), over the same 2000-tick window as the other timing statistics (three
-  ``perf_counter`` reads per tick, ~0.5 us), and the loop thread's CPU time of the intake
+  due, with the ``state`` snapshot of the tick before, sent before the intake), over the
+  same 2000-tick window as the other timing statistics (four ``perf_counter`` reads per
+  tick, ~0.5 us), and the loop thread's CPU time of the intake
   (read only in ticks that have commands: ``thread_time`` costs ~1-2 us), which a preemption
   does not inflate: the load-insensitive cost of a load;
 * :class:`ThreadSched` — what the kernel did to the loop thread: its CPU time, the time it
