@@ -262,7 +262,10 @@ def load_section(seconds: float, rt_priority: str = "auto") -> list[str]:
         "",
         f"Engine + console process, {seconds:g} s per load from this process "
         "(bench/load.py); RTF over the phase and the engine's 2 s windows sampled every "
-        f"second. Load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores.",
+        "second; the share of the phase's ticks started > 1 ms and > 0.5 ms late (the engine's "
+        "exact counters `timing.late_over_1ms` / `late_over_500us`: under 1 % over 1 ms is "
+        "the phase's lateness p99 < 1 ms) and the highest window's p99 (one VM stall sets it). "
+        f"Load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores.",
         f"Engine scheduling: {sched}.",
         "",
         *markdown_load(rows),
