@@ -1,13 +1,20 @@
 """The engine's "slide to estimate friction" (000 §III-B1): protocol ``friction``.
 
-The protocol is the arm's ``touch`` -> ``hold`` 1 s -> ``slide`` (``wire.commands.PROTOCOLS``,
-the same segments as ``slide``). While it runs, :class:`FrictionRun` feeds the session's own
-control frames (``ControlFrame.tip_contact`` of the hand's F/T fingertips: ||F_n||, ||F_t||,
-torsion) to ``controllers.friction_estimation.FrictionEstimator`` from the moment the slide's
-drag starts (the set-point starts to move horizontally; the press before it only lowers it),
-so the estimator's 600 ms window covers the start of sliding, not the press. When the protocol
-ends, :meth:`FrictionRun.result` gives the ``friction_estimate`` event body (docs/protocol.md)
-against the model's own friction of the object (ground truth, read for the report only).
+The protocol is the arm's ``touch`` -> ``hold`` 1 s -> ``slide`` (the ``slide`` protocol's
+segments) -> ``twist`` (``wire.commands.PROTOCOLS``): 000 moved the ThimbleSense "along both
+translational and rotational directions". While it runs, :class:`FrictionRun` feeds the
+session's own control frames (``ControlFrame.tip_contact`` of the hand's F/T fingertips:
+||F_n||, ||F_t||, torsion) to two ``controllers.friction_estimation.FrictionEstimator``:
+
+* mu_T from the drag, started when the slide's set-point starts to move horizontally (the
+  press before it only lowers it), so its 600 ms window covers the start of sliding;
+* mu_R from the twist, started when the twist's set-point starts to turn (its press before
+  it holds still), the peak of ||tau||/||F_n|| in its first 600 ms.
+
+When the protocol ends, :meth:`FrictionRun.result` gives the ``friction_estimate`` event body
+(docs/protocol.md) against the model's own friction of the object (``mu_true`` [-] and
+``mu_r_true`` [m], the geoms' sliding and torsional coefficients; ground truth, read for the
+report only).
 """
 
 from __future__ import annotations
@@ -42,14 +49,16 @@ def _r(x: float, nd: int = 4) -> float | None:
 def no_estimate(plant: Plant, reason: str) -> dict[str, Any]:
     """The ``friction_estimate`` body of a run that gives no estimate (``reason`` says why)."""
     spec = plant.monitor.spec
-    mu = true_friction(plant)[0] if spec is not None else math.nan
+    mu, mu_r = true_friction(plant) if spec is not None else (math.nan, math.nan)
     return {
         "object": spec.name if spec is not None else "none",
         "surface": spec.surface if spec is not None else "none",
         "mu_true": _r(mu),
+        "mu_r_true": _r(mu_r, 6),
         "mu_t": None,
         "mu_r": None,
         "error": None,
+        "error_mu_r": None,
         "fingers": [],
         "rotational": False,
         "samples": 0,
@@ -69,25 +78,41 @@ class FrictionRun:
     def __init__(self, fingers: Sequence[str], control_dt: float) -> None:
         self.params = FrictionEstimationParams(fingers=tuple(fingers))
         self.estimator = FrictionEstimator(self.params)
+        """mu_T: the drag's estimator."""
+        self.twist_estimator = FrictionEstimator(self.params)
+        """mu_R: the twist's estimator."""
         self.control_dt = control_dt
         self._press_xy: np.ndarray | None = None
+        self._press_R: np.ndarray | None = None
         self.dragging = False
+        self.twisting = False
 
     def update(self, plant: Plant, contacts: Mapping[str, TipContact]) -> None:
         """One control tick: `contacts` are the tick's ``ControlFrame.tip_contact`` (read only
-        while the drag runs, so the other ticks do not evaluate them)."""
-        if plant.segment_active != "slide":
+        while the drag or the twist runs, so the other ticks do not evaluate them)."""
+        seg = plant.segment_active
+        if seg != "slide" and self.dragging:
+            self.estimator.stop()
+        if seg != "twist" and self.twisting:
+            self.twist_estimator.stop()
+        if seg == "slide":
+            xy = plant.target.p[:2]
+            if self._press_xy is None:
+                self._press_xy = xy.copy()
+            elif not self.dragging and not np.array_equal(xy, self._press_xy):
+                self.dragging = True
+                self.estimator.start()
             if self.dragging:
-                self.estimator.stop()
-            return
-        xy = plant.target.p[:2]
-        if self._press_xy is None:
-            self._press_xy = xy.copy()
-        elif not self.dragging and not np.array_equal(xy, self._press_xy):
-            self.dragging = True
-            self.estimator.start()
-        if self.dragging:
-            self.estimator.update(contacts, self.control_dt)
+                self.estimator.update(contacts, self.control_dt)
+        elif seg == "twist":
+            R = plant.target.R
+            if self._press_R is None:
+                self._press_R = R.copy()
+            elif not self.twisting and not np.array_equal(R, self._press_R):
+                self.twisting = True
+                self.twist_estimator.start()
+            if self.twisting:
+                self.twist_estimator.update(contacts, self.control_dt)
 
     def result(self, plant: Plant) -> dict[str, Any]:
         """The ``friction_estimate`` event body: the estimate of the finger that slid against
@@ -111,4 +136,12 @@ class FrictionRun:
             error=None if mu_true is None else _r(est.mu_t - mu_true),
             reason=None,
         )
+        tw: FrictionEstimate = self.twist_estimator.estimate()
+        if self.twisting and tw.valid and tw.rotational:
+            mu_r_true = body["mu_r_true"]
+            body.update(
+                mu_r=_r(tw.mu_r, 6),
+                rotational=True,
+                error_mu_r=None if mu_r_true is None else _r(tw.mu_r - mu_r_true, 6),
+            )
         return body

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -42,6 +42,7 @@ SEGMENT_NAMES = (
     "hold",
     "slide",
     "rotate",
+    "twist",
     "place",
     "retreat",
 )
@@ -77,6 +78,13 @@ SEGMENT_PARAMS: dict[str, dict[str, tuple[float, float, float, str]]] = {
         "engage": (0.0, 0.0, 1.0, "-"),
     },
     "rotate": {"duration": (1.0, 0.1, 20.0, "s"), "angle_deg": (45.0, -90.0, 90.0, "deg")},
+    "twist": {
+        "angle_deg": (34.0, -90.0, 90.0, "deg"),
+        "duration": (1.5, 0.1, 20.0, "s"),
+        "normal_force": (5.0, 0.0, 30.0, "N"),
+        "force_gain": (0.01, 0.0, 0.1, "m/(N s)"),
+        "press_time": (0.3, 0.01, 5.0, "s"),
+    },
     "place": {"duration": (2.0, 0.2, 20.0, "s"), "height": (0.15, 0.0, 0.4, "m")},
     "retreat": {"duration": (2.0, 0.2, 20.0, "s"), "height": (0.10, 0.0, 0.4, "m")},
 }
@@ -172,6 +180,8 @@ def plan_segment(
         return [_move(name, target, p0, R0, P["duration"])]
     if name == "retreat":
         return [_move(name, target, p0 + [0.0, 0.0, P["height"]], R0, P["duration"])]
+    if name == "twist":
+        return _twist(target, P, tips)
     if name == "rotate":
         axis = R0[:, 0]  # the hand's x axis: wrist pronation/supination
         R = rotation_from_axis_angle(axis * math.radians(P["angle_deg"])) @ R0
@@ -246,6 +256,28 @@ def _touch(
     return [first, GuardedMove("touch", first.goal, Pose(below, R), descent, P["stop_force"])]
 
 
+def _twist(target: Pose, P: dict[str, float], tips: Sequence[TipGeometry]) -> list[Segment]:
+    """Hold the press (``press_time``, the force loop on) and then yaw the hand by
+    ``angle_deg`` at constant speed about the vertical through the lowest F/T tip's lowest
+    point, the contact (000 §III-B1: the Slide phase twists the ThimbleSense about the contact
+    normal for mu_R; the touch's pad stays in place, so the contact only turns)."""
+    if not tips:
+        raise ConfigError("segment twist: the hand has no F/T fingertip")
+    p0, R0 = target.p, target.R
+
+    def lowest(tip: TipGeometry) -> np.ndarray:
+        pa, pb = R0 @ tip.a, R0 @ tip.b
+        end = pa if pa[2] <= pb[2] else pb
+        return end - np.array([0.0, 0.0, tip.radius])
+
+    pivot = p0 + min((lowest(t) for t in tips), key=lambda v: float(v[2]))
+    f, g = P["normal_force"], P["force_gain"]
+    press = SlideSegment("twist", target, target, P["press_time"], f, g)
+    angle = math.radians(P["angle_deg"])
+    turn = SlideTwist("twist", target, target, P["duration"], f, g, pivot, angle)
+    return [press, turn]
+
+
 @dataclass(frozen=True)
 class GuardedMove(Segment):
     """Constant-velocity move that ends early when an F/T fingertip senses ``stop_force`` [N]
@@ -287,3 +319,23 @@ class SlideDrag(SlideSegment):
     def sample(self, t: float) -> Pose:
         u = min(max(t / self.duration, 0.0), 1.0)
         return Pose(self.start.p + u * (self.goal.p - self.start.p), self.start.R)
+
+
+@dataclass(frozen=True)
+class SlideTwist(SlideSegment):
+    """Constant-speed yaw of the set-point about the vertical through ``pivot`` (the twist
+    phase of ``twist``), the normal-force loop on.
+
+    Attributes:
+        pivot: Point on the yaw axis, world (3,) [m] (the pressed contact).
+        angle: Total yaw [rad] (positive: counter-clockwise seen from above).
+    """
+
+    pivot: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    angle: float = 0.0
+
+    def sample(self, t: float) -> Pose:
+        u = min(max(t / self.duration, 0.0), 1.0)
+        Rz = rotation_from_axis_angle(np.array([0.0, 0.0, u * self.angle]))
+        p = self.pivot + Rz @ (self.start.p - self.pivot)
+        return Pose(p, Rz @ self.start.R)

@@ -299,8 +299,14 @@ PROTOCOLS: dict[str, tuple[tuple[str, dict[str, float]], ...]] = {
     ),
     "lift_and_hold": (("approach", {}), ("hold", {"duration": 2.0}), ("lift", {})),
     "slide": (("touch", {}), ("hold", {"duration": 1.0}), ("slide", {"engage": 0.8})),
-    # the slide's segments; the engine estimates friction on them (server/friction_run.py)
-    "friction": (("touch", {}), ("hold", {"duration": 1.0}), ("slide", {"engage": 0.8})),
+    # the slide's segments, then a twist about the pressed contact; the engine estimates
+    # mu_T on the drag and mu_R on the twist (server/friction_run.py)
+    "friction": (
+        ("touch", {}),
+        ("hold", {"duration": 1.0}),
+        ("slide", {"engage": 0.8}),
+        ("twist", {}),
+    ),
     # 004 §IV (docs/kit_hand.md): grasp, lift 0.5 s after the start signal (004: as the
     # controller reaches its load phase, ~0.4 s on the simulated hand), 15 cm to the right
     # (an open-loop slide: no pressing), the 45° wrist disturbance and back, place 1 cm into

@@ -149,12 +149,17 @@ class FrictionEstimateState(_Msg):
     surface: str
     mu_true: Num
     """The model's sliding friction coefficient of the object's surface [-]."""
+    mu_r_true: Num
+    """The model's torsional friction coefficient of the object's surface [m]."""
     mu_t: Num
     """Estimated mu_T [-] (None: no estimate, see ``reason``)."""
     mu_r: Num
-    """Peak torsion over normal force [m]; a lower bound of mu_R unless ``rotational``."""
+    """Estimated mu_R: peak torsion over normal force in the twist [m]; only the drag's
+    lower bound unless ``rotational``."""
     error: Num
     """mu_t - mu_true [-]."""
+    error_mu_r: Num
+    """mu_r - mu_r_true [m] (None unless ``rotational``)."""
     fingers: list[str]
     rotational: bool
     samples: int
@@ -418,9 +423,11 @@ EVENT_FIELDS: dict[str, tuple[dict[str, Any], bool]] = {
             "object": str,
             "surface": str,
             "mu_true": Num,
+            "mu_r_true": Num,
             "mu_t": Num,
             "mu_r": Num,
             "error": Num,
+            "error_mu_r": Num,
             "fingers": list[str],
             "rotational": bool,
             "samples": int,

@@ -19,7 +19,15 @@ tests/sim/test_friction_slide.py):
   sensing error.
 * mu_T ordered tape < wood < sandpaper, as the surfaces.
 
-The quick configuration is the same slides (each is short already): 6 slides.
+On the engine (``engine``): the console's "slide to estimate friction", protocol ``friction``
+of a real ``server.session.Session`` (``server/friction_run.py``: touch, hold, drag, twist
+about the pressed contact on a bar free on the table) gives mu_T and mu_R in its
+``friction_estimate`` event; the table reports them against the model's as well, with the
+same mu_R range (claim ``engine_mu_r_within_range``) and the session test's mu_T bound 0.05
+(stick-slip of the free bar, tests/server/test_session_friction.py).
+
+The quick configuration is the same slides (each is short already): 6 slides, and the engine
+protocol on ``bar_smooth`` only (the full run adds ``bar_sandpaper``).
 """
 
 from __future__ import annotations
@@ -40,6 +48,12 @@ DESCRIPTION = "000 §III-B1: Slide phase on tape/wood/sandpaper, estimated vs tr
 MU_T_TOLERANCE = 0.02
 #: Accepted relative mu_R error range [-] (module docstring).
 MU_R_RANGE = (-0.08, 0.02)
+#: Bars of the engine's ``friction`` protocol (full run; quick: the first).
+ENGINE_BARS = ("bar_smooth", "bar_sandpaper")
+#: Largest |estimated - true| mu_T of the engine protocol on a free bar [-] (module docstring).
+ENGINE_MU_T_TOLERANCE = 0.05
+#: Simulated time budget of one engine protocol run [s] (it takes ~9 s).
+ENGINE_MAX_TIME = 20.0
 
 
 @dataclass
@@ -49,17 +63,36 @@ class FrictionResult:
     twists: dict[str, SlideResult]
 
 
-def _slide(job: tuple[str, str]) -> SlideResult:
+def engine_estimate(obj: str) -> dict[str, Any]:
+    """The ``friction_estimate`` event body of protocol ``friction`` on `obj` in a real
+    session (seed 0); ``reason`` says why when it gave none within ``ENGINE_MAX_TIME``."""
+    from server.session import Session
+    from wire.commands import parse_command
+
+    s = Session(obj, seed=0)
+    s.apply(parse_command("scenario", {"protocol": "friction"}))
+    for _ in range(round(ENGINE_MAX_TIME / s.plant.config.control_period)):
+        s.tick()
+        for e in s.pop_events():
+            if e["type"] == "friction_estimate":
+                return {k: v for k, v in e.items() if k not in ("schema", "type")}
+    return {"object": obj, "reason": f"no estimate within {ENGINE_MAX_TIME} s"}
+
+
+def _slide(job: tuple[str, str]) -> SlideResult | dict[str, Any]:
     obj, motion = job
+    if motion == "engine":
+        return engine_estimate(obj)
     return slide_trial(obj, SlideConfig(motion=motion))
 
 
 def run(quick: bool = False, progress: Progress | None = None, workers: int = 2) -> FrictionResult:
     """Drag and twist on each surface (`quick` runs the same six slides)."""
     jobs = [(obj, motion) for obj in SURFACE_BLOCKS.values() for motion in ("drag", "twist")]
+    jobs += [(bar, "engine") for bar in (ENGINE_BARS[:1] if quick else ENGINE_BARS)]
     if progress is not None:
         progress.total = len(jobs)
-    results: dict[tuple[str, str], SlideResult] = {}
+    results: dict[tuple[str, str], Any] = {}
     if workers <= 1:
         for j in jobs:
             results[j] = _slide(j)
@@ -98,6 +131,16 @@ def run(quick: bool = False, progress: Progress | None = None, workers: int = 2)
                 "t_peak_mu_r_s": round(w.estimate.t_peak_r, 4),
             }
         )
+    engine = [results[j] for j in jobs if j[1] == "engine"]
+
+    def _engine_ok(e: dict[str, Any]) -> bool:
+        return bool(
+            e.get("reason") is None
+            and e["rotational"]
+            and abs(e["error"]) <= ENGINE_MU_T_TOLERANCE
+            and MU_R_RANGE[0] <= e["error_mu_r"] / e["mu_r_true"] <= MU_R_RANGE[1]
+        )
+
     mus = [r["mu_t"] for r in rows]
     claims = {
         "mu_t_within_tolerance": all(abs(r["error_mu_t"]) <= MU_T_TOLERANCE for r in rows),
@@ -105,6 +148,7 @@ def run(quick: bool = False, progress: Progress | None = None, workers: int = 2)
             r["rotational"] and MU_R_RANGE[0] <= r["rel_error_mu_r"] <= MU_R_RANGE[1] for r in rows
         ),
         "mu_t_ordered_tape_wood_sandpaper": bool(mus[0] < mus[1] < mus[2]),
+        "engine_mu_r_within_range": bool(engine) and all(_engine_ok(e) for e in engine),
     }
     summary = {
         "experiment": NAME,
@@ -112,6 +156,8 @@ def run(quick: bool = False, progress: Progress | None = None, workers: int = 2)
         "surfaces": rows,
         "mu_t_tolerance": MU_T_TOLERANCE,
         "mu_r_rel_range": list(MU_R_RANGE),
+        "engine": engine,
+        "engine_mu_t_tolerance": ENGINE_MU_T_TOLERANCE,
         "drag": {"speed_m_s": 0.05, "normal_force_n": 5.0, "window_s": 0.6},
         "twist": {"yaw_rad": 0.6, "time_s": 1.5, "normal_force_n": 5.0},
         "claims": claims,
@@ -167,6 +213,24 @@ def write_outputs(res: FrictionResult, out_dir: Path) -> list[Path]:
             f"| {r['surface']} | {r['true_mu_t']:.3f} | {r['mu_t']:.4f} | {r['error_mu_t']:+.4f} "
             f"| {1e3 * r['true_mu_r_m']:.2f} | {1e3 * r['mu_r_m']:.3f} "
             f"| {100 * r['rel_error_mu_r']:+.1f} |"
+        )
+    lines += [
+        "",
+        "On the engine: protocol `friction` of a session (`server/friction_run.py`: `touch`, "
+        "`hold` 1 s, `slide` 8 cm at 5 cm/s with 5 N, `twist` 34° in 1.5 s about the pressed "
+        "tip; the bar free on the table), its `friction_estimate` event:",
+        "",
+        "| object | surface | true μ | μ_T | error | true μ_R [mm] | μ_R [mm] | error [%] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for e in summ["engine"]:
+        if e.get("reason") is not None or not e.get("rotational"):
+            lines.append(f"| {e['object']} | – | – | – | – | – | – | {e.get('reason')} |")
+            continue
+        lines.append(
+            f"| {e['object']} | {e['surface']} | {e['mu_true']:.3f} | {e['mu_t']:.4f} "
+            f"| {e['error']:+.4f} | {1e3 * e['mu_r_true']:.2f} | {1e3 * e['mu_r']:.3f} "
+            f"| {100 * e['error_mu_r'] / e['mu_r_true']:+.1f} |"
         )
     lines += [
         "",

@@ -1,6 +1,6 @@
 """The ``friction`` protocol on a running engine (real subprocess, Zenoh on loopback):
-``cmd/scenario {"protocol": "friction"}`` -> the arm touches, holds and slides on the bar, and
-the engine publishes ``friction_estimate`` with finite numbers and ``state.friction``."""
+``cmd/scenario {"protocol": "friction"}`` -> the arm touches, holds, slides and twists on the
+bar, and the engine publishes ``friction_estimate`` with finite numbers and ``state.friction``."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from sim.objects import SURFACES
 from wire.commands import PROTOCOLS
 from wire.messages import validate_message
 
-#: Wall-clock budget [s]: ~7 s of simulation in real time, on a loaded 2-core machine.
+#: Wall-clock budget [s]: ~9 s of simulation in real time, on a loaded 2-core machine.
 PROTOCOL_TIMEOUT = 60.0
 
 
@@ -32,7 +32,8 @@ def test_the_friction_protocol_publishes_an_estimate(tmp_path: Path) -> None:
         validate_message("events", ev)
         assert ev["object"] == "bar_smooth" and ev["reason"] is None
         assert ev["mu_true"] == SURFACES["smooth"].friction
-        for key in ("mu_t", "mu_r", "error"):
+        assert ev["rotational"] is True  # the twist's mu_R
+        for key in ("mu_t", "mu_r", "error", "mu_r_true", "error_mu_r"):
             assert isinstance(ev[key], float) and math.isfinite(ev[key]), (key, ev)
         st = c.wait_state(lambda s: s.get("friction") is not None, timeout=5.0)
         assert st is not None and st["friction"]["mu_t"] == ev["mu_t"]

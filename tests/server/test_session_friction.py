@@ -1,7 +1,8 @@
 """The ``friction`` protocol (slide to estimate friction, 000 §III-B1) through a real session:
-``touch`` -> ``hold`` -> ``slide`` on a bar, the session runs the friction estimator
-(controllers/friction_estimation.py) on its own control frames during the drag and emits
-``friction_estimate`` against the model's mu of the bar's surface.
+``touch`` -> ``hold`` -> ``slide`` -> ``twist`` on a bar, the session runs the friction
+estimator (controllers/friction_estimation.py) on its own control frames during the drag (mu_T)
+and the twist (mu_R) and emits ``friction_estimate`` against the model's mu of the bar's
+surface.
 
 Tolerance: the friction-estimation experiment (docs/experiments/friction-estimation/) gets
 mu_T within 0.0022 of the model on fixed blocks; here the bar is free on the table and the
@@ -9,6 +10,12 @@ sandpaper's texture makes the drag stick-slip, so its first breakaway peak overs
 sliding mu a little (measured: +0.010 sandpaper, +0.002 smooth); we claim |mu_T - mu| <= 0.05,
 the brief's bound, which still separates every pair of library surfaces (mu 0.35 ... 1.0,
 sim/objects.py SURFACES, nearest pair 0.1 apart).
+
+mu_R: the twist turns the pressed tip about the contact normal; MuJoCo's elliptic cone lowers
+the torsion limit by the tangential load the twist carries, so the estimate sits a little
+below the model's 5 mm (measured -0.03 mm smooth, -0.01 mm sandpaper; the fixed blocks'
+twist of the friction-estimation experiment -1.7 ... -4.9 %): we claim the experiment's range
+-8 ... +2 %.
 """
 
 from __future__ import annotations
@@ -25,7 +32,9 @@ from wire.commands import PROTOCOLS, CommandError, parse_command
 from wire.messages import validate_message
 
 TOLERANCE = 0.05  # [-] |mu_T - mu_true|, see the module docstring
-MAX_SECONDS = 15.0  # [s] of simulation: touch <= 6 s, hold 1 s, press 0.8 s, drag 1.6 s
+MU_R_RANGE = (-0.08, 0.02)  # relative mu_R error, see the module docstring
+#: [s] of simulation: touch <= 6 s, hold 1 s, press 0.8 s, drag 1.6 s, twist 1.8 s
+MAX_SECONDS = 18.0
 
 
 def run_friction(s: Session) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
@@ -58,9 +67,9 @@ def sessions() -> dict[str, tuple[Session, list[dict[str, Any]], list[dict[str, 
     return out
 
 
-def test_the_protocol_is_the_slide_protocol() -> None:
-    assert PROTOCOLS["friction"] == PROTOCOLS["slide"]
-    assert [seg for seg, _ in PROTOCOLS["friction"]] == ["touch", "hold", "slide"]
+def test_the_protocol_is_the_slide_protocol_then_a_twist() -> None:
+    assert PROTOCOLS["friction"][:3] == PROTOCOLS["slide"]
+    assert [seg for seg, _ in PROTOCOLS["friction"]] == ["touch", "hold", "slide", "twist"]
 
 
 @pytest.mark.parametrize("obj", ["bar_sandpaper", "bar_smooth"])
@@ -77,9 +86,14 @@ def test_the_estimate_matches_the_models_friction(sessions, obj: str) -> None:
     assert ev["samples"] >= 500  # the 600 ms window at 1 kHz, nearly all over 1 N
     assert abs(ev["mu_t"] - mu) <= TOLERANCE, ev
     assert ev["error"] == pytest.approx(ev["mu_t"] - mu, abs=1e-4)
-    # a drag does not twist the tip: mu_R is a small lower bound, flagged as such
-    assert ev["rotational"] is False and 0.0 <= ev["mu_r"] < 1e-3
-    assert [p["segment"] for p in phases] == ["touch", "hold", "slide", None]
+    # the twist gives mu_R against the model's torsional coefficient
+    mu_r = s.plant.model.geom_friction[s.plant.model.geom("object_g0").id][1]
+    assert ev["mu_r_true"] == pytest.approx(mu_r)
+    assert ev["rotational"] is True
+    lo, hi = MU_R_RANGE
+    assert lo <= ev["mu_r"] / mu_r - 1.0 <= hi, ev
+    assert ev["error_mu_r"] == pytest.approx(ev["mu_r"] - mu_r, abs=1e-6)
+    assert [p["segment"] for p in phases] == ["touch", "hold", "slide", "twist", None]
     assert ev["t"] == phases[-1]["t"]  # emitted at the protocol's end
 
 
@@ -130,6 +144,7 @@ def test_a_hand_without_fingertip_ft_gets_a_reason() -> None:
     validate_message("events", ev[0])
     assert ev[0]["reason"] == NO_FT
     assert ev[0]["mu_t"] is None and ev[0]["error"] is None and ev[0]["fingers"] == []
+    assert ev[0]["mu_r"] is None and ev[0]["error_mu_r"] is None
     assert math.isclose(ev[0]["mu_true"], SURFACES["smooth"].friction)
     assert s.protocol_name == "none" and s.plant.segment_active is None
     assert s.snapshot()["friction"]["reason"] == NO_FT
