@@ -235,7 +235,8 @@ def write_outputs(res: FrictionResult, out_dir: Path) -> list[Path]:
     lines += [
         "",
         f"Bounds: |μ_T error| ≤ {MU_T_TOLERANCE} (intrinsic contact sensing: ±0.03 N + 2 % on "
-        "~5 N); μ_R error within "
+        f"~5 N; on the engine's free bar {ENGINE_MU_T_TOLERANCE}: its stick-slip breakaway "
+        "peak); μ_R error within "
         f"{100 * MU_R_RANGE[0]:+.0f} … {100 * MU_R_RANGE[1]:+.0f} % (MuJoCo's elliptic cone "
         "lowers the torsion limit by the tangential load the twist carries, so the estimate "
         "sits below the model). The drag alone gives μ_R ≈ 0 (flagged `rotational` False): "
