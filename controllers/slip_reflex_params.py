@@ -150,6 +150,35 @@ class SlipReflexParams:
         self.synergy.validate()
 
 
+#: Default gains per grasp of the 000 experiments (``server/experiments/slip_trial.py``
+#: ``TrialConfig.grasp``): flat overrides of the :class:`SlipReflexParams` defaults, each a
+#: declared parameter of :data:`PARAMETERS` within its range (checked by :func:`gain_set`).
+#: ``side``: the dataclass defaults, set on the SoftHand's side grasp of block_tape.
+#: ``pinch``: tuned on the pinch (the two F/T tips carry ~56 % of the grip) by the sweep of
+#: docs/slip_reflex.md "Gains on the pinch": there a reflex that stops the lift-off slip
+#: completely runs to the 2.165 A current limit (c_F >= 0.4 A/N, c_P >= 0.2 rad/N,
+#: c_I >= 0.2 rad/N with cbar_I 10), so the pinch keeps the largest gains below that runaway.
+GAIN_SETS: dict[str, dict[str, float]] = {
+    "side": {},
+    "pinch": {"c_f": 0.4, "c_p": 0.2, "k_pose": 30.0, "c_i": 0.2, "c_i_bar": 10.0},
+}
+
+
+def gain_set(name: str) -> dict[str, float]:
+    """The gain overrides :data:`GAIN_SETS` [`name`] (a copy), validated against the
+    declared ranges; ParameterError names an unknown set (with the choices) or a bad gain."""
+    if name not in GAIN_SETS:
+        raise ParameterError(f"gain set must be one of {sorted(GAIN_SETS)}, got {name!r}")
+    gains = dict(GAIN_SETS[name])
+    unknown = sorted(set(gains) - set(PARAMETERS))
+    if unknown:
+        raise ParameterError(
+            f"gain set {name}: unknown gains {unknown}; valid: {sorted(PARAMETERS)}"
+        )
+    SlipReflexParams(**gains).validate()  # type: ignore[arg-type]
+    return gains
+
+
 def parameter_table() -> list[tuple[str, float, float, float, str, str]]:
     """(name, default, lo, hi, unit, doc) of every numeric parameter, for a registry or a
     gain panel."""

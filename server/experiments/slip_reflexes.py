@@ -1,15 +1,14 @@
 """000 §IV: the slip-prevention reflexes on scripted trials (Figs. 7-10) and a no-reflex baseline.
 
 Every trial is ``server.experiments.slip_trial.run_trial``: approach (by default the
-SoftHand's side grasp of the block, ``sim/hands/softhand.py`` GRASPS: palm 2 cm along -y so
-the thumb tip opposes the middle tip, as 000's two ThimbleSenses, palm and fingers wrapped
-round it; ``--grasp pinch``, :data:`OPTIONS`: the pinch from above, PINCH_GRASPS, the thumb tip
-against the index, middle and ring tips, the two F/T tips carrying ~56 % of the grip, with
-the gains set on the side grasp) -> grasp with I_FF -> lift 15 cm -> hold 1 s -> push (the
+000-like pinch from above, ``sim/hands/softhand.py`` PINCH_GRASPS: the thumb tip against the
+index, middle and ring tips, the two F/T tips carrying ~45 % of the grip, with the pinch's gain
+set ``controllers.slip_reflex_params.GAIN_SETS["pinch"]``; ``--grasp side``, :data:`OPTIONS`:
+the SoftHand's side grasp of the block, GRASPS, palm 2 cm along -y, palm and fingers wrapped
+round it, with the default gains) -> grasp with I_FF -> lift 15 cm -> hold 1 s -> push (the
 engine's force disturbance, 1 N down on the object for 0.3 s) -> hold 1 s -> place. The
 reflexes use the Slide phase's friction of each surface (``friction-estimation``: within
-0.002 of the model's mu_T, so the model's own values are used) and the default gains of
-``controllers/slip_reflex_params.py``.
+0.002 of the model's mu_T, so the model's own values are used).
 
 * **Fig. 8** (block_tape, I_FF 0.45 A, in the narrow window docs/slip_reflex.md found):
   baseline / Current / Pose / Impedance. Claims: the baseline loses the block, all three
@@ -24,9 +23,10 @@ reflexes use the Slide phase's friction of each surface (``friction-estimation``
   sandpaper; the safety margin of the sensed tips (F_n over the normal force eq 1 needs with
   the true friction, minus 1; median over the first hold) lies in the human 16-42 %
   (000 §II) for each surface.
-* **Fig. 9** (tied_blocks, I_FF 0.5 A, the load growing as each block leaves the table,
-  then the push): baseline and Impedance. Claims: Impedance keeps the blocks, the baseline
-  loses them, and Impedance raises K with the load (mean dK above 1 paper Nm/rad).
+* **Fig. 9** (tied_blocks, I_FF :data:`I_FF_FIG9` of the grasp, the load growing as each
+  block leaves the table, then the push): baseline and Impedance. Claims: Impedance keeps
+  the blocks, the baseline loses them, and Impedance raises K with the load (mean dK above
+  1 paper Nm/rad).
 * **Fig. 7** (tied_blocks, I_FF 0.5 A): baseline and Current (no push), the plant's clean
   current loop, in-loop current-sensor noise sigma (``slip_trial`` docstring) and, on the
   clean loop, Current reflex gains c_F above the default (:data:`C_F_SWEEP`). The grip-force
@@ -58,11 +58,10 @@ from server.experiments.slip_trial import TRACE_DT, TrialConfig, TrialResult, ru
 NAME = "slip-reflexes"
 DESCRIPTION = "000 Figs. 7-10: Current/Pose/Impedance reflexes vs baseline, tied blocks, surfaces"
 #: Options of ``teleimpedance experiment slip-reflexes`` (``--grasp``): name -> choices, the
-#: first the default. ``side``: the SoftHand's side grasp of the blocks (``GRASPS``, the
-#: claims of docs/experiments/slip-reflexes/README.md); ``pinch``: the 000-like pinch
-#: (``PINCH_GRASPS``: the two F/T tips carry ~56 % of the grip; the reflex gains were set on
-#: the side grasp, docs/slip_reflex.md "The pinch (option)").
-OPTIONS: dict[str, tuple[str, ...]] = {"grasp": ("side", "pinch")}
+#: first the default. ``pinch``: the 000-like pinch (``PINCH_GRASPS``: the two F/T tips carry
+#: ~45 % of the grip; its gain set, docs/slip_reflex.md "Gains on the pinch"); ``side``: the
+#: SoftHand's side grasp of the blocks (``GRASPS``, the console's; the default gains).
+OPTIONS: dict[str, tuple[str, ...]] = {"grasp": ("pinch", "side")}
 #: Modes of the Fig. 8 comparison.
 MODES = ("baseline", "current", "pose", "impedance")
 #: Blocks of Fig. 10 by surface.
@@ -74,9 +73,14 @@ I_FF_FIG8 = 0.45
 I_FF_SURFACES = 0.45
 #: Step of the I_FF grid [A].
 I_FF_STEP = 0.05
-#: I_FF of the tied-blocks trials [A] (the baseline lifts them: the oscillation is compared
-#: on the same lift).
+#: I_FF of the tied-blocks trials of Fig. 7 [A] (the baseline lifts them: the oscillation is
+#: compared on the same lift).
 I_FF_TIED = 0.5
+#: I_FF of the Fig. 9 trials per grasp [A]: on the side grasp the Fig. 7 lifts' (no I_FF
+#: separates baseline and Impedance there, docs/slip_reflex.md); on the pinch the Fig. 10
+#: I_FF, at which the baseline loses the tied blocks (0.5 A keeps them) and Impedance holds
+#: them. When it differs from :data:`I_FF_TIED` the Fig. 9 trials are ``fig9/<mode>``.
+I_FF_FIG9: dict[str, float] = {"side": I_FF_TIED, "pinch": 0.45}
 #: In-loop current-sensor noise sweep [A] (full; the quick run takes the clean loop and 0.2 A).
 NOISE_SWEEP = (0.0, 0.05, 0.1, 0.2, 0.4)
 QUICK_NOISE = (0.0, 0.2)
@@ -130,7 +134,7 @@ def grasp_of(cfg: TrialConfig) -> dict[str, Any]:
     }
 
 
-def trial_plan(quick: bool, grasp: str = "side") -> dict[str, TrialConfig]:
+def trial_plan(quick: bool, grasp: str = "pinch") -> dict[str, TrialConfig]:
     """Trials by key (``fig8/<mode>``, ``surface/<surface>/<mode>``, ``ifloor/sandpaper``,
     ``tied/<mode>/<sigma>``, ``tied/current_cf/<c_F>``), all with `grasp` (``TrialConfig``)."""
 
@@ -160,6 +164,9 @@ def trial_plan(quick: bool, grasp: str = "side") -> dict[str, TrialConfig]:
     # window of the Fig. 7 oscillation, is the same with or without the later push)
     for mode in ("baseline", "impedance"):
         plan[f"tied/{mode}/0"] = replace(_base("tied_blocks", mode, I_FF_TIED), place=False)
+        if I_FF_FIG9[grasp] != I_FF_TIED:
+            c9 = _base("tied_blocks", mode, I_FF_FIG9[grasp])
+            plan[f"fig9/{mode}"] = replace(c9, place=False)
     for sigma in QUICK_NOISE if quick else NOISE_SWEEP:
         c = _base("tied_blocks", "current", I_FF_TIED, current_noise=sigma)
         plan[f"tied/current/{sigma:g}"] = replace(c, **tied)
@@ -173,6 +180,12 @@ def trial_plan(quick: bool, grasp: str = "side") -> dict[str, TrialConfig]:
         for key in fig7:  # Fig. 7 reads the lift; the hold only tells a kept lift
             plan[key] = replace(plan[key], hold_time=QUICK_FIG7_HOLD)
     return plan
+
+
+def fig9_key(trials: dict[str, Any], mode: str) -> str:
+    """Key of the Fig. 9 trial in `mode` (``fig9/<mode>`` when the grasp's Fig. 9 I_FF
+    differs from the Fig. 7 lifts', else ``tied/<mode>/0``)."""
+    return f"fig9/{mode}" if f"fig9/{mode}" in trials else f"tied/{mode}/0"
 
 
 def surface_trial(plan_results: dict[str, TrialResult], surface: str, mode: str) -> TrialResult:
@@ -250,7 +263,7 @@ def _lt(a: float | None, b: float | None) -> bool:
 
 
 def run(
-    quick: bool = False, progress: Progress | None = None, workers: int = 2, grasp: str = "side"
+    quick: bool = False, progress: Progress | None = None, workers: int = 2, grasp: str = "pinch"
 ) -> SlipReflexesResult:
     """All trials of :func:`trial_plan` with `grasp` (:data:`OPTIONS`; on `workers`
     processes) and the claims."""
@@ -276,6 +289,8 @@ def run(
     dq = [sur[s]["delta_q_mean_rad"] for s in SURFACES]
     grip = [sur[s]["grip_mean_hold_n"] for s in SURFACES]
     margins = {s: sur[s]["safety_margin"] for s in SURFACES}
+    # Fig. 9
+    f9 = {m: trials[fig9_key(trials, m)] for m in ("baseline", "impedance")}
     # Fig. 7
     osc = {k: oscillation(r) for k, r in res.items() if k.startswith("tied/")}
     ref = osc["tied/baseline/0"]["grip_rms"]
@@ -319,11 +334,9 @@ def run(
         "fig10_safety_margin_in_human_range": all(
             m is not None and HUMAN_MARGIN[0] <= m <= HUMAN_MARGIN[1] for m in margins.values()
         ),
-        "fig9_impedance_holds_tied_blocks": bool(trials["tied/impedance/0"]["held_in_air"]),
-        "fig9_baseline_loses_tied_blocks": not trials["tied/baseline/0"]["held_in_air"],
-        "fig9_impedance_raises_k_with_the_load": bool(
-            trials["tied/impedance/0"]["delta_k_mean"] > SMALL_DK
-        ),
+        "fig9_impedance_holds_tied_blocks": bool(f9["impedance"]["held_in_air"]),
+        "fig9_baseline_loses_tied_blocks": not f9["baseline"]["held_in_air"],
+        "fig9_impedance_raises_k_with_the_load": bool(f9["impedance"]["delta_k_mean"] > SMALL_DK),
         "fig7_current_oscillates_clean_loop": bool((ratios.get("0") or 0.0) >= OSC_RATIO),
         "fig7_current_oscillates_with_sensor_noise": bool(noisy),
         "fig7_current_oscillates_at_higher_gain": bool(gains_osc),
@@ -336,6 +349,8 @@ def run(
             "i_ff_fig8_a": I_FF_FIG8,
             "i_ff_surfaces_a": I_FF_SURFACES,
             "i_ff_tied_a": I_FF_TIED,
+            "i_ff_fig9_a": I_FF_FIG9[grasp],
+            "gains": plan["fig8/baseline"].reflex_gains,
             "push_n_s": list(PUSH),
             "lift_m": plan["fig8/baseline"].lift_height,
             "noise_sweep_a": list(QUICK_NOISE if quick else NOISE_SWEEP),
@@ -343,6 +358,7 @@ def run(
         },
         "trials": trials,
         "fig8": f8,
+        "fig9": f9,
         "surfaces": {"impedance": sur, "baseline": base},
         "safety_margins": margins,
         "oscillation": osc,

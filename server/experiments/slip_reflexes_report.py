@@ -124,69 +124,68 @@ READING: dict[str, tuple[str, str]] = {
     ),
 }
 
-#: The pinch's readings where they differ from the side grasp's (``--grasp pinch``; its
-#: reflex gains are the side grasp's, docs/slip_reflex.md "The pinch (option)").
+#: The pinch's readings where they differ from the side grasp's (the default ``--grasp
+#: pinch``, its gain set ``GAIN_SETS["pinch"]``, docs/slip_reflex.md "Gains on the pinch").
 PINCH_READING: dict[str, tuple[str, str]] = {
-    "fig8_all_reflexes_hold_tape_block": (
-        "as 000: Current, Pose and Impedance all keep it through lift, hold and push.",
-        "not as 000: the Current reflex loses the tape block (Pose and Impedance keep it). "
-        "At the default c_F (0.2 A/N) its proportional increment (000 eq 4) lasts only while "
-        "S_w > 0: when the tips stop slipping the current falls back and the block slides "
-        "again, and it slides out during the lift (see Fig. 7 for a higher c_F).",
-    ),
-    "fig8_pose_and_impedance_stop_slip": (
-        "as 000 Fig. 8: no slip event, the block moves < 5 mm in the palm.",
-        "not as 000: Pose and Impedance keep the block but stop its slip only after a few "
-        "mm (see the table; bound 5 mm and no slip event): on the pinch the whole load is on "
-        "the sensed tips, which slide in short bursts before S_w > 0 raises the grip.",
-    ),
     "fig8_impedance_lower_peak_force": (
         "as 000 Fig. 8 (footnote 8): Impedance reaches the hold with a lower peak grip.",
-        "not as 000: Impedance peaked above Pose (its mean grip is lower): the slip bursts "
-        "on the pinch give S_w peaks that Impedance turns into both a pose and a K increment "
-        "(footnote 8's argument is for one steady S_w).",
+        "not as 000: Impedance peaks with Pose (see the table). On the pinch a reflex that "
+        "stops the lift-off slip runs the current to its 2.165 A limit (the gain sweep of "
+        "docs/slip_reflex.md: the tips' S_w grows with the grip as the closing fingers "
+        "squeeze the block, so the proportional law feeds itself), and the limit sets both "
+        "modes' peak grip. Gains below that runaway (c_I 0.1 rad/N, cbar_I 10-20) hold with "
+        "less force than Pose but let the block slip 5.6-6.2 mm.",
+    ),
+    "fig8_impedance_lower_mean_force": (
+        "as 000 Fig. 8: and a lower mean grip.",
+        "not as 000: Impedance holds with more mean grip than Pose: at the current limit its "
+        "K runs up to ~42 (mean dK ~32 Nm/rad), above Pose's constant 30, so its impedance "
+        "term keeps the current at the limit longer (same cause as the peak).",
     ),
     "fig10_baseline_loses_tape_and_wood": (
         "as 000: without the reflex the tape and wood blocks are lost at the sandpaper's "
         "I_FF. With the pinch the sensed tips carry the grip, so the lift threshold is set "
         "by friction (it was set by the hand closing against its own ligaments in the side "
         "grasp, where palm and finger contacts carried it).",
-        "not as 000: the baseline keeps the wood block at the sandpaper's I_FF (the grip's "
-        "friction, not the tips', sets the threshold: see docs/slip_reflex.md).",
+        "not as 000: the baseline keeps the wood block at the sandpaper's I_FF.",
     ),
     "fig10_reflex_only_for_slippery": (
         "as 000 Fig. 10: K and q_d rise most for tape, less for wood, hardly for sandpaper "
         "(mean dK < 1 Nm/rad).",
-        "not as 000: the increments of K and q_d are not ordered tape > wood > sandpaper "
-        "with sandpaper's mean dK < 1 Nm/rad: on the pinch the sandpaper block also slides "
-        "during the lift (4 cm in the palm in the baseline's lift, which still keeps it), so "
-        "the reflex acts on it as well.",
+        "not as 000: K and q_d rise most for tape, but the sandpaper block's rise more than "
+        "wood's and above 1 Nm/rad: on the pinch the sandpaper block slides too at the "
+        "I_FF that is just enough to keep it (4 cm in the palm in the baseline's lift), so "
+        "the reflex acts on it, and at this gain set its slip bursts feed the runaway.",
     ),
     "fig10_normal_force_tape_wood_sandpaper": (
         "as 000 §II and Fig. 10: the lower the friction, the higher the grip.",
-        "not as 000: the hold's grip is not ordered tape > wood > sandpaper (see the table; "
-        "sandpaper's is the lowest, tape's and wood's differ by less than their slip "
-        "bursts).",
+        "not as 000: tape's hold grip is the highest, but sandpaper's is above wood's (see "
+        "the table): the sandpaper block slides in the pinch as well (previous claim), and "
+        "each slip burst raises the reflex's grip.",
     ),
     "fig10_safety_margin_in_human_range": (
-        "as 000 §II: every surface's tip margin lies in the human 16-42 %.",
-        "not as the humans of 000 §II: the margins are in the table. With the pinch the "
-        "sensed tips carry the grip, so the reflex settles with margin on every surface "
-        "(the side grasp left tape and wood near 0 %), but not all inside 16-42 %: the "
-        "proportional law sets the grip by the slip it saw during the lift, not by a target "
-        "margin.",
+        "as 000 §II: every surface's tip margin lies in the human 16-42 %. With the pinch the "
+        "sensed tips carry the grip, and the reflex settles each block with the tips at the "
+        "slippage index's own margin m = 0.2 (S_w ~ 0): the margins sit just above 16 %.",
+        "not as the humans of 000 §II: the margins are in the table.",
     ),
     "fig9_baseline_loses_tied_blocks": (
-        "as 000: without the reflex the tied blocks are lost.",
-        "not as 000: at this I_FF the baseline keeps the tied blocks too (with less grip and "
-        "more slip, see the table). On the pinch the threshold of the tied blocks is between "
-        "0.45 A (lost) and 0.5 A, as for the single blocks: the chain's load grows by 1 N "
-        "per block, and the strings going taut one by one let the grip follow it.",
+        "as 000: without the reflex the tied blocks are lost. On the pinch Fig. 9 runs at the "
+        "Fig. 10 I_FF (0.45 A; the baseline keeps them at 0.5 A, the Fig. 7 lifts').",
+        "not as 000: at this I_FF the baseline keeps the tied blocks too.",
     ),
     "fig7_current_oscillates_clean_loop": (
-        "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop.",
-        "not as 000 Fig. 7 at the default c_F (0.2 A/N): the Current reflex's grip-force "
-        "residual stays at the baseline's, which is the jerk of the strings going taut.",
+        "as 000 Fig. 7: the Current reflex's grip force oscillates on the plant's loop at "
+        "the pinch's c_F (0.4 A/N, the smallest of the sweep that stops the tape block's "
+        "lift-off slip): the stick-slip limit cycle of the proportional law (below).",
+        "not as 000 Fig. 7 at the default c_F: the Current reflex's grip-force residual "
+        "stays at the baseline's, which is the jerk of the strings going taut.",
+    ),
+    "fig7_current_oscillates_with_sensor_noise": (
+        "in-loop current-sensor noise of the sigma reported makes the grip force oscillate.",
+        "in-loop noise adds no oscillation of its own: the residual with noise stays near "
+        "(quick run: below) the clean loop's limit cycle, because the tendon, the soft "
+        "fingers and the contacts filter the noise out of the grip force.",
     ),
     "fig7_current_oscillates_at_higher_gain": (
         "as 000 Fig. 7, with a higher gain: at the c_F reported (within the declared "
@@ -226,8 +225,8 @@ def _grasp_text(s: dict[str, Any]) -> str:
     if g["grasp"] == "pinch":
         return (
             "The SoftHand's pinch from above (sim/hands/softhand.py `PINCH`: the thumb tip "
-            "against the index, middle and ring tips; its reflex gains are the side grasp's, "
-            "untuned)"
+            "against the index, middle and ring tips; the default; the pinch's gain set "
+            f"{s['set_up']['gains']})"
         )
     return (
         f"The SoftHand's side grasp with the palm {100 * g['dy_m']:+.0f} cm along y, the thumb "
@@ -307,7 +306,7 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         f"{_grasp_text(s)} (`--grasp {grasp}`; the two sensed tips carry "
         f"{100 * s['tip_share']['median']:.0f} % of the grip, median over the trials' "
         f"holds), lift {100 * s['set_up']['lift_m']:.0f} cm, hold 1 s, push "
-        f"{PUSH[0]:g} N down for {PUSH[1]:g} s, hold 1 s, place; default gains "
+        f"{PUSH[0]:g} N down for {PUSH[1]:g} s, hold 1 s, place; the grasp's gain set "
         "(docs/slip_reflex.md). Grip = total normal force of the hand on the object; tip F_n = "
         "the two sensed tips. One seed (0).\n",
         f"## Fig. 8: modes on block_tape, I_FF {I_FF_FIG8} A\n",
@@ -346,13 +345,14 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         "",
         f"Human safety margin (000 §II): {100 * HUMAN_MARGIN[0]:.0f}–"
         f"{100 * HUMAN_MARGIN[1]:.0f} %.\n",
-        f"## Fig. 9: tied blocks, I_FF {I_FF_TIED} A, lift, hold, push {PUSH[0]:g} N\n",
+        f"## Fig. 9: tied blocks, I_FF {s['set_up']['i_ff_fig9_a']} A, lift, hold, push "
+        f"{PUSH[0]:g} N\n",
         "| mode | held in air | slip events | max displacement in palm [mm] | grip mean / peak "
         "[N] | mean ΔK [Nm/rad] | mean Δq_d [rad] | peak S_w [N] |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for m in ("baseline", "impedance"):
-        t = s["trials"][f"tied/{m}/0"]
+        t = s["fig9"][m]
         L.append(
             f"| {m} | {_fmt(t['held_in_air'])} | {t['slip_events']} | "
             f"{1e3 * t['rel_disp_max_m']:.1f} | {_fmt(t['grip_mean_n'], 1)} / "

@@ -2,11 +2,11 @@
 
 ::
 
-    approach   the SoftHand's side grasp (``sim/hands/softhand.py`` GRASPS, the default), or
-               its pinch from above (``grasp="pinch"``, PINCH_GRASPS: the thumb tip against
-               the index, middle and ring tips, so that the two F/T tips carry the grip as
-               000's ThimbleSenses, docs/slip_reflex.md), plus ``approach_dy``; hand
-               released (``open``)
+    approach   the SoftHand's pinch from above (``sim/hands/softhand.py`` PINCH_GRASPS, the
+               default: the thumb tip against the index, middle and ring tips, so that the
+               two F/T tips carry the grip as 000's ThimbleSenses, docs/slip_reflex.md) or
+               its side grasp (``grasp="side"``, GRASPS, as the console), plus
+               ``approach_dy``; hand released (``open``)
     grasp      the mode's controller closes the hand with I_FF; the reflex arms by itself
                once the grasp settles (or at lift-off at the latest, 000: "during Lift-off")
     lift       15 cm, minimum jerk
@@ -45,7 +45,7 @@ import numpy as np
 
 from controllers.disturbance import load_disturbance
 from controllers.slip_reflex import SlipReflexController
-from controllers.slip_reflex_params import SlipReflexParams
+from controllers.slip_reflex_params import SlipReflexParams, gain_set
 from controllers.slippage import SlippageParams, slippage_index
 from server.disturbances import ObjectDisturbances
 from server.experiments.identification_sweeps import DEFAULT_PARAMS_PATH
@@ -67,9 +67,10 @@ SLIP_SPEED = 0.02
 SLIP_MIN_TIME = 0.01
 #: Lowest lift that counts as "lifted" [m]: two thirds of the 15 cm lift.
 LIFTED_HEIGHT = 0.10
-#: Grasps of a trial: the SoftHand's side grasp (the default, as the console) or the 000-like
-#: pinch (``PINCH_GRASPS``; an option of the experiments, its reflex gains untuned).
-GRASP_KINDS = ("side", "pinch")
+#: Grasps of a trial, the default first: the 000-like pinch (``PINCH_GRASPS``, the reflex
+#: gains of ``GAIN_SETS["pinch"]``) or the SoftHand's side grasp (``GRASPS``, as the console;
+#: the dataclass defaults).
+GRASP_KINDS = ("pinch", "side")
 
 
 @dataclass(frozen=True)
@@ -81,13 +82,14 @@ class TrialConfig:
             ``tied_blocks``).
         mode: Reflex mode: ``baseline`` (I_FF only), ``current``, ``pose``, ``impedance``.
         i_ff: Feed-forward grasp current I_FF [A].
-        gains: Flat overrides of :class:`SlipReflexParams` (``c_f``, ``c_p``, ...).
+        gains: Flat overrides of :class:`SlipReflexParams` (``c_f``, ``c_p``, ...), on top
+            of the grasp's gain set (``controllers.slip_reflex_params.GAIN_SETS[grasp]``).
         mu_t: Translational friction the reflex uses [-] (the Slide phase's estimate); None:
             the model's own (``sim.slip_adapter.true_friction``).
         mu_r: Rotational friction the reflex uses [m]; None: the model's own.
-        grasp: ``side`` (the SoftHand's ``GRASPS``, palm and fingers wrapped round the
-            block; the default) or ``pinch`` (``PINCH_GRASPS``, the thumb tip against the
-            index, middle and ring tips).
+        grasp: ``pinch`` (``PINCH_GRASPS``, the thumb tip against the index, middle and
+            ring tips; the default) or ``side`` (the SoftHand's ``GRASPS``, palm and fingers
+            wrapped round the block); it also picks the reflex's gain set.
         approach_dy: Palm offset along y added to the grasp [m] (0: the grasp's own).
         approach_time: Approach segment [s].
         grasp_time: From the grasp command to the lift [s].
@@ -116,7 +118,7 @@ class TrialConfig:
     gains: Mapping[str, float] = field(default_factory=dict)
     mu_t: float | None = None
     mu_r: float | None = None
-    grasp: str = "side"
+    grasp: str = "pinch"
     approach_dy: float = 0.0
     approach_time: float = 3.0
     grasp_time: float = 1.5
@@ -142,6 +144,11 @@ class TrialConfig:
     def grasps(self) -> dict[str, Grasp]:
         """The scene's per-object grasp overrides for this trial."""
         return {**HAND.grasps, **PINCH_GRASPS} if self.grasp == "pinch" else dict(HAND.grasps)
+
+    @property
+    def reflex_gains(self) -> dict[str, float]:
+        """The gains the trial's reflex runs with: the grasp's gain set, then ``gains``."""
+        return {**gain_set(self.grasp), **dict(self.gains)}
 
     @property
     def label(self) -> str:
@@ -202,8 +209,9 @@ def build_controller(plant: Plant, cfg: TrialConfig) -> SlipReflexController:
         load_disturbance(DEFAULT_PARAMS_PATH),
         control_period(plant),
     )
-    if cfg.gains:
-        ctl.set_params(None, **dict(cfg.gains))
+    gains = cfg.reflex_gains
+    if gains:
+        ctl.set_params(None, **gains)
     mu_t, mu_r = true_friction(plant)
     ctl.set_friction(cfg.mu_t if cfg.mu_t is not None else mu_t, cfg.mu_r or mu_r)
     return ctl
@@ -353,7 +361,7 @@ def summarise(res: TrialResult) -> dict[str, Any]:
     fs = a["f_slip"]
     ok = hold & (fs > 0.2)
     margin = float(np.median(fn[ok] / fs[ok] - 1.0)) if ok.sum() > 10 else math.nan
-    k0 = cfg.gains.get("k_impedance", SlipReflexParams().k_impedance)
+    k0 = cfg.reflex_gains.get("k_impedance", SlipReflexParams().k_impedance)
     return {
         "object": cfg.object_name,
         "mode": cfg.mode,

@@ -37,14 +37,16 @@ GRASPS: dict[str, Grasp] = {
     "egg": Grasp("side", dx=-0.03, dz=0.0),  # see above
 }
 
-#: The 000-like precision grasp of the blocks (``teleimpedance experiment slip-reflexes
-#: --grasp pinch``, ``server/experiments/slip_trial.py``; the default there is the side grasp
-#: of :data:`GRASPS`, on which the reflex gains were set): palm down, the TCP 3 cm above the
+#: The 000-like precision grasp of the blocks (the default grasp of ``teleimpedance
+#: experiment slip-reflexes``, ``server/experiments/slip_trial.py``, with the reflex gains of
+#: ``controllers.slip_reflex_params.GAIN_SETS["pinch"]``; ``--grasp side`` runs the side
+#: grasps of :data:`GRASPS`): palm down, the TCP 3 cm above the
 #: block's top (``dz``), the block's centre 7 cm ahead of the palm centre (``dx``) and 1 cm to
 #: the thumb's side (``dy`` +0.01 m: the thumb is at -y in the palm-down pose). The thumb tip
 #: then presses the block's -x face against the index, middle and ring tips on its +x face;
 #: palm and proximal phalanges stay off it, so the two F/T tips (thumb, middle) carry ~70 %
-#: of the normal force in the hold (the side grasps above: ~15 %), as 000's ThimbleSenses.
+#: of the normal force in the hold (the experiment's holds: ~45 %; the side grasps above:
+#: ~15 %), as 000's ThimbleSenses.
 #: Searched on block_wood at I_FF 0.45 A (dx -0.04..-0.10, dy +0.01..+0.036, dz -0.02..+0.03;
 #: docs/slip_reflex.md, "The pinch"). It is a low-current grasp: at 1 A on the table the
 #: closing fingers squeeze the block out of it (grip 0), so the console's EMG grasps (~1 A)

@@ -19,7 +19,13 @@ from controllers.errors import ParameterError
 from controllers.hand_impedance import output_stiffness
 from controllers.interfaces import ActuatorLimits, ControlFrame, HandController
 from controllers.slip_reflex import MODES, SlipFrame, SlipReflexController
-from controllers.slip_reflex_params import PARAMETERS, SlipReflexParams, parameter_table
+from controllers.slip_reflex_params import (
+    GAIN_SETS,
+    PARAMETERS,
+    SlipReflexParams,
+    gain_set,
+    parameter_table,
+)
 from controllers.slippage import SlippageParams, TipContact
 
 #: The SoftHand's limits (docs/model.md): 2.165 A, N K_t = 0.924 Nm/A, travel 0..5.5 rad.
@@ -78,6 +84,27 @@ def test_parameter_table_declares_every_numeric_gain() -> None:
     for name, default, lo, hi, unit, doc in table.values():
         assert lo <= default <= hi, name
         assert unit and doc
+
+
+def test_gain_sets_are_declared_gains_within_their_ranges(monkeypatch) -> None:
+    """Each per-grasp gain set names declared parameters within their ranges (side: the
+    defaults); an unknown set, an undeclared gain or one out of range is refused naming it."""
+    assert gain_set("side") == {}
+    pinch = gain_set("pinch")
+    assert pinch and set(pinch) <= set(PARAMETERS)
+    for name, v in pinch.items():
+        lo, hi = PARAMETERS[name][:2]
+        assert lo <= v <= hi and v != getattr(SlipReflexParams(), name), name
+    pinch["c_f"] = -1.0  # a copy: the declared set is unchanged
+    assert gain_set("pinch")["c_f"] == GAIN_SETS["pinch"]["c_f"]
+    with pytest.raises(ParameterError, match=r"gain set must be one of \['pinch', 'side'\]"):
+        gain_set("power")
+    monkeypatch.setitem(GAIN_SETS, "bad", {"c_x": 1.0})
+    with pytest.raises(ParameterError, match=r"gain set bad: unknown gains \['c_x'\]"):
+        gain_set("bad")
+    monkeypatch.setitem(GAIN_SETS, "bad", {"c_f": 11.0})
+    with pytest.raises(ParameterError, match=r"c_f .*\[0.0, 10.0\] A/N, got 11.0"):
+        gain_set("bad")
 
 
 @pytest.mark.parametrize("mode", ["baseline", "current", "pose", "impedance"])

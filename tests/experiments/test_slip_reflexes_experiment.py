@@ -14,11 +14,15 @@ import math
 import numpy as np
 import pytest
 
+from controllers.slip_reflex_params import gain_set
 from server.experiments import experiment_options
 from server.experiments.cli import experiment_main
 from server.experiments.slip_reflexes import (
     HUMAN_MARGIN,
+    I_FF_FIG9,
+    I_FF_TIED,
     OPTIONS,
+    PUSH,
     STOPPED_DISP,
     oscillation,
     run,
@@ -87,34 +91,51 @@ def test_slip_events_count_debounced_runs() -> None:
     assert slip_events(v) == 2
 
 
-def test_a_trial_takes_the_side_grasp_or_the_pinch() -> None:
-    """The side grasp by default (the SoftHand's GRASPS), the pinch (PINCH_GRASPS for the
-    four block objects, the hand's own grasps for the rest) on request; anything else is
-    refused with the choices."""
-    side, pinch = TrialConfig().grasps, TrialConfig(grasp="pinch").grasps
-    assert TrialConfig().grasp == "side"
+def test_a_trial_takes_the_pinch_or_the_side_grasp() -> None:
+    """The pinch by default (PINCH_GRASPS for the four block objects, the hand's own grasps
+    for the rest), the side grasp (the SoftHand's GRASPS, the console's) on request; anything
+    else is refused with the choices."""
+    side, pinch = TrialConfig(grasp="side").grasps, TrialConfig().grasps
+    assert TrialConfig().grasp == "pinch"
     for obj in ("block_tape", "block_wood", "block_sandpaper", "tied_blocks"):
         assert side[obj] == HAND.grasps[obj] and side[obj].kind == "side", obj
         assert pinch[obj] == PINCH, obj
     assert pinch["egg"] == side["egg"]
-    with pytest.raises(ConfigError, match=r"grasp must be one of \('side', 'pinch'\)"):
+    with pytest.raises(ConfigError, match=r"grasp must be one of \('pinch', 'side'\)"):
         TrialConfig(grasp="power")
 
 
 def test_the_grasp_option_of_the_experiment(capsys: pytest.CaptureFixture[str]) -> None:
-    """``--grasp side|pinch`` (the module's OPTIONS, side first: the default) reaches every
+    """``--grasp pinch|side`` (the module's OPTIONS, pinch first: the default) reaches every
     trial of the plan; a bad value is refused, naming the option and its choices, by the CLI
     (exit 2, before any trial) and by ``run``."""
     assert experiment_options("slip-reflexes") == OPTIONS == {"grasp": GRASP_KINDS}
     for grasp in GRASP_KINDS:
         assert {c.grasp for c in trial_plan(True, grasp).values()} == {grasp}
-    assert {c.grasp for c in trial_plan(False).values()} == {"side"}
+    assert {c.grasp for c in trial_plan(False).values()} == {"pinch"}
     with pytest.raises(SystemExit) as exc:
         experiment_main(["slip-reflexes", "--quick", "--grasp", "power"])
     assert exc.value.code == 2
-    assert "--grasp: got 'power'; allowed ['side', 'pinch']" in capsys.readouterr().err
-    with pytest.raises(ValueError, match=r"--grasp: got 'power'; allowed \['side', 'pinch'\]"):
+    assert "--grasp: got 'power'; allowed ['pinch', 'side']" in capsys.readouterr().err
+    with pytest.raises(ValueError, match=r"--grasp: got 'power'; allowed \['pinch', 'side'\]"):
         run(quick=True, grasp="power")
+
+
+def test_each_grasp_runs_its_gain_set_and_its_fig9_current() -> None:
+    """The trials' reflex gains are the grasp's declared gain set (side: the defaults) with
+    the trial's own overrides on top (the Fig. 7 c_F sweep); on the pinch Fig. 9 runs at its
+    own I_FF (``fig9/<mode>``, with the push), on the side grasp at the Fig. 7 lifts'."""
+    side, pinch = trial_plan(True, "side"), trial_plan(True, "pinch")
+    assert side["fig8/current"].reflex_gains == {}
+    assert pinch["fig8/current"].reflex_gains == gain_set("pinch") != {}
+    assert pinch["tied/current_cf/1"].reflex_gains == {**gain_set("pinch"), "c_f": 1.0}
+    assert side["tied/current_cf/1"].reflex_gains == {"c_f": 1.0}
+    assert I_FF_FIG9["side"] == I_FF_TIED and not [k for k in side if k.startswith("fig9/")]
+    assert side["tied/impedance/0"].i_ff == I_FF_TIED
+    for mode in ("baseline", "impedance"):
+        c = pinch[f"fig9/{mode}"]
+        assert (c.object_name, c.mode, c.i_ff) == ("tied_blocks", mode, I_FF_FIG9["pinch"])
+        assert c.push_force == PUSH[0] and c.i_ff < I_FF_TIED
 
 
 # ---------------------------------------------------------------- slip-reflexes
@@ -125,20 +146,21 @@ def slip(jobs):
     return s
 
 
-def test_the_sensed_tips_carry_a_sixth_of_the_side_grasp(slip) -> None:
-    """The side grasp (the default): palm, proximal phalanges and the other fingers carry
-    most of the normal force on the object; the thumb and middle F/T tips ~15 % in the holds
-    (the pinch, ``--grasp pinch``: ~56 %; tests/server/test_session_000_grasps.py)."""
+def test_the_sensed_tips_carry_about_half_of_the_pinch(slip) -> None:
+    """The pinch (the default): the thumb tip against the index, middle and ring tips, so the
+    thumb and middle F/T tips carry ~45 % of the normal force on the object in the holds (the
+    side grasp, ``--grasp side``: ~15 %, palm and proximal phalanges carry the rest)."""
     share = slip["tip_share"]
     assert slip["set_up"]["grasp"] == {
-        "grasp": "side",
-        "kind": "side",
-        "dx_m": HAND.grasps["block_tape"].dx,
-        "dy_m": HAND.grasps["block_tape"].dy,
-        "dz_m": HAND.grasps["block_tape"].dz,
+        "grasp": "pinch",
+        "kind": "top",
+        "dx_m": PINCH.dx,
+        "dy_m": PINCH.dy,
+        "dz_m": PINCH.dz,
     }
-    assert 0.1 < share["median"] < 0.25, share
-    assert len(share["trials"]) >= 8 and max(share["trials"].values()) < 0.5, share
+    assert slip["set_up"]["gains"] == gain_set("pinch")
+    assert 0.35 < share["median"] < 0.7, share
+    assert len(share["trials"]) >= 8 and min(share["trials"].values()) > 0.2, share
 
 
 def test_fig8_reflexes_hold_what_the_baseline_drops(slip) -> None:
@@ -153,13 +175,19 @@ def test_fig8_reflexes_hold_what_the_baseline_drops(slip) -> None:
     assert c["fig8_pose_and_impedance_stop_slip"] is True
 
 
-def test_fig8_impedance_holds_with_less_force_than_pose(slip) -> None:
-    pose, imp = slip["fig8"]["pose"], slip["fig8"]["impedance"]
-    assert imp["grip_peak_n"] < pose["grip_peak_n"]
-    assert imp["grip_mean_n"] < pose["grip_mean_n"]
-    assert imp["current_cmd_peak_a"] < pose["current_cmd_peak_a"]
-    assert slip["claims"]["fig8_impedance_lower_peak_force"] is True
-    assert slip["claims"]["fig8_impedance_lower_mean_force"] is True
+def test_fig8_impedance_does_not_hold_with_less_force_than_pose(slip) -> None:
+    """Not as 000 on the pinch (README): the gains that stop the slip run both modes to the
+    2.165 A current limit, which sets their peak grip alike (within 5 %); Impedance's K runs
+    above Pose's constant K, so its mean grip is higher."""
+    pose, imp, c = slip["fig8"]["pose"], slip["fig8"]["impedance"], slip["claims"]
+    limit = 2.165
+    for m in (pose, imp):
+        assert m["current_cmd_peak_a"] == pytest.approx(limit, abs=0.01)
+    assert imp["grip_peak_n"] == pytest.approx(pose["grip_peak_n"], rel=0.05)
+    gains = slip["set_up"]["gains"]
+    assert imp["stiffness_peak"] > gains["k_pose"] and imp["grip_mean_n"] > pose["grip_mean_n"]
+    assert c["fig8_impedance_lower_peak_force"] is (imp["grip_peak_n"] < pose["grip_peak_n"])
+    assert c["fig8_impedance_lower_mean_force"] is False
 
 
 def test_fig7_oscillation_reported(slip) -> None:
@@ -176,80 +204,88 @@ def test_fig7_oscillation_reported(slip) -> None:
         assert 1.0 <= o["grip_freq_hz"] <= 100.0
 
 
-def test_fig10_impedance_raises_pose_and_k_only_for_slippery_blocks(slip) -> None:
-    imp, c = slip["surfaces"]["impedance"], slip["claims"]
-    order = ("tape", "wood", "sandpaper")
-    assert all(imp[s]["held_in_air"] for s in order)
-    dk = [imp[s]["delta_k_mean"] for s in order]
-    dq = [imp[s]["delta_q_mean_rad"] for s in order]
-    grip = [imp[s]["grip_mean_hold_n"] for s in order]
-    assert dk[0] > dk[1] > dk[2] and dk[2] < 1.0
-    assert dq[0] > dq[1] > dq[2]
-    assert grip[0] > grip[1] > grip[2]
+def test_fig10_the_baseline_needs_the_reflex_and_the_margins_are_human(slip) -> None:
+    """As 000 on the pinch: at the sandpaper's I_FF the baseline loses tape and wood (friction
+    sets the threshold), Impedance keeps all three, each with the sensed tips' margin in the
+    human 16-42 %."""
+    base, imp, c = slip["surfaces"]["baseline"], slip["surfaces"]["impedance"], slip["claims"]
+    assert not base["tape"]["held_in_air"] and not base["wood"]["held_in_air"]
+    assert base["sandpaper"]["held_in_air"]
+    assert not slip["trials"]["ifloor/sandpaper"]["held_in_air"]
+    assert all(imp[s]["held_in_air"] for s in ("tape", "wood", "sandpaper"))
+    for s, m in slip["safety_margins"].items():
+        assert HUMAN_MARGIN[0] <= m <= HUMAN_MARGIN[1], s
     for k in (
-        "fig10_impedance_holds_all_surfaces",
-        "fig10_reflex_only_for_slippery",
-        "fig10_normal_force_tape_wood_sandpaper",
         "fig10_i_ff_just_enough_for_sandpaper",
+        "fig10_baseline_loses_tape_and_wood",
+        "fig10_impedance_holds_all_surfaces",
+        "fig10_safety_margin_in_human_range",
     ):
         assert c[k] is True, k
-    assert slip["surfaces"]["baseline"]["sandpaper"]["held_in_air"]
-    assert not slip["trials"]["ifloor/sandpaper"]["held_in_air"]
 
 
 def test_fig10_what_does_not_reproduce_and_why(slip) -> None:
-    """Not as in 000 (README): the baseline keeps the wood block at the sandpaper's I_FF (the
-    threshold is the hand's closing against its own springs, not friction: 0.40 A loses all
-    three); the proportional reflex settles with the slippery blocks' sensed tips near their
-    slip limit, so only sandpaper's margin is human-like."""
-    base, c = slip["surfaces"]["baseline"], slip["claims"]
-    assert not base["tape"]["held_in_air"] and base["wood"]["held_in_air"]
-    assert c["fig10_baseline_loses_tape_and_wood"] is False
-    m = slip["safety_margins"]
-    assert HUMAN_MARGIN[0] <= m["sandpaper"] <= HUMAN_MARGIN[1]
-    assert m["tape"] < HUMAN_MARGIN[0] and m["wood"] < HUMAN_MARGIN[0]
-    assert c["fig10_safety_margin_in_human_range"] is False
+    """Not as in 000 (README): the sandpaper block slides in the pinch too at the I_FF just
+    enough to keep it (> 2 cm in the palm in the baseline's lift), so Impedance acts on it:
+    tape gets the largest increments and grip, but sandpaper's exceed wood's."""
+    base, imp, c = slip["surfaces"]["baseline"], slip["surfaces"]["impedance"], slip["claims"]
+    assert base["sandpaper"]["rel_disp_max_m"] > 0.02
+    dk = [imp[s]["delta_k_mean"] for s in ("tape", "wood", "sandpaper")]
+    grip = [imp[s]["grip_mean_hold_n"] for s in ("tape", "wood", "sandpaper")]
+    assert dk[0] > dk[2] > dk[1] and dk[2] > 1.0
+    assert grip[0] > grip[2] > grip[1]
+    assert c["fig10_reflex_only_for_slippery"] is False
+    assert c["fig10_normal_force_tape_wood_sandpaper"] is False
 
 
-def test_fig7_no_oscillation_beyond_the_strings_jerks(slip) -> None:
-    """The clean current loop: the Current reflex's grip-force residual stays at the
-    baseline's (the strings going taut); in-loop noise of 0.2 A reaches the drive current
-    (~0.15 A residual behind the 200 Hz loop) but not the grip force."""
+def test_fig7_the_current_reflex_oscillates_at_the_pinch_gain(slip) -> None:
+    """At the pinch's c_F (0.4 A/N, the smallest of the sweep that stops the tape block's
+    slip) the clean loop's Current reflex oscillates (>= 1.5 x the baseline's residual, the
+    strings' jerks) at the hand's ~10 Hz; in-loop noise of 0.2 A reaches the drive current but
+    adds no oscillation of its own (its residual stays below the clean loop's)."""
     r, osc, c = slip["oscillation_ratio_vs_baseline"], slip["oscillation"], slip["claims"]
-    assert r["0"] is not None and r["0"] < 1.5
-    assert c["fig7_current_oscillates_clean_loop"] is False
-    assert osc["tied/current/0.2"]["current_rms"] > 5 * osc["tied/current/0"]["current_rms"]
-    assert r["0.2"] is None or r["0.2"] < 1.5
-    assert c["fig7_current_oscillates_with_sensor_noise"] is False
+    assert slip["set_up"]["gains"]["c_f"] == 0.4
+    assert slip["trials"]["tied/current/0"]["held_in_air"]
+    assert r["0"] is not None and r["0"] >= 1.5
+    assert 5.0 <= osc["tied/current/0"]["grip_freq_hz"] <= 30.0
+    assert c["fig7_current_oscillates_clean_loop"] is True
+    assert osc["tied/current/0.2"]["current_rms"] > osc["tied/current/0"]["current_rms"]
+    assert r["0.2"] is None or r["0.2"] < r["0"]
+    assert c["fig7_current_oscillates_with_sensor_noise"] is (
+        r["0.2"] is not None and r["0.2"] >= 1.5
+    )
 
 
 def test_fig7_the_current_reflex_oscillates_above_the_default_gain(slip) -> None:
-    """At c_F = 1 A/N (declared range 0-10 A/N; the default 0.2) the grip force and the
-    current oscillate during the lift: the stick-slip limit cycle of the proportional law
-    (000 eq 4) at the hand's mechanics' few Hz, not the 200 Hz loop's; the creep's standing
-    S_w grows ~2.4 N per A of grip on the side grasp, so the law feeds itself from
-    c_F ~0.4 A/N and the grip runs far above the default's (docs/slip_reflex.md)."""
+    """At c_F = 1 A/N (declared range 0-10 A/N) the grip force and the current oscillate
+    during the lift far more: the stick-slip limit cycle of the proportional law (000 eq 4)
+    at the hand's mechanics' ~10 Hz, not the 200 Hz loop's, with the current slamming to its
+    limit (docs/slip_reflex.md)."""
     g, osc, c = slip["oscillation_ratio_vs_gain"], slip["oscillation"], slip["claims"]
     assert g["1"] is not None and g["1"] >= 1.5, g
     cf, clean = osc["tied/current_cf/1"], osc["tied/current/0"]
     assert slip["trials"]["tied/current_cf/1"]["held_in_air"]
-    assert cf["current_rms"] > 5 * clean["current_rms"]
+    assert cf["current_rms"] > 2 * clean["current_rms"]
+    assert cf["grip_rms"] > 2 * clean["grip_rms"]
     assert 2.0 <= cf["grip_freq_hz"] <= 30.0
     assert cf["grip_mean"] > 2 * clean["grip_mean"]
     assert c["fig7_current_oscillates_at_higher_gain"] is True
     assert slip["oscillating_c_f_a_per_n"] == 1.0
 
 
-def test_fig9_impedance_follows_the_growing_load(slip) -> None:
-    """Impedance keeps the tied blocks and raises K as they leave the table; not as 000, the
-    baseline keeps them too at this I_FF (README: no I_FF separates them here)."""
-    imp, base, c = (
-        slip["trials"]["tied/impedance/0"],
-        slip["trials"]["tied/baseline/0"],
-        slip["claims"],
-    )
+def test_fig9_impedance_keeps_what_the_baseline_loses(slip) -> None:
+    """As 000 on the pinch at the Fig. 10 I_FF (0.45 A): the baseline loses the tied blocks,
+    Impedance keeps them through the growing load and the push and raises K with it; at the
+    Fig. 7 lifts' 0.5 A the baseline keeps them too."""
+    imp, base, c = slip["fig9"]["impedance"], slip["fig9"]["baseline"], slip["claims"]
+    assert imp == slip["trials"]["fig9/impedance"]
+    assert slip["set_up"]["i_ff_fig9_a"] == I_FF_FIG9["pinch"] == imp["i_ff_a"]
     assert imp["held_in_air"] and imp["delta_k_mean"] > 1.0
-    assert c["fig9_impedance_holds_tied_blocks"] is True
-    assert c["fig9_impedance_raises_k_with_the_load"] is True
-    assert base["held_in_air"] and base["grip_mean_n"] < imp["grip_mean_n"]
-    assert c["fig9_baseline_loses_tied_blocks"] is False
+    assert not base["held_in_air"]
+    assert slip["trials"]["tied/baseline/0"]["held_in_air"]
+    for k in (
+        "fig9_impedance_holds_tied_blocks",
+        "fig9_baseline_loses_tied_blocks",
+        "fig9_impedance_raises_k_with_the_load",
+    ):
+        assert c[k] is True, k

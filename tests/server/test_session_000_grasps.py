@@ -4,8 +4,9 @@ console's one-click pick (web_ui/pick_and_lift.py: open with EDC, ``lift_and_hol
 with the default grip at the hold); and the SoftHand's own side grasps of the blocks
 (sim/hands/softhand.py GRASPS, palm 2 cm along -y) put the thumb F/T tip on the block, which
 the objects' own side grasps do not (the thumb tip then never touches: S_thumb = 0 for the
-slip reflex, docs/slip_reflex.md); the 000-like pinch (PINCH_GRASPS, ``slip-reflexes
---grasp pinch``) puts most of the grip on the two F/T tips."""
+slip reflex, docs/slip_reflex.md); the 000-like pinch (PINCH_GRASPS, the ``slip-reflexes``
+experiment's default grasp; the console keeps the side grasps) puts most of the grip on the
+two F/T tips."""
 
 from __future__ import annotations
 
