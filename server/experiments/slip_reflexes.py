@@ -41,7 +41,8 @@ A result that does not reproduce is reported as a False claim, explained in the 
 The quick configuration (tests) runs the same trials without the place (the claims end
 before it), ends a trial once its object is lost (below the lifted height after the lift: the
 baseline on tape and the I_FF floor), holds the Fig. 7 lifts (no push) for 0.2 s only, and
-sweeps the noise at 0 and 0.2 A and c_F at 1 A/N only.
+sweeps the noise at 0 and 0.2 A and c_F at 1 A/N only (the pinch's quick run: 16 trials,
+with the Fig. 9 pair at its own I_FF).
 """
 
 from __future__ import annotations
