@@ -19,6 +19,11 @@ centre, then comes down at ``speed`` until an F/T tip senses ``stop_force`` (a g
 the plant then holds the TCP where it is). The tip's place is predicted from the fingers'
 posture when the segment starts, which may differ by centimetres from their posture on
 arrival (a hand straight at start-up hangs under gravity later), hence the guard.
+
+``twist`` (after a slide: the last step of protocol ``friction``, 000 §III-B1's rotational
+slide for mu_R) holds the press for ``press_time`` and then yaws the hand at constant speed by
+``angle_deg`` about the vertical through the lowest F/T tip's lowest point, the pressed
+contact, with the slide's normal-force loop on: the contact turns in place.
 """
 
 from __future__ import annotations
