@@ -226,7 +226,8 @@ def _grasp_text(s: dict[str, Any]) -> str:
         return (
             "The SoftHand's pinch from above (sim/hands/softhand.py `PINCH`: the thumb tip "
             "against the index, middle and ring tips; the default; the pinch's gain set "
-            f"{s['set_up']['gains']})"
+            + ", ".join(f"{k} {v:g}" for k, v in s["set_up"]["gains"].items())
+            + ")"
         )
     return (
         f"The SoftHand's side grasp with the palm {100 * g['dy_m']:+.0f} cm along y, the thumb "
