@@ -320,18 +320,29 @@ class Session:
         """Publish a ``friction_estimate`` event and keep it as ``state.friction``; a live
         controller that declares ``mu_t`` (the slip reflex's slippage index) takes the
         estimate as its parameter (000 §III-B1: the Slide phase's peak "assumed as the
-        object's friction coefficient"; event ``controller_params``). The drag's ``mu_r`` is
-        only a lower bound and is not applied."""
+        object's friction coefficient"; event ``controller_params``), and ``mu_r`` too when
+        the protocol twisted the contact (``rotational``: the twist's peak |tau|/|F_n|). A
+        value outside the declared range is not applied (the operator's stays)."""
         self.friction = body
         self.event("friction_estimate", **body)
-        mu = body.get("mu_t")
-        if mu is None or "mu_t" not in self.controller_params:
+        changes: dict[str, float] = {}
+        for name in ("mu_t", "mu_r"):
+            value = body.get(name)
+            if name == "mu_r" and not body.get("rotational"):
+                continue
+            if value is None or name not in self.controller_params:
+                continue
+            try:
+                self.controller_spec.check_params({name: value})
+            except (DeclarationError, ParameterError):
+                continue
+            changes[name] = value
+        if not changes:
             return
         try:
-            self.controller_spec.check_params({"mu_t": mu})
-            self.controller.set_params(None, mu_t=mu)
+            self.controller.set_params(None, **changes)
         except (DeclarationError, ParameterError):
-            return  # outside the declared range: the operator's value stays
+            return
         self.event("controller_params", params=dict(self.refresh_params()))
 
     def next_protocol_step(self) -> None:

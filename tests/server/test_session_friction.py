@@ -160,14 +160,17 @@ def test_an_empty_table_is_refused_and_nothing_runs() -> None:
     assert s.plant.segment_active is None and s.friction is None
 
 
-def test_the_slip_reflex_takes_the_estimated_mu_t() -> None:
+def test_the_slip_reflex_takes_the_estimated_mu_t_and_mu_r() -> None:
     s = Session("bar_smooth", seed=0, controller="slip_reflex")
-    before = s.controller_params["mu_t"]
+    before, before_r = s.controller_params["mu_t"], s.controller_params["mu_r"]
     found, _ = run_friction(s)
-    assert len(found) == 1 and found[0]["reason"] is None
-    mu = found[0]["mu_t"]
+    assert len(found) == 1 and found[0]["reason"] is None and found[0]["rotational"] is True
+    mu, mu_r = found[0]["mu_t"], found[0]["mu_r"]
     assert abs(mu - before) > 0.05  # the default (wood 0.55) differs from smooth's 0.45
-    assert s.controller_params["mu_t"] == pytest.approx(mu)
-    assert s.snapshot()["controller"]["params"]["mu_t"] == pytest.approx(mu)
+    assert mu_r != pytest.approx(before_r, rel=1e-3)  # the twist's estimate, not the default
+    for name, value in (("mu_t", mu), ("mu_r", mu_r)):
+        assert s.controller_params[name] == pytest.approx(value)
+        assert s.snapshot()["controller"]["params"][name] == pytest.approx(value)
     s.tick()
-    assert s.controller.telemetry()["mu_t"] == pytest.approx(mu)  # the slippage index uses it
+    tel = s.controller.telemetry()  # the slippage index uses them
+    assert tel["mu_t"] == pytest.approx(mu) and tel["mu_r"] == pytest.approx(mu_r)
