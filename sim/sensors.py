@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from controllers.errors import check_range
+
 
 @dataclass(frozen=True)
 class FTReading:
@@ -277,18 +279,20 @@ class SlidingFsrParams:
     noise: float = 0.01
 
     def validate(self) -> None:
-        """Raise ValueError naming the field and its range if a coefficient is out of it."""
-        ranges = {
-            "slip_length": (1e-6, 0.01, "m"),
-            "ripple": (0.0, 1.0, "-"),
-            "relax_time": (1e-4, 1.0, "s"),
-            "stick_speed": (0.0, 1.0, "m/s"),
-            "noise": (0.0, 1.0, "N"),
-        }
-        for name, (lo, hi, unit) in ranges.items():
-            v = getattr(self, name)
-            if not (math.isfinite(v) and lo <= v <= hi):
-                raise ValueError(f"SlidingFsrParams.{name} = {v!r}: must be in [{lo}, {hi}] {unit}")
+        """Raise ``ParameterError`` (a ValueError) naming the field, its range and unit if a
+        coefficient is not finite or out of it."""
+        for name, (lo, hi, unit) in _SLIDING_FSR_RANGES.items():
+            check_range(f"SlidingFsrParams.{name}", getattr(self, name), lo, hi, unit)
+
+
+#: Allowed range [lo, hi] and unit of each :class:`SlidingFsrParams` field.
+_SLIDING_FSR_RANGES: dict[str, tuple[float, float, str]] = {
+    "slip_length": (1e-6, 0.01, "m"),
+    "ripple": (0.0, 1.0, "-"),
+    "relax_time": (1e-4, 1.0, "s"),
+    "stick_speed": (0.0, 1.0, "m/s"),
+    "noise": (0.0, 1.0, "N"),
+}
 
 
 class SlidingFsr:

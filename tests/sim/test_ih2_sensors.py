@@ -206,5 +206,5 @@ def test_sliding_fsr_model_on_synthetic_input() -> None:
     ("field", "value"), [("ripple", 1.5), ("slip_length", 0.0), ("noise", math.nan)]
 )
 def test_sliding_fsr_params_refused_naming_the_field(field: str, value: float) -> None:
-    with pytest.raises(ValueError, match=rf"SlidingFsrParams\.{field} = .*must be in \["):
+    with pytest.raises(ValueError, match=rf"SlidingFsrParams\.{field} must be finite and in \["):
         SlidingFsrParams(**{field: value}).validate()
