@@ -195,6 +195,11 @@ class ForceSlipParams:
     f_ref_index: Reference normal force of the virtual finger (index FSR) [N] (002 Table II,
         60 mm ball).
     f_ref_thumb: Reference normal force of the thumb [N] (002 Table II, 60 mm ball).
+    f_ref_power: Reference normal force of both digits in a power grasp (a ``close`` intent
+        with a grasp other than ``pinch``) [N] (our choice: 002 gives references for the
+        pinch only. In a power grasp the object rests on the phalanges and the palm, the
+        FSRs at the tips carry a part of the grip: the console's one-click pick of the
+        0.35 kg mug, docs/ih2.md, measured lifted at 5 N and dropped in the lift at 3 N).
     kp1: Integral gain of the force loop K_p1 = K_p5 [count/(N ms)] (002 §IV: 0.1).
     kp2: Proportional gain of the force loop K_p2 = K_p6 [count/N] (002 §IV: 1).
     kp3: Slip-term gain K_p3 = K_p7 [count/ms] (002 §IV: 4; 0 disables the slip loop).
@@ -220,6 +225,7 @@ class ForceSlipParams:
 
     f_ref_index: float = 0.70
     f_ref_thumb: float = 0.71
+    f_ref_power: float = 5.0
     kp1: float = 0.1
     kp2: float = 1.0
     kp3: float = 4.0
@@ -240,6 +246,7 @@ _D = ForceSlipParams()
 PARAMS = (
     ParamSpec("f_ref_index", _D.f_ref_index, 0.0, 20.0, "N", "virtual-finger force reference"),
     ParamSpec("f_ref_thumb", _D.f_ref_thumb, 0.0, 20.0, "N", "thumb force reference"),
+    ParamSpec("f_ref_power", _D.f_ref_power, 0.0, 20.0, "N", "force reference, power grasp"),
     ParamSpec("kp1", _D.kp1, 0.0, 10.0, "count/(N ms)", "force-loop integral gain K_p1"),
     ParamSpec("kp2", _D.kp2, 0.0, 100.0, "count/N", "force-loop proportional gain K_p2"),
     ParamSpec("kp3", _D.kp3, 0.0, 100.0, "count/ms", "slip-term gain K_p3 (0: off)"),
@@ -390,6 +397,14 @@ class ForceSlipController:
         x0, x1 = xs[j - 1], xs[j]
         return ts[j - 1] + (ts[j] - ts[j - 1]) * (x - x0) / (x1 - x0)
 
+    def references(self) -> tuple[float, float]:
+        """Force references (thumb, virtual finger) [N] of the grasp in use: Table II's
+        ``f_ref_thumb``, ``f_ref_index`` for a pinch, ``f_ref_power`` for both otherwise."""
+        p = self.params
+        if self.grasp == "pinch":
+            return p.f_ref_thumb, p.f_ref_index
+        return p.f_ref_power, p.f_ref_power
+
     def aa_preset_counts(self) -> float:
         """Slider position [count] of the thumb A/A preset (its free statics)."""
         q = min(math.radians(self.params.aa_preset), TM_MAX)
@@ -484,7 +499,8 @@ class ForceSlipController:
         n_ms = dt / SAMPLE  # samples of 002's loop in this tick
         xd = [0.0] * n
         if self.mode == "force_slip":
-            e_t, e_i = p.f_ref_thumb - f_t, p.f_ref_index - f_i
+            r_t, r_i = self.references()
+            e_t, e_i = r_t - f_t, r_i - f_i
             # anti-windup: the references stay within the slider's reach (+ squeeze margin)
             lo, hi = -COUNTS / max(p.kp1, 1e-9), 4.0 * COUNTS / max(p.kp1, 1e-9)
             fi = self._f_int
@@ -520,17 +536,19 @@ class ForceSlipController:
         return ActuatorCommand(np.array(cmd))
 
     def telemetry(self) -> Telemetry:
-        """mode; grasp; fsr_thumb, fsr_index, f_ref_thumb, f_ref_index [N]; slip_rate
+        """mode; grasp; fsr_thumb, fsr_index [N]; f_ref_thumb, f_ref_index [N] (the grasp's
+        references, :meth:`references`); slip_rate
         [sqrt(N)/ms] (largest of both digits); alpha [0/1]; slip_term e_s [count]; tau_aa
         (tau_new) [Nm]; slider, slider_ref [count] and current_cmd [A] per motor."""
         p = self.params
+        r_t, r_i = self.references()
         return {
             "mode": self.mode,
             "grasp": self.grasp,
             "fsr_thumb": float(self._f[0]),
             "fsr_index": float(self._f[1]),
-            "f_ref_thumb": p.f_ref_thumb,
-            "f_ref_index": p.f_ref_index,
+            "f_ref_thumb": r_t,
+            "f_ref_index": r_i,
             "slip_rate": max(self._rate),
             "alpha": float(self.alpha),
             "slip_term": p.kp3 * self._slip_sum,
@@ -561,8 +579,8 @@ SPEC = ControllerSpec(
         SignalSpec("grasp", "", "grasp type (virtual-finger members)"),
         SignalSpec("fsr_thumb", "N", "thumb FSR force"),
         SignalSpec("fsr_index", "N", "index FSR force (virtual finger)"),
-        SignalSpec("f_ref_thumb", "N", "thumb force reference"),
-        SignalSpec("f_ref_index", "N", "virtual-finger force reference"),
+        SignalSpec("f_ref_thumb", "N", "thumb force reference of the grasp"),
+        SignalSpec("f_ref_index", "N", "virtual-finger force reference of the grasp"),
         SignalSpec("slip_rate", "sqrt(N)/ms", "|d sqrt(F)/dt|, larger digit"),
         SignalSpec("alpha", "-", "slip detected (0/1)"),
         SignalSpec("slip_term", "count", "e_s = K_p3 sum(alpha)"),
@@ -585,7 +603,7 @@ SPEC = ControllerSpec(
         LawSpec(
             "force loop",
             "x_d = {kp1}·Σ(F_d − F) + {kp2}·(F_d − F),  F_d = {f_ref_thumb} N (thumb), "
-            "{f_ref_index} N (virtual finger)",
+            "{f_ref_index} N (virtual finger) in a pinch, {f_ref_power} N in a power grasp",
             "slider_ref",
             "count",
             "002 eq 1",
@@ -604,6 +622,6 @@ SPEC = ControllerSpec(
         "close",
         "power",
         "open",
-        doc="the force/slip grip on close (power grasp; g not used)",
+        doc="the force/slip grip on close (power grasp at f_ref_power; g not used)",
     ),
 )

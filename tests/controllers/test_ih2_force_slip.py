@@ -156,12 +156,24 @@ def test_slip_term_adds_kp3_per_slip_sample_and_closes() -> None:
 
 
 def test_power_grasp_drives_every_long_finger_alike() -> None:
+    """A power grasp closes every long finger alike at ``f_ref_power`` for both digits (the
+    first tick's PI output at zero force: (K_p1 + K_p2) F_d); a pinch at Table II's."""
     c = ForceSlipController(ih2_limits(), dt=DT)
     c.reset(frame(0.0, 0.0, 0.0))
     c.tick(frame(0.001, 0.0, 0.0, intent=Intent("close", "power", t=0.001)))
-    ref = c.telemetry()["slider_ref"]
+    tel = c.telemetry()
+    ref = tel["slider_ref"]
+    f_pow = c.params.f_ref_power
     assert c.mode == "force_slip" and ref[1] == ref[2] == ref[3] > 0.0
+    assert ref[0] == ref[1] == pytest.approx((c.params.kp1 + c.params.kp2) * f_pow)
+    assert tel["f_ref_thumb"] == tel["f_ref_index"] == f_pow == 5.0
     c.tick(frame(0.002, 0.0, 0.0, intent=Intent("open", t=0.002)))
+    c.tick(frame(0.003, 0.0, 0.0, intent=Intent("close", "pinch", t=0.003)))
+    tel = c.telemetry()
+    assert (tel["f_ref_thumb"], tel["f_ref_index"]) == (0.71, 0.70)
+    assert tel["slider_ref"][0] == pytest.approx((c.params.kp1 + c.params.kp2) * 0.71)
+    assert tel["slider_ref"][2] == 0.0  # a pinch leaves the middle finger open
+    c.tick(frame(0.004, 0.0, 0.0, intent=Intent("open", t=0.004)))
     assert c.mode == "open" and c.telemetry()["slider_ref"] == [0.0] * 5
 
 

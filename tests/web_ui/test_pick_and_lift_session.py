@@ -188,14 +188,17 @@ def test_the_pick_lifts_the_block_under_slip_reflex(mode: str) -> None:
     assert 0.9 < st["controller"]["telemetry"]["i_ff"] < 1.3  # ~1.05 A (docs/controllers.md)
 
 
-@pytest.mark.parametrize(("hand", "controller"), [("ih2", "position"), ("kit_soft", "max_force")])
+@pytest.mark.parametrize(
+    ("hand", "controller"),
+    [("ih2", "position"), ("ih2", "ih2_force_slip"), ("kit_soft", "max_force")],
+)
 def test_the_pick_lifts_the_mug_by_intent(hand: str, controller: str) -> None:
     run = _controller_pick("mug", hand, controller)
     r = run["result"]
     assert r is not None and r.ok, r
     assert run["state"]["object"]["height"] >= MIN_HEIGHT
     intents = [(e["action"], e["grasp"]) for e in run["events"] if e["type"] == "intent"]
-    grasp = "power" if controller == "position" else None
+    grasp = "power" if controller in ("position", "ih2_force_slip") else None
     assert intents == [("open", None), ("close", grasp)]
     assert all(p["fds"] == 0.0 for name, p in run["sent"] if name == "emg")
 
