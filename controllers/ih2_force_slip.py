@@ -221,6 +221,13 @@ class ForceSlipParams:
         quantisation toggle of a grip resting near 0.3 N (0.2 <-> 0.4 N: sqrt(0.4) -
         sqrt(0.2) = 0.18). On the 0.2 N grid both readings are then >= 0.4 N, where one
         0.2 N step stays under the 0.15 threshold (sqrt(0.6) - sqrt(0.4) = 0.14).
+    pinch_latch: 0 (the default): the per-sample rule above. > 0: the pinch is *latched*
+        once both digits have read >= ``slip_min_force`` for this long [ms], and released
+        once they have not for this long; while latched every sample over the threshold is
+        a slip, a pad bouncing off the object (reading 0) included. An alternative we
+        measured and do not use (docs/ih2.md, *The slip term's path*): it flags the pushes
+        that knock a pad off, and the squeeze it then adds drops more glasses than it saves
+        balls.
     """
 
     f_ref_index: float = 0.70
@@ -237,6 +244,7 @@ class ForceSlipParams:
     aa_preset: float = 86.0
     velocity_cutoff: float = 20.0
     slip_min_force: float = 0.3
+    pinch_latch: float = 0.0
 
     def validate(self) -> None:
         check_all(self, PARAMS)
@@ -265,6 +273,7 @@ PARAMS = (
         "N",
         "slip detected while both digits read this",
     ),
+    ParamSpec("pinch_latch", _D.pinch_latch, 0.0, 1000.0, "ms", "pinch latch (0: off)"),
 )
 #: Motor names of the IH2 (``sim/hands/ih2.py``), in actuation order.
 MOTORS = ("thumb_fe", "index_fe", "middle_fe", "ring_little_fe", "thumb_aa")
@@ -333,6 +342,9 @@ class ForceSlipController:
     def _reset_state(self) -> None:
         self._f_int = [0.0, 0.0]  # sum of force errors (thumb, virtual finger) [N ms]
         self._s_prev: list[float] | None = None
+        self._pinched_ms = 0.0  # time both digits have read >= slip_min_force [ms]
+        self._loose_ms = 0.0  # time they have not [ms]
+        self._latched = False  # the pinch is latched (``pinch_latch`` > 0)
         self._rate = [0.0, 0.0]  # |d sqrt(F)/dt| [sqrt(N)/ms]
         self.alpha = 0
         self._slip_sum = 0.0  # sum of alpha [ms]
@@ -465,7 +477,8 @@ class ForceSlipController:
 
     def _detect(self, f: list[float]) -> int:
         """alpha (0/1): |d sqrt(F)/dt| per 1 ms sample of either digit over the threshold,
-        while both digits are loaded (``slip_min_force``) in both samples."""
+        while both digits are loaded (``slip_min_force``) in both samples, or, with
+        ``pinch_latch`` > 0, while the pinch is latched (:class:`ForceSlipParams`)."""
         p = self.params
         s = [math.sqrt(max(v, 0.0)) for v in f]
         prev = self._s_prev if self._s_prev is not None else s
@@ -473,9 +486,23 @@ class ForceSlipController:
         rate = [abs(a - b) * scale for a, b in zip(s, prev, strict=True)]
         self._rate = rate
         self._s_prev = s
-        if min(*prev, *s) ** 2 < p.slip_min_force:  # not pinched in both samples
-            return 0
-        return int(rate[0] > p.slip_threshold or rate[1] > p.slip_threshold)
+        pinched_now = min(s) ** 2 >= p.slip_min_force
+        over = int(rate[0] > p.slip_threshold or rate[1] > p.slip_threshold)
+        if p.pinch_latch <= 0.0:
+            return over if pinched_now and min(prev) ** 2 >= p.slip_min_force else 0
+        n_ms = self.dt / SAMPLE
+        if pinched_now:
+            self._pinched_ms += n_ms
+            self._loose_ms = 0.0
+        else:
+            self._pinched_ms = 0.0
+            self._loose_ms += n_ms
+        if self._latched and self._loose_ms >= p.pinch_latch:
+            self._latched = False
+        was = self._latched
+        if self._pinched_ms >= p.pinch_latch:
+            self._latched = True
+        return over if was else 0
 
     def tick(self, frame: ControlFrame) -> ActuatorCommand:
         q = motor_angles(frame, self.n)

@@ -32,9 +32,9 @@ from __future__ import annotations
 import copy
 import math
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import mujoco
 import numpy as np
@@ -138,9 +138,13 @@ class _Rig:
             if rows is not None:
                 tm = self.ctl.telemetry()
                 v = self.slip_speed()
+                tr = p.truth()
+                tip = tr.tip_normal_force
+                ref, x = cast(list[float], tm["slider_ref"]), cast(list[float], tm["slider"])
                 rows.append(
                     (p.time, tm["fsr_thumb"], tm["fsr_index"], tm["slip_rate"], tm["alpha"],
-                     *self.relative(), v[0], v[1])
+                     *self.relative(), v[0], v[1], tm["slip_term"], ref[1], x[1],
+                     float(tr.tendon_tension[1]), tip.get("thumb", 0.0), tip.get("index", 0.0))
                 )  # fmt: skip
 
     def slip_speed(self) -> tuple[float, float]:
@@ -206,11 +210,13 @@ def _trial(rig: _Rig, rng: np.random.Generator) -> dict[str, Any]:
     t, alpha = a[:, 0], a[:, 4]
     rel = a[:, 5:8] - before
     # t, F thumb, F index, |d sqrt(F)|, alpha, |displacement rel. to the pads| [mm], slip
-    # speed thumb, index [mm/s]
+    # speed thumb, index [mm/s], e_s, index slider ref, index slider [count], index cable
+    # tension [N], true tip normal force thumb, index [N] (TRACE_COLUMNS)
     trace = [
-        (float(r[0] - t0), *r[1:5], float(d * 1e3), float(r[8] * 1e3), float(r[9] * 1e3))
+        (float(r[0] - t0), *r[1:5], float(d * 1e3), float(r[8] * 1e3), float(r[9] * 1e3),
+         *r[10:16])
         for r, d in zip(rows, np.linalg.norm(rel, axis=1), strict=True)
-    ]
+    ]  # fmt: skip
     disp = np.linalg.norm(rel, axis=1) * 1e3
     hit = np.flatnonzero((alpha > 0) & (t - t0 <= DETECT_WINDOW_S))
     n_stop = int(STOP_WINDOW_S * 1000)
@@ -243,11 +249,14 @@ def _job(args: tuple[str, str, int, int]) -> dict[str, Any]:
     held0 = bool(steady[-1, 1] > 0.0 and steady[-1, 2] > 0.0)
     trials = []
     trace: list = []
+    lost: list = []
     for i in range(n if held0 else 0):
         t = _trial(copy.deepcopy(rig), np.random.default_rng(base_seed * 1000 + i))
         tr = t.pop("trace")
         if i == 0 and variant == "slip_term":
             trace = tr
+        if not lost and not t["compensated"] and variant == "slip_term":
+            lost = [i, tr]
         trials.append(t)
     return {
         "object": obj,
@@ -263,13 +272,28 @@ def _job(args: tuple[str, str, int, int]) -> dict[str, Any]:
         },
         "trials": trials,
         "trace": trace,
+        "lost_trace": lost,
     }
+
+
+#: Columns of a trial's trace rows (times after the push onset).
+TRACE_COLUMNS = (
+    "t [s]", "FSR thumb [N]", "FSR index [N]", "|d sqrt(F)| [sqrt(N)/ms]", "alpha",
+    "displacement rel. to the pads [mm]", "slip speed thumb [mm/s]", "slip speed index [mm/s]",
+    "e_s [count]", "index slider ref [count]", "index slider [count]", "index tension [N]",
+    "tip force thumb [N]", "tip force index [N]",
+)  # fmt: skip
 
 
 @dataclass
 class SlipResult:
+    """The summary; per object the first trial's trace with the slip term (rows of
+    :data:`TRACE_COLUMNS`); per object the first push lost with the slip term, as (trial,
+    trace) (absent if none was lost)."""
+
     summary: dict[str, Any]
     trace: dict[str, list]
+    lost: dict[str, tuple[int, list]] = field(default_factory=dict)
 
 
 def run(
@@ -294,11 +318,15 @@ def run(
                 progress.step(f"{j[0]} {j[1]}")
     per: dict[str, dict[str, Any]] = {}
     trace = {}
+    lost: dict[str, tuple[int, list]] = {}
     for r in out:
         tr = r.pop("trials")
         if r["trace"]:
             trace[r["object"]] = r["trace"]
         r.pop("trace")
+        lost_trace = r.pop("lost_trace")
+        if lost_trace:
+            lost[r["object"]] = (int(lost_trace[0]), lost_trace[1])
         k = len(tr)
         comp = sum(t["compensated"] for t in tr)
         det = [t for t in tr if t["slip_detected"]]
@@ -370,7 +398,7 @@ def run(
             ),
         },
     }
-    return SlipResult(summary, trace)
+    return SlipResult(summary, trace, lost)
 
 
 def _paired(rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
@@ -390,8 +418,56 @@ def _paired(rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+#: Time span [s] after the push onset of the lost-push figure.
+LOST_FIGURE_S = 0.15
+
+
+def _lost_figure(res: SlipResult, path: Path) -> None:
+    """``ih2-slip-lost.png``: the first push lost with the slip term (the first object that
+    lost one) at 1 ms over LOST_FIGURE_S: the true tip forces and the FSR readings, alpha
+    and e_s, the index slider's reference and position with its cable tension, and the
+    object's displacement relative to the pads."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    obj = next(iter(res.lost), None)
+    if obj is None:
+        axes[0].set_title("no push was lost with the slip term in this run")
+    else:
+        trial, rows = res.lost[obj]
+        a = np.array(rows)
+        a = a[a[:, 0] <= LOST_FIGURE_S]
+        t = a[:, 0] * 1e3
+        axes[0].plot(t, a[:, 12], label="thumb tip (true)")
+        axes[0].plot(t, a[:, 13], label="index tip (true)")
+        axes[0].step(t, a[:, 1], where="post", ls="--", label="thumb FSR")
+        axes[0].step(t, a[:, 2], where="post", ls="--", label="index FSR")
+        axes[0].set_ylabel("F [N]")
+        axes[0].legend(loc="upper right", fontsize=7)
+        axes[1].step(t, a[:, 4], color="k", where="post", label="alpha")
+        axes[1].set_ylabel("alpha")
+        ax = axes[1].twinx()
+        ax.plot(t, a[:, 8], color="tab:red", label="e_s")
+        ax.set_ylabel("e_s [count]", color="tab:red")
+        axes[2].plot(t, a[:, 9], label="index slider ref")
+        axes[2].plot(t, a[:, 10], label="index slider")
+        axes[2].set_ylabel("count")
+        axes[2].legend(loc="upper left", fontsize=7)
+        ax = axes[2].twinx()
+        ax.plot(t, a[:, 11], color="tab:green")
+        ax.set_ylabel("index cable tension [N]", color="tab:green")
+        axes[3].plot(t, a[:, 5], color="k")
+        axes[3].set_ylabel("object rel. to the pads [mm]")
+        axes[3].set_xlabel("t after the push onset [ms]")
+        axes[0].set_title(f"{obj}, trial {trial}: a push lost with the slip term, at 1 ms")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
-    """``ih2-slip.png`` (a Fig. 2-like trial: F, d sqrt(F)/dt, threshold, alpha) and
+    """``ih2-slip.png`` (a Fig. 2-like trial: F, d sqrt(F)/dt, threshold, alpha),
+    ``ih2-slip-lost.png`` (the first push lost with the slip term, :func:`_lost_figure`) and
     ``README.md`` (the per-object table and the claims)."""
     import matplotlib
 
@@ -426,6 +502,8 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
     fig.tight_layout()
     fig.savefig(fig_path, dpi=100)
     plt.close(fig)
+    lost_path = out_dir / "ih2-slip-lost.png"
+    _lost_figure(res, lost_path)
     lines = [
         "# ih2-slip: 002 §IV pinch, impulsive pushes, slip term on vs off\n",
         "Generated by `teleimpedance experiment ih2-slip` (set-up: "
@@ -465,7 +543,12 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
         + ".\n"
     )
     lines.append("![trial](ih2-slip.png)\n")
+    lines.append(
+        "A push lost with the slip term, at 1 ms (docs/ih2.md, *The slip term's path to the "
+        "fingertip*):\n"
+    )
+    lines.append("![lost push](ih2-slip-lost.png)\n")
     lines.append(claims_line(s["claims"]))
     md = out_dir / "README.md"
     md.write_text("\n".join(lines), encoding="utf-8")
-    return [fig_path, md]
+    return [fig_path, lost_path, md]

@@ -129,6 +129,26 @@ def test_grasp_chatter_is_no_slip_a_pinched_slip_is() -> None:
     assert sum(r["alpha"] for r in rows) == 19  # every step between 0, 0.4 and 0.8 N
 
 
+def test_pinch_latch_counts_a_pad_bouncing_off_once_the_pinch_is_established() -> None:
+    """With ``pinch_latch`` 50 ms: a pad bouncing to 0 before the pinch has lasted 50 ms is
+    no slip; after it, the bounce (0.8 -> 0 -> 0.8 N: two samples of sqrt(0.8)) is, though
+    the pad reads 0; the latch holds through 49 loose samples and is released by the 50th.
+    Without the latch the same bounce is no slip."""
+    early = [(0.8, 0.8)] * 30 + [(0.0, 0.8), (0.8, 0.8)]
+    c = grasping(kp3=4.0, pinch_latch=50.0)
+    assert not any(r["alpha"] for r in run(c, early))
+    bounce = [(0.8, 0.8)] * 60 + [(0.0, 0.8), (0.8, 0.8)]
+    rows = run(grasping(kp3=4.0, pinch_latch=50.0), bounce)
+    assert [r["alpha"] for r in rows[-3:]] == [0.0, 1.0, 1.0]
+    assert rows[-1]["slip_term"] == 8.0 and rows[-1]["slip_rate"] == pytest.approx(0.8**0.5)
+    assert not any(r["alpha"] for r in run(grasping(kp3=4.0), bounce))
+    c = grasping(kp3=4.0, pinch_latch=50.0)
+    run(c, [(0.8, 0.8)] * 60 + [(0.0, 0.0)] * 49)
+    assert run(c, [(0.8, 0.8)])[-1]["alpha"] == 1.0  # still latched after 49 loose samples
+    run(c, [(0.0, 0.0)] * 50)
+    assert run(c, [(0.8, 0.8)])[-1]["alpha"] == 0.0  # released
+
+
 def test_pi_force_loop_response_is_the_analytic_ramp() -> None:
     """Force held at F below F_d, fingers still: x_d(n) = K_p1 n e + K_p2 e [count]."""
     c = grasping(kp1=0.1, kp2=1.0, kp3=0.0)

@@ -51,7 +51,11 @@ def test_summary_keys_and_outputs(summary: dict) -> None:
             assert set(row) == ROW_KEYS
             for t in row["details"]:
                 assert set(t) == TRIAL_KEYS
-    assert {Path(p).name for p in summary["outputs"]} == {"ih2-slip.png", "README.md"}
+    assert {Path(p).name for p in summary["outputs"]} == {
+        "ih2-slip.png",
+        "ih2-slip-lost.png",
+        "README.md",
+    }
     assert all(Path(p).is_file() for p in summary["outputs"])
 
 
@@ -78,8 +82,8 @@ def test_what_reproduces_on_the_quick_run(summary: dict) -> None:
     on each object, with a median latency under LATENCY_BOUND_MS; most pushes are compensated
     with the slip term; on the same pushes, held and detected, the slip term leaves the object
     nearer to where it was on the pads. Not reproduced (full run, docs/ih2.md): more pushes
-    compensated with the slip term than without (90 % vs 90 % on the ball, 97 % vs 100 % on
-    the glass); the 35 mm ball is not pinched."""
+    compensated with the slip term than without (the strict xfail below); the 35 mm ball is
+    not pinched."""
     claims = summary["claims"]
     for c in ("slips_detected", "slips_detected_fast", "forces_track_references"):
         assert claims[c] is True, c
@@ -102,6 +106,22 @@ def test_what_reproduces_on_the_quick_run(summary: dict) -> None:
     n = sum(r["detected_held"] for r in summary["paired"].values())
     assert n > 0
     assert sum(r["smaller_with_slip_term"] for r in summary["paired"].values()) > n / 2
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured (docs/ih2.md, *The slip term's path to the fingertip*): the pushes "
+    "friction does not hold are lost within ~20 ms with the pads bouncing off (never 'pinched', "
+    "no alpha), faster than the slider can add force (<= 940 counts/s, ~0.3 N at the tip in "
+    "20 ms); counting the bounces (pinch_latch) and 10x K_p3 saves 1 ball and runs the glass "
+    "grasp away; full run: the same count with and without (ball 27/30, glass 29 vs 30/30)",
+)
+def test_the_slip_term_compensates_more_pushes_than_without(summary: dict) -> None:
+    """002: the slip loop compensates 94 % of the slips; here the same pushes without it
+    (K_p3 = 0) as the baseline: more compensated with it, over the objects pinched."""
+    assert summary["claims"]["slip_term_better_than_without"] is True
+    pct = summary["compensated_pct"]
+    assert pct["slip_term"] > pct["no_slip_term"]
 
 
 def test_ih2_slip_runs_on_its_own_hand_by_default_and_rejects_another(capsys) -> None:

@@ -1,0 +1,139 @@
+"""The ih2-slip experiment's pushes, instrumented or with other gains (docs/ih2.md, *The slip
+term's path to the fingertip*).
+
+``python -m server.experiments.ih2_slip_probe trace OBJECT TRIAL [NAME=VALUE ...]``
+    One push of the experiment (the object's grasp with the slip term, trial `TRIAL`'s seeded
+    push), printed at 1 ms for its first 30 ms, every 10 ms to 150 ms, then at 0.2, 0.4 and
+    1 s: alpha, e_s [count], thumb and index slider reference and position [count], cable
+    tension [N], true fingertip normal force [N], FSR reading [N], the object's displacement
+    relative to the pads [mm] and the pads' slip speed [mm/s].
+``python -m server.experiments.ih2_slip_probe counts OBJECTS TRIALS [NAME=VALUE ...]``
+    The experiment's outcomes (both variants, `TRIALS` pushes per object, comma-separated
+    `OBJECTS`) with controller parameters overridden (``kp3`` only in the slip-term variant):
+    compensated, dropped and detected counts and the slip term before the pushes.
+
+Parameters are :class:`~controllers.ih2_force_slip.ForceSlipParams` names.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, cast
+
+import numpy as np
+
+from server.experiments import ih2_slip as X
+
+#: Trace sample indices [ms after the push onset] that :func:`trace` prints.
+PRINTED_MS = (*range(0, 30, 3), *range(30, 150, 10), 200, 400, 999)
+
+
+def _rig(obj: str, variant: str, params: dict[str, float]) -> tuple[X._Rig, int]:
+    """The experiment's rig of `obj` in `variant` with `params` ([kp3] only with the slip
+    term), grasped and settled; its seed."""
+    seed = 1 + X.OBJECTS.index(obj)
+    rig = X._Rig(obj, X.VARIANTS[variant], seed)
+    own = {k: v for k, v in params.items() if not (k == "kp3" and variant == "no_slip_term")}
+    if own:
+        rig.ctl.set_params(None, **own)
+    rig.grasp()
+    return rig, seed
+
+
+def trace(obj: str, trial: int, params: dict[str, float]) -> list[tuple[float, ...]]:
+    """Rows at 1 ms of trial `trial` of `obj` with the slip term: (ms, alpha, e_s, slider
+    ref / position thumb, index [count], tension thumb, index [N], tip force thumb, index
+    [N], FSR thumb, index [N], displacement [mm], slip speed thumb, index [mm/s])."""
+    rig, seed = _rig(obj, "slip_term", params)
+    rng = np.random.default_rng(seed * 1000 + trial)
+    mag = float(rng.uniform(*X.PUSH_N))
+    ang = float(rng.uniform(0.0, 2.0 * math.pi))
+    force = mag * X.push_direction(rig, ang)
+    before = rig.relative()
+    p = rig.plant
+    rows: list[tuple[float, ...]] = []
+    for k in range(int(X.OBSERVE_S * 1000)):
+        p.data.xfrc_applied[rig.body][:3] = force if k < int(X.PUSH_S * 1000) else 0.0
+        X.control_step(p, rig.ctl)
+        p.step(p.substeps)
+        tm, tr = rig.ctl.telemetry(), p.truth()
+        v = rig.slip_speed()
+        tip = tr.tip_normal_force
+        ref, x = cast(list[float], tm["slider_ref"]), cast(list[float], tm["slider"])
+        num = {
+            k: float(cast(float, tm[k])) for k in ("alpha", "slip_term", "fsr_thumb", "fsr_index")
+        }
+        rows.append(
+            (float(k), num["alpha"], num["slip_term"], ref[0], x[0], ref[1], x[1],
+             float(tr.tendon_tension[0]), float(tr.tendon_tension[1]), tip.get("thumb", 0.0),
+             tip.get("index", 0.0), num["fsr_thumb"], num["fsr_index"],
+             float(np.linalg.norm(rig.relative() - before)) * 1e3, v[0] * 1e3, v[1] * 1e3)
+        )  # fmt: skip
+    print(f"{obj} trial {trial}: push {mag:.2f} N at {math.degrees(ang):.0f} deg, {params}")
+    return rows
+
+
+def _counts(args: tuple[str, str, int, dict[str, float]]) -> dict[str, Any]:
+    obj, variant, n, params = args
+    rig, seed = _rig(obj, variant, params)
+    tm = rig.ctl.telemetry()
+    e_s = float(cast(float, tm["slip_term"]))
+    held0 = float(cast(float, tm["fsr_thumb"])) > 0.0 and float(cast(float, tm["fsr_index"])) > 0.0
+    out = []
+    for i in range(n if held0 else 0):
+        t = X._trial(copy.deepcopy(rig), np.random.default_rng(seed * 1000 + i))
+        t.pop("trace")
+        out.append(t)
+    return {
+        "object": obj,
+        "variant": variant,
+        "held_before": held0,
+        "slip_term_before": e_s,
+        "compensated": [i for i, t in enumerate(out) if t["compensated"]],
+        "lost": [i for i, t in enumerate(out) if not t["compensated"]],
+        "dropped": [i for i, t in enumerate(out) if not t["held"]],
+        "detected": sum(t["slip_detected"] for t in out),
+        "trials": len(out),
+    }
+
+
+def counts(objs: list[str], n: int, params: dict[str, float]) -> list[dict[str, Any]]:
+    """Both variants of each of `objs`, `n` pushes each, with `params` (2 processes)."""
+    jobs = [(o, v, n, params) for o in objs for v in X.VARIANTS]
+    with ProcessPoolExecutor(2) as ex:
+        return list(ex.map(_counts, jobs))
+
+
+def _params(args: list[str]) -> dict[str, float]:
+    return {k: float(v) for k, v in (a.split("=", 1) for a in args)}
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) >= 3 and argv[0] == "trace":
+        rows = trace(argv[1], int(argv[2]), _params(argv[3:]))
+        for k in PRINTED_MS:
+            r = rows[k]
+            print(
+                f"{k:4d} ms a{int(r[1])} e_s {r[2]:6.1f} | ref/x thumb {r[3]:6.1f}/{r[4]:6.1f} "
+                f"index {r[5]:6.1f}/{r[6]:6.1f} | T {r[7]:5.2f}/{r[8]:5.2f} N | tip "
+                f"{r[9]:4.2f}/{r[10]:4.2f} N | FSR {r[11]:.1f}/{r[12]:.1f} | d {r[13]:5.1f} mm "
+                f"| v {r[14]:4.0f}/{r[15]:4.0f} mm/s"
+            )
+        return 0
+    if len(argv) >= 3 and argv[0] == "counts":
+        for r in counts(argv[1].split(","), int(argv[2]), _params(argv[3:])):
+            print(
+                f"{r['object']:8s} {r['variant']:13s} e_s before {r['slip_term_before']:.0f} "
+                f"compensated {len(r['compensated'])}/{r['trials']} detected {r['detected']} "
+                f"lost {r['lost']} dropped {r['dropped']}"
+            )
+        return 0
+    print(__doc__, file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
