@@ -11,6 +11,11 @@ term's path to the fingertip*).
     The experiment's outcomes (both variants, `TRIALS` pushes per object, comma-separated
     `OBJECTS`) with controller parameters overridden (``kp3`` only in the slip-term variant):
     compensated, dropped and detected counts and the slip term before the pushes.
+``python -m server.experiments.ih2_slip_probe oppose [DX DZ]``
+    The thumb-index pad gaps [mm, 5 mm bins] at which both pads face the line joining them
+    within OPPOSE_DEG, from the controller's kinematics (thumb A/A 40-80 deg, both cable
+    tensions 0-14 N), with the thumb's base moved by DX along the palm (towards the fingers)
+    and DZ along its normal [m] (docs/ih2.md, *35 mm ball*).
 
 Parameters are :class:`~controllers.ih2_force_slip.ForceSlipParams` names.
 """
@@ -25,8 +30,11 @@ from typing import Any, cast
 
 import numpy as np
 
+from controllers.ih2_force_slip import INDEX, THUMB, TM_MAX, Chain, forward, joint_angles
 from server.experiments import ih2_slip as X
 
+#: Largest angle [deg] between a pad's normal and the line to the other pad for "opposed".
+OPPOSE_DEG = 30.0
 #: Trace sample indices [ms after the push onset] that :func:`trace` prints.
 PRINTED_MS = (*range(0, 30, 3), *range(30, 150, 10), 200, 400, 999)
 
@@ -107,6 +115,36 @@ def counts(objs: list[str], n: int, params: dict[str, float]) -> list[dict[str, 
         return list(ex.map(_counts, jobs))
 
 
+def opposed_gaps(dx: float = 0.0, dz: float = 0.0) -> dict[int, tuple[float, float]]:
+    """{gap [mm, 5 mm bin]: (worst pad angle [deg], thumb A/A [deg])} of the poses where both
+    pads face each other within OPPOSE_DEG, the thumb chain moved by (dx, 0, dz) [m]."""
+    move = np.array([dx, 0.0, dz])
+    thumb = Chain(
+        THUMB.anchors + move, THUMB.axes, THUMB.pad + move, THUMB.normal, THUMB.cable,
+        THUMB.stiffness, THUMB.q_max,
+    )  # fmt: skip
+    index = [forward(INDEX, joint_angles(INDEX, t))[:2] for t in np.arange(0.0, 15.0)]
+    out: dict[int, tuple[float, float]] = {}
+    for aa in np.radians(np.arange(40.0, 84.0, 4.0)):
+        for t in np.arange(0.0, 15.0):
+            q = np.concatenate([[min(aa, TM_MAX)], joint_angles(thumb, t)[1:]])
+            p_t, n_t, _, _ = forward(thumb, q)
+            for p_i, n_i in index:
+                d = p_i - p_t
+                gap = float(np.linalg.norm(d))
+                u = d / gap
+                worst = math.degrees(
+                    max(
+                        math.acos(np.clip(n_t @ u, -1.0, 1.0)),
+                        math.acos(np.clip(-n_i @ u, -1.0, 1.0)),
+                    )
+                )
+                k = int(gap * 1000.0) // 5 * 5
+                if worst <= OPPOSE_DEG and (k not in out or out[k][0] > worst):
+                    out[k] = (round(worst, 1), round(math.degrees(aa), 1))
+    return out
+
+
 def _params(args: list[str]) -> dict[str, float]:
     return {k: float(v) for k, v in (a.split("=", 1) for a in args)}
 
@@ -130,6 +168,15 @@ def main(argv: list[str]) -> int:
                 f"compensated {len(r['compensated'])}/{r['trials']} detected {r['detected']} "
                 f"lost {r['lost']} dropped {r['dropped']}"
             )
+        return 0
+    if argv and argv[0] == "oppose":
+        dx, dz = (float(v) for v in argv[1:3]) if len(argv) >= 3 else (0.0, 0.0)
+        gaps = opposed_gaps(dx, dz)
+        print(
+            f"thumb moved by ({dx}, 0, {dz}) m: smallest opposed gap {min(gaps, default=None)} mm"
+        )
+        for k in sorted(gaps):
+            print(f"  {k:3d} mm: worst pad angle {gaps[k][0]} deg at thumb A/A {gaps[k][1]} deg")
         return 0
     print(__doc__, file=sys.stderr)
     return 2

@@ -131,3 +131,15 @@ def test_ih2_slip_runs_on_its_own_hand_by_default_and_rejects_another(capsys) ->
         main(["experiment", "ih2-slip", "--hand", "softhand"])
     assert exc.value.code == 2
     assert "supports ['ih2'], got 'softhand'" in capsys.readouterr().err
+
+
+def test_the_thumb_opposes_the_index_at_35_mm_only_from_a_moved_base() -> None:
+    """docs/ih2.md, *35 mm ball*: with the model's thumb the pads face each other (within
+    30 deg) only at gaps >= 60 mm; the thumb's base 3 cm towards the fingers and 1 cm into
+    the palm opposes them at the 35 mm ball's gap (the geometry change left for the hand)."""
+    from server.experiments.ih2_slip_probe import OPPOSE_DEG, opposed_gaps
+
+    now = opposed_gaps()
+    assert min(now) >= 60
+    moved = opposed_gaps(0.03, -0.01)
+    assert 35 in moved and moved[35][0] <= OPPOSE_DEG
