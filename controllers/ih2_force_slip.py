@@ -195,6 +195,11 @@ class ForceSlipParams:
     f_ref_index: Reference normal force of the virtual finger (index FSR) [N] (002 Table II,
         60 mm ball).
     f_ref_thumb: Reference normal force of the thumb [N] (002 Table II, 60 mm ball).
+    f_ref_power: Reference normal force of both digits in a power grasp (a ``close`` intent
+        with a grasp other than ``pinch``) [N] (our choice: 002 gives references for the
+        pinch only. In a power grasp the object rests on the phalanges and the palm, the
+        FSRs at the tips carry a part of the grip: the console's one-click pick of the
+        0.35 kg mug, docs/ih2.md, measured lifted at 5 N and dropped in the lift at 3 N).
     kp1: Integral gain of the force loop K_p1 = K_p5 [count/(N ms)] (002 §IV: 0.1).
     kp2: Proportional gain of the force loop K_p2 = K_p6 [count/N] (002 §IV: 1).
     kp3: Slip-term gain K_p3 = K_p7 [count/ms] (002 §IV: 4; 0 disables the slip loop).
@@ -216,10 +221,18 @@ class ForceSlipParams:
         quantisation toggle of a grip resting near 0.3 N (0.2 <-> 0.4 N: sqrt(0.4) -
         sqrt(0.2) = 0.18). On the 0.2 N grid both readings are then >= 0.4 N, where one
         0.2 N step stays under the 0.15 threshold (sqrt(0.6) - sqrt(0.4) = 0.14).
+    pinch_latch: 0 (the default): the per-sample rule above. > 0: the pinch is *latched*
+        once both digits have read >= ``slip_min_force`` for this long [ms], and released
+        once they have not for this long; while latched every sample over the threshold is
+        a slip, a pad bouncing off the object (reading 0) included. An alternative we
+        measured and do not use (docs/ih2.md, *The slip term's path*): it flags the pushes
+        that knock a pad off, and the squeeze it then adds drops more glasses than it saves
+        balls.
     """
 
     f_ref_index: float = 0.70
     f_ref_thumb: float = 0.71
+    f_ref_power: float = 5.0
     kp1: float = 0.1
     kp2: float = 1.0
     kp3: float = 4.0
@@ -231,6 +244,7 @@ class ForceSlipParams:
     aa_preset: float = 86.0
     velocity_cutoff: float = 20.0
     slip_min_force: float = 0.3
+    pinch_latch: float = 0.0
 
     def validate(self) -> None:
         check_all(self, PARAMS)
@@ -240,6 +254,7 @@ _D = ForceSlipParams()
 PARAMS = (
     ParamSpec("f_ref_index", _D.f_ref_index, 0.0, 20.0, "N", "virtual-finger force reference"),
     ParamSpec("f_ref_thumb", _D.f_ref_thumb, 0.0, 20.0, "N", "thumb force reference"),
+    ParamSpec("f_ref_power", _D.f_ref_power, 0.0, 20.0, "N", "force reference, power grasp"),
     ParamSpec("kp1", _D.kp1, 0.0, 10.0, "count/(N ms)", "force-loop integral gain K_p1"),
     ParamSpec("kp2", _D.kp2, 0.0, 100.0, "count/N", "force-loop proportional gain K_p2"),
     ParamSpec("kp3", _D.kp3, 0.0, 100.0, "count/ms", "slip-term gain K_p3 (0: off)"),
@@ -258,6 +273,7 @@ PARAMS = (
         "N",
         "slip detected while both digits read this",
     ),
+    ParamSpec("pinch_latch", _D.pinch_latch, 0.0, 1000.0, "ms", "pinch latch (0: off)"),
 )
 #: Motor names of the IH2 (``sim/hands/ih2.py``), in actuation order.
 MOTORS = ("thumb_fe", "index_fe", "middle_fe", "ring_little_fe", "thumb_aa")
@@ -326,6 +342,9 @@ class ForceSlipController:
     def _reset_state(self) -> None:
         self._f_int = [0.0, 0.0]  # sum of force errors (thumb, virtual finger) [N ms]
         self._s_prev: list[float] | None = None
+        self._pinched_ms = 0.0  # time both digits have read >= slip_min_force [ms]
+        self._loose_ms = 0.0  # time they have not [ms]
+        self._latched = False  # the pinch is latched (``pinch_latch`` > 0)
         self._rate = [0.0, 0.0]  # |d sqrt(F)/dt| [sqrt(N)/ms]
         self.alpha = 0
         self._slip_sum = 0.0  # sum of alpha [ms]
@@ -390,6 +409,14 @@ class ForceSlipController:
         x0, x1 = xs[j - 1], xs[j]
         return ts[j - 1] + (ts[j] - ts[j - 1]) * (x - x0) / (x1 - x0)
 
+    def references(self) -> tuple[float, float]:
+        """Force references (thumb, virtual finger) [N] of the grasp in use: Table II's
+        ``f_ref_thumb``, ``f_ref_index`` for a pinch, ``f_ref_power`` for both otherwise."""
+        p = self.params
+        if self.grasp == "pinch":
+            return p.f_ref_thumb, p.f_ref_index
+        return p.f_ref_power, p.f_ref_power
+
     def aa_preset_counts(self) -> float:
         """Slider position [count] of the thumb A/A preset (its free statics)."""
         q = min(math.radians(self.params.aa_preset), TM_MAX)
@@ -450,7 +477,8 @@ class ForceSlipController:
 
     def _detect(self, f: list[float]) -> int:
         """alpha (0/1): |d sqrt(F)/dt| per 1 ms sample of either digit over the threshold,
-        while both digits are loaded (``slip_min_force``) in both samples."""
+        while both digits are loaded (``slip_min_force``) in both samples, or, with
+        ``pinch_latch`` > 0, while the pinch is latched (:class:`ForceSlipParams`)."""
         p = self.params
         s = [math.sqrt(max(v, 0.0)) for v in f]
         prev = self._s_prev if self._s_prev is not None else s
@@ -458,9 +486,23 @@ class ForceSlipController:
         rate = [abs(a - b) * scale for a, b in zip(s, prev, strict=True)]
         self._rate = rate
         self._s_prev = s
-        if min(*prev, *s) ** 2 < p.slip_min_force:  # not pinched in both samples
-            return 0
-        return int(rate[0] > p.slip_threshold or rate[1] > p.slip_threshold)
+        pinched_now = min(s) ** 2 >= p.slip_min_force
+        over = int(rate[0] > p.slip_threshold or rate[1] > p.slip_threshold)
+        if p.pinch_latch <= 0.0:
+            return over if pinched_now and min(prev) ** 2 >= p.slip_min_force else 0
+        n_ms = self.dt / SAMPLE
+        if pinched_now:
+            self._pinched_ms += n_ms
+            self._loose_ms = 0.0
+        else:
+            self._pinched_ms = 0.0
+            self._loose_ms += n_ms
+        if self._latched and self._loose_ms >= p.pinch_latch:
+            self._latched = False
+        was = self._latched
+        if self._pinched_ms >= p.pinch_latch:
+            self._latched = True
+        return over if was else 0
 
     def tick(self, frame: ControlFrame) -> ActuatorCommand:
         q = motor_angles(frame, self.n)
@@ -484,7 +526,8 @@ class ForceSlipController:
         n_ms = dt / SAMPLE  # samples of 002's loop in this tick
         xd = [0.0] * n
         if self.mode == "force_slip":
-            e_t, e_i = p.f_ref_thumb - f_t, p.f_ref_index - f_i
+            r_t, r_i = self.references()
+            e_t, e_i = r_t - f_t, r_i - f_i
             # anti-windup: the references stay within the slider's reach (+ squeeze margin)
             lo, hi = -COUNTS / max(p.kp1, 1e-9), 4.0 * COUNTS / max(p.kp1, 1e-9)
             fi = self._f_int
@@ -520,17 +563,19 @@ class ForceSlipController:
         return ActuatorCommand(np.array(cmd))
 
     def telemetry(self) -> Telemetry:
-        """mode; grasp; fsr_thumb, fsr_index, f_ref_thumb, f_ref_index [N]; slip_rate
+        """mode; grasp; fsr_thumb, fsr_index [N]; f_ref_thumb, f_ref_index [N] (the grasp's
+        references, :meth:`references`); slip_rate
         [sqrt(N)/ms] (largest of both digits); alpha [0/1]; slip_term e_s [count]; tau_aa
         (tau_new) [Nm]; slider, slider_ref [count] and current_cmd [A] per motor."""
         p = self.params
+        r_t, r_i = self.references()
         return {
             "mode": self.mode,
             "grasp": self.grasp,
             "fsr_thumb": float(self._f[0]),
             "fsr_index": float(self._f[1]),
-            "f_ref_thumb": p.f_ref_thumb,
-            "f_ref_index": p.f_ref_index,
+            "f_ref_thumb": r_t,
+            "f_ref_index": r_i,
             "slip_rate": max(self._rate),
             "alpha": float(self.alpha),
             "slip_term": p.kp3 * self._slip_sum,
@@ -561,8 +606,8 @@ SPEC = ControllerSpec(
         SignalSpec("grasp", "", "grasp type (virtual-finger members)"),
         SignalSpec("fsr_thumb", "N", "thumb FSR force"),
         SignalSpec("fsr_index", "N", "index FSR force (virtual finger)"),
-        SignalSpec("f_ref_thumb", "N", "thumb force reference"),
-        SignalSpec("f_ref_index", "N", "virtual-finger force reference"),
+        SignalSpec("f_ref_thumb", "N", "thumb force reference of the grasp"),
+        SignalSpec("f_ref_index", "N", "virtual-finger force reference of the grasp"),
         SignalSpec("slip_rate", "sqrt(N)/ms", "|d sqrt(F)/dt|, larger digit"),
         SignalSpec("alpha", "-", "slip detected (0/1)"),
         SignalSpec("slip_term", "count", "e_s = K_p3 sum(alpha)"),
@@ -585,7 +630,7 @@ SPEC = ControllerSpec(
         LawSpec(
             "force loop",
             "x_d = {kp1}·Σ(F_d − F) + {kp2}·(F_d − F),  F_d = {f_ref_thumb} N (thumb), "
-            "{f_ref_index} N (virtual finger)",
+            "{f_ref_index} N (virtual finger) in a pinch, {f_ref_power} N in a power grasp",
             "slider_ref",
             "count",
             "002 eq 1",
@@ -604,6 +649,6 @@ SPEC = ControllerSpec(
         "close",
         "power",
         "open",
-        doc="the force/slip grip on close (power grasp; g not used)",
+        doc="the force/slip grip on close (power grasp at f_ref_power; g not used)",
     ),
 )

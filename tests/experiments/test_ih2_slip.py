@@ -51,7 +51,11 @@ def test_summary_keys_and_outputs(summary: dict) -> None:
             assert set(row) == ROW_KEYS
             for t in row["details"]:
                 assert set(t) == TRIAL_KEYS
-    assert {Path(p).name for p in summary["outputs"]} == {"ih2-slip.png", "README.md"}
+    assert {Path(p).name for p in summary["outputs"]} == {
+        "ih2-slip.png",
+        "ih2-slip-lost.png",
+        "README.md",
+    }
     assert all(Path(p).is_file() for p in summary["outputs"])
 
 
@@ -78,8 +82,8 @@ def test_what_reproduces_on_the_quick_run(summary: dict) -> None:
     on each object, with a median latency under LATENCY_BOUND_MS; most pushes are compensated
     with the slip term; on the same pushes, held and detected, the slip term leaves the object
     nearer to where it was on the pads. Not reproduced (full run, docs/ih2.md): more pushes
-    compensated with the slip term than without (90 % vs 90 % on the ball, 97 % vs 100 % on
-    the glass); the 35 mm ball is not pinched."""
+    compensated with the slip term than without (the strict xfail below); the 35 mm ball is
+    not pinched."""
     claims = summary["claims"]
     for c in ("slips_detected", "slips_detected_fast", "forces_track_references"):
         assert claims[c] is True, c
@@ -104,6 +108,22 @@ def test_what_reproduces_on_the_quick_run(summary: dict) -> None:
     assert sum(r["smaller_with_slip_term"] for r in summary["paired"].values()) > n / 2
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured (docs/ih2.md, *The slip term's path to the fingertip*): the pushes "
+    "friction does not hold are lost within ~20 ms with the pads bouncing off (never 'pinched', "
+    "no alpha), faster than the slider can add force (<= 940 counts/s, ~0.3 N at the tip in "
+    "20 ms); counting the bounces (pinch_latch) and 10x K_p3 saves 1 ball and runs the glass "
+    "grasp away; full run: the same count with and without (ball 27/30, glass 29 vs 30/30)",
+)
+def test_the_slip_term_compensates_more_pushes_than_without(summary: dict) -> None:
+    """002: the slip loop compensates 94 % of the slips; here the same pushes without it
+    (K_p3 = 0) as the baseline: more compensated with it, over the objects pinched."""
+    assert summary["claims"]["slip_term_better_than_without"] is True
+    pct = summary["compensated_pct"]
+    assert pct["slip_term"] > pct["no_slip_term"]
+
+
 def test_ih2_slip_runs_on_its_own_hand_by_default_and_rejects_another(capsys) -> None:
     from launcher.cli import main
 
@@ -111,3 +131,15 @@ def test_ih2_slip_runs_on_its_own_hand_by_default_and_rejects_another(capsys) ->
         main(["experiment", "ih2-slip", "--hand", "softhand"])
     assert exc.value.code == 2
     assert "supports ['ih2'], got 'softhand'" in capsys.readouterr().err
+
+
+def test_the_thumb_opposes_the_index_at_35_mm_only_from_a_moved_base() -> None:
+    """docs/ih2.md, *35 mm ball*: with the model's thumb the pads face each other (within
+    30 deg) only at gaps >= 60 mm; the thumb's base 3 cm towards the fingers and 1 cm into
+    the palm opposes them at the 35 mm ball's gap (the geometry change left for the hand)."""
+    from server.experiments.ih2_slip_probe import OPPOSE_DEG, opposed_gaps
+
+    now = opposed_gaps()
+    assert min(now) >= 60
+    moved = opposed_gaps(0.03, -0.01)
+    assert 35 in moved and moved[35][0] <= OPPOSE_DEG
