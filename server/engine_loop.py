@@ -442,7 +442,9 @@ class Engine:
         st["accepted"] = self.accepted
         st["scheduling"] = {**self.scheduling, "spin_us": round(self.pacer.spin * 1e6, 1)}
         self.sched.sample()
-        st.setdefault("loop", {}).update(self.sched.as_dict())
+        loop = dict(st.get("loop") or {})  # the parts' costs of stage 2
+        loop.update(self.sched.as_dict())
+        st["loop"] = loop
         if self.recorder is not None:
             gap = self.recorder.take_gap()
             if gap is not None:  # this engine continues a session a dead one recorded

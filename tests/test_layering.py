@@ -46,6 +46,7 @@ ALLOWED: dict[str, frozenset[str]] = {
             "pydantic",
             "pydantic_core",
             "annotated_types",
+            "msgspec",  # wire/protocol.py: the bus codec's C encoder
         }
     ),  # fmt: skip
     "server": frozenset(

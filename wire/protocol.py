@@ -13,6 +13,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+import msgspec
+
 #: Version of every payload schema on the bus (state, haptics, events, commands, info).
 SCHEMA = 2
 #: Root of all key expressions.
@@ -128,8 +130,29 @@ def _clean(x: Any) -> Any:
     return x
 
 
+def _builtin(x: Any) -> Any:
+    """msgspec's hook for what it does not encode itself: numpy scalars (``np.float64`` is a
+    float to :mod:`json` but not to msgspec) become Python numbers."""
+    item = getattr(x, "item", None)
+    if callable(item):
+        return item()
+    raise TypeError(f"cannot encode {type(x).__name__}")
+
+
+#: msgspec's C encoder: ~4 us for a state message where :func:`json.dumps` takes ~30 us
+#: (~125 us with the engine loop's cold caches, docs/engine.md "Staggered periodic jobs").
+#: Non-finite floats become ``null`` as :func:`_clean` makes them; dict keys become strings.
+_ENCODER = msgspec.json.Encoder(enc_hook=_builtin)
+
+
 def encode(message: dict[str, Any]) -> bytes:
-    """The one codec of the bus: compact UTF-8 JSON, non-finite floats as ``null``."""
+    """The one codec of the bus: compact UTF-8 JSON, non-finite floats as ``null``. Encoded by
+    msgspec; what it refuses (an integer beyond 64 bits, an object it does not know) goes
+    through :mod:`json` as before, so both give the same decoded message."""
+    try:
+        return _ENCODER.encode(message)
+    except (TypeError, OverflowError, ValueError, msgspec.MsgspecError):
+        pass
     try:
         return json.dumps(message, separators=(",", ":"), allow_nan=False).encode()
     except ValueError:

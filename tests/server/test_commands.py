@@ -108,3 +108,24 @@ def test_codec_maps_non_finite_to_null() -> None:
         "a": None,
         "b": [1.0, None],
     }
+
+
+def test_codec_decodes_as_the_json_module_encodes() -> None:
+    """msgspec encodes (wire/protocol.py); what it does not take itself goes through json:
+    every message decodes to what json.dumps of it decodes to (non-finite as null)."""
+    import numpy as np
+
+    from server.session import Session
+
+    s = Session("mug", seed=0)
+    for _ in range(50):
+        s.tick()
+    big = 10**30  # beyond 64 bits: msgspec refuses it, json encodes it
+    messages = [
+        s.snapshot(),
+        {"x": np.float64(1.5), "n": np.int64(3), "v": [np.float64("nan"), -0.0, 1e-5, 1e300]},
+        {"u": 'é\n"', 1: (2, 3.5), "t": True, "z": None, "big": big},
+    ]
+    for m in messages:
+        ref = json.loads(json.dumps(m, default=lambda o: o.item()).replace("NaN", "null"))
+        assert decode(encode(m)) == ref
