@@ -1,6 +1,7 @@
 """The KIT soft humanoid hand (004 §II) as data: 14 joints, 3 PWM-driven motors.
 
-Motors (actuation groups, in this order): ``thumb`` (opposition TM, MCP, IP), ``index``
+Motors (actuation groups, in this order): ``thumb`` (TM, MCP, IP flexion; the thumb is
+mounted opposed to the index and middle, :data:`THUMB_OPEN`), ``index``
 (MCP, PIP, DIP) and ``mrl``: middle, ring and little through one underactuation mechanism
 (004 §II: "the remaining fingers are actuated by the third motor via an underactuation
 mechanism"). The mechanism is a whiffletree: its output bar moves by the *mean* of the three
@@ -31,8 +32,9 @@ a fingertip accelerometer (1.6 kHz) and joint angles.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 import sim.objects_kit  # noqa: F401  (the hand's object pack: 004 Fig. 4, registers itself)
 from sim.hand_spec import (
@@ -47,7 +49,7 @@ from sim.hand_spec import (
 )
 from sim.hands.entry import HandEntry
 from sim.objects import Grasp, get_object, object_names
-from sim.softhand import _thumb_frame, _yaw_axes
+from sim.softhand import _unit, _yaw_axes
 
 if TYPE_CHECKING:
     from sim.kit_motor import PwmDrive
@@ -107,6 +109,29 @@ _JOINTS = (
 )
 
 
+#: The thumb (hand frame): its base on the palm [m], the direction of the open thumb (already
+#: opposed to the index and middle: out of the palm, leaning towards the fingers' side) and the
+#: direction its pad faces, in which all three hinges (TM, MCP, IP) flex it [-]. 004 §II: one
+#: motor drives the thumb, with no opposition degree of freedom named; eq 5 balances the thumb
+#: against "the four opposing fingers". So the opposition is built into the thumb's mount and
+#: the motor only flexes it towards the fingers (docs/kit_hand.md, "The thumb's opposition").
+THUMB_BASE = (0.0, 0.03, 0.02)
+THUMB_OPEN = (0.25, -0.2, 1.0)
+THUMB_PAD = (1.0, 0.0, 0.0)
+#: TM flexion range [rad] (the former opposition swing's range: the thumb's tendon statics,
+#: hence the identified f_p, are unchanged).
+THUMB_TM_RANGE = 1.462
+
+
+def _thumb_axes() -> tuple[float, float, float, float, float, float]:
+    """The thumb base frame's x (along the open thumb) and y axes in the hand frame (MJCF
+    ``xyaxes``); its z (the pad) is :data:`THUMB_PAD` made orthogonal to x."""
+    x = _unit(THUMB_OPEN)
+    z = _unit(np.asarray(THUMB_PAD, dtype=float) - x * (x @ _unit(THUMB_PAD)))
+    y = np.cross(z, x)
+    return (float(x[0]), float(x[1]), float(x[2]), float(y[0]), float(y[1]), float(y[2]))
+
+
 def _finger_coefficients(name: str, share: float = 1.0) -> dict[str, float]:
     return {f"{name}_{j}": c * share for j, _, c, _ in _JOINTS}
 
@@ -122,14 +147,14 @@ def kit_spec() -> HandSpec:
             for i, (length, m, jt) in enumerate(zip(lengths, masses, joints, strict=True))
         )
         fingers.append(FingerSpec(name, pos, _yaw_axes(yaw), phalanges))
-    thumb_xyaxes, tm_axis, tm_angle = _thumb_frame()
-    tm = replace(_flex("thumb_tm", tm_angle, 0.006, 15.0), axis=tm_axis)
+    tm_angle = THUMB_TM_RANGE
+    tm = _flex("thumb_tm", tm_angle, 0.006, 15.0)
     t_mcp = _flex("thumb_mcp", 1.0, C_MCP, T_MCP)
     t_ip = _flex("thumb_ip", 1.2, C_PIP, T_PIP)
     thumb = FingerSpec(
         "thumb",
-        (0.025, 0.035, 0.02),
-        thumb_xyaxes,
+        THUMB_BASE,
+        _thumb_axes(),
         (
             PhalanxSpec(0.045, 0.011, 0.025, (tm,)),
             PhalanxSpec(0.035, 0.0105, 0.012, (t_mcp,)),
@@ -193,14 +218,11 @@ def pwm_drive(plant: Plant) -> PwmDrive:
 #: The KIT hand's side grasps are taken this far below the object's centre [m] ...
 KIT_SIDE_DZ = -0.02
 #: ... for side-grasped objects whose rest height (half their height) is in this range [m].
-#: In the side pose (thumb up) the thumb's base sits 35 mm above the TCP and its closing
-#: sweep (opposition with the flexion, one motor) comes *down* from above the object: with
-#: the object's centre at the TCP height it lands on the top edge of anything shorter than
-#: ~15 cm and pins it to the table (empty can: thumb proximal phalanx 5.7 N, can on the table
-#: 6.2 N for a 13 g can, then dropped in the lift). 2 cm lower it lands on the back face
-#: (thumb intermediate phalanx, barometers reading on all three motors) and the can is lifted.
-#: Lower still the little finger meets the table, so objects shorter than 10 cm keep their
-#: own grasp; taller ones are out of the thumb's reach at their own.
+#: Measured with the former thumb, whose opposition swung with its flexion and so came down
+#: on the top edge of objects shorter than ~15 cm at their own pose (empty can: thumb
+#: proximal phalanx 5.7 N, can on the table 6.2 N for a 13 g can, dropped in the lift); 2 cm
+#: lower it met the back face. Kept with the opposed thumb (:data:`THUMB_OPEN`): its pad then
+#: presses below the object's centre of mass (docs/kit_hand.md, "Grasp poses").
 KIT_SIDE_REST = (0.05, 0.075)
 
 

@@ -2,8 +2,8 @@
 the ice cone with the KIT hand and its grasp-phases controller, the protocol's
 intents (start, "about to place", open) reach the controller at their segments, its phases
 progress reach & close -> load -> unload -> open, and the cone is lifted and carried through
-the 45° disturbance. (Not the mug: the grasp-phases controller does not hold the 350 g mug in
-the KIT hand's side grasps, docs/kit_hand.md "Grasp poses".)"""
+the 45° disturbance; and the console's one-click pick lifts the mug under the same
+controller."""
 
 from __future__ import annotations
 
@@ -85,3 +85,32 @@ def test_protocol_intents_skip_a_controller_that_reads_none() -> None:
     assert s._protocol_index == 2 and s._intent is None
     assert [e["segment"] for e in events if e["type"] == "phase"][:2] == ["approach", "hold"]
     assert not [e for e in events if e["type"] == "intent"]
+
+
+def test_one_click_pick_lifts_the_mug_under_grasp_phases() -> None:
+    """The console's one-click pick (``web_ui/pick_and_lift.py``) on the KIT hand: the
+    ``lift_and_hold`` protocol and, as its hold starts, the close the controller declares
+    (``ControllerSpec.grip``: intent ``close``); the 350 g mug is lifted and still held at the
+    end, without damage (the opposed thumb, docs/kit_hand.md "The thumb's opposition")."""
+    from controllers.registry import get_controller
+
+    grip = get_controller("grasp_phases").grip
+    assert grip is not None and grip.close_intent == "close" and not grip.close_emg
+    s = Session("mug", hand="kit_soft")
+    s.apply(parse_command("scenario", {"protocol": "lift_and_hold"}))
+    segments: list[str | None] = []
+    lifted = False
+    for _ in range(15000):  # 15 s at 1 kHz; the protocol takes ~7 s
+        s.tick()
+        for e in s.pop_events():
+            if e["type"] == "phase":
+                segments.append(e["segment"])
+                if e["segment"] == "hold":
+                    s.apply(parse_command("intent", {"action": grip.close_intent}))
+            lifted |= e["type"] == "object_lifted"
+        if segments and segments[-1] is None:
+            break
+    assert segments == ["approach", "hold", "lift", None]
+    st = s.plant.object_status()
+    assert lifted and st.lifted and not st.dropped and not st.damaged, st
+    assert st.height > 0.1  # the lift's 15 cm, less the arm's sag under the mug

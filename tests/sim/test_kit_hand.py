@@ -203,3 +203,20 @@ def test_kit_grasps_lower_the_side_grasps_of_medium_objects_and_the_approach_use
     goal = plan_segment("approach", plant.target, plant.monitor, {})[-1].goal
     dz = goal.p[2] - plant.monitor.object_position[2]
     assert dz == pytest.approx(KIT_SIDE_DZ, abs=1e-9)
+
+
+def test_opposed_thumb_closes_its_sensed_pad_against_the_fingers() -> None:
+    """The thumb is mounted opposed (``sim.hands.kit.THUMB_OPEN``) and flexes towards the
+    fingers: on the empty can, after reach & close and 0.5 s of load on the table, its largest
+    contact force is on the distal pad, its barometers read the contact (>= theta_contact)
+    and it pushes against the index and middle (their contact normals into the can point
+    apart: cosine < 0). The former swinging thumb met it with its intermediate phalanx at
+    ~13 mbar (docs/kit_hand.md, "The thumb's opposition")."""
+    from server.experiments.grasp_phases_thumb import census
+
+    r = census("can_333_empty")
+    assert r.reached_load
+    prox, mid, tip = r.segment_n
+    assert tip > 0.5 and tip > max(prox, mid), r
+    assert r.f_bar >= THETA_CONTACT and r.sensed, r
+    assert r.oppose < 0.0, r
