@@ -23,7 +23,8 @@ Phases (all motors move to the next phase together, when every motor is ready)::
   PWM = f_f(f*(t)) + f_p(p) + clamp(kp_u (df_Bar/dt - df*/dt), +-c_cl) (rates in mbar/ms;
   our reading of "P-control of df_Bar/dt setting a PWM target"). A motor whose fingers all
   read f_Bar < theta_contact holds its position until every motor is done.
-* open & retreat: PWM = -c_max until each motor is within open_margin of 0, then 0.
+* open & retreat: PWM = -c_max (ramped from 0 over open_ramp) until each motor is within
+  open_margin of 0, then 0.
 
 Inputs: the motor encoders (``ControlFrame.motor_angle``) and the finger sensors
 (:class:`~controllers.kit_tactile.TactileFrame`, from ``ControlFrame.extra``: the KIT hand
@@ -231,9 +232,11 @@ class GraspPhasesController:
             self._unload(t, q, fbar, pwm)
         elif phase == "retreat":
             done = True
+            tau = t - self._t_phase
+            c_open = p.c_max * (min(tau / p.open_ramp, 1.0) if p.open_ramp > 0.0 else 1.0)
             for m in range(3):
                 if q[m] > p.open_margin:
-                    pwm[m] = -p.c_max
+                    pwm[m] = -c_open
                     done = False
                 else:
                     pwm[m] = 0.0

@@ -80,6 +80,9 @@ class GraspPhasesParams:
     open_margin: A retreating motor within this of 0 counts as open [rad] (ours).
     kp_hold: Position gain of the hold modes [%/rad] (ours).
     target_cutoff: Low-pass cut-off of the eq 3-4 target [Hz] (ours: sensor noise).
+    open_ramp: Time over which the retreat's opening PWM ramps from 0 to -c_max [s] (ours:
+        fingers still on the object, after a missed placing event or an operator's open,
+        let go of it before they open at full speed; 0: -c_max at once, 004 §III-D).
     """
 
     c_max: float = 100.0
@@ -100,6 +103,7 @@ class GraspPhasesParams:
     open_margin: float = 0.1
     kp_hold: float = 40.0
     target_cutoff: float = 10.0
+    open_ramp: float = 0.3
     f_p: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = field(
         default=F_P_DEFAULT, repr=False
     )
@@ -145,6 +149,7 @@ PARAMS = (
     ParamSpec("open_margin", _D.open_margin, 0.0, 2.0, "rad", "open margin", panel=False),
     ParamSpec("kp_hold", _D.kp_hold, 0.0, 1000.0, "%/rad", "hold position gain", panel=False),
     ParamSpec("target_cutoff", _D.target_cutoff, 0.1, 500.0, "Hz", "target filter", panel=False),
+    ParamSpec("open_ramp", _D.open_ramp, 0.0, 5.0, "s", "retreat PWM ramp", panel=False),
 )
 #: Flat names a ``set_params`` may change (the tables are set as whole params objects).
 PARAM_NAMES = tuple(f.name for f in fields(GraspPhasesParams) if f.name not in ("f_p", "f_f"))

@@ -5,13 +5,16 @@ grasp pose (``approach``), sends the start signal; once the controller is in
 load-lift-hold-replace (the baseline: 3 s after its start, as 004) the arm lifts 15 cm, moves
 15 cm to the right, rotates the hand 45° about its axis (pronation/supination) and back,
 moves back above the grasp position and, if the object is still held, sends "about to
-place" and lowers the object to the table and 1 cm further; the grasp-phases controller
-unloads on its own table-contact detection (accelerometers), or, if it misses the event
-within ``PLACE_TIMEOUT``, is told to open (a *missed placing event*); the baseline opens at
-the end of the lowering (004 placed it on the wrist F/T's table contact). A dropped object
+place" and lowers the object towards the table and 1 cm into it, stopping where the
+grasp-phases controller enters its unload phase on its own table-contact detection
+(accelerometers; 004 §IV-A (7): "the hand moves down until the grasp-phases controller enters
+the unload phase"); if the controller misses the event within ``PLACE_TIMEOUT`` it is told to
+open (a *missed placing event*); the baseline opens at the end of the lowering (004 placed it
+on the wrist F/T's table contact). A dropped object
 is not "placed": the hand opens where it is, so it is not lowered onto an object that fell
 under it (that crushed the paper cup standing on the table after the grasp had lost it).
-Then the arm retreats.
+Then the arm retreats: from a side grasp first back out along -x (``RETREAT_BACK``), then
+up.
 
 Reported per object and controller: mean motor effort per motor (mean |PWM| from the start
 signal to the end of open & retreat, 004 §IV-B a), dropped (not above 5 cm, or not held,
@@ -53,6 +56,11 @@ CONTROLLERS = ("grasp_phases", "max_force")
 LOAD_TIMEOUT, BASELINE_DELAY = 3.0, 3.0
 #: Longest wait for the unload phase once the object is down [s].
 PLACE_TIMEOUT = 1.5
+#: A side grasp's retreat first backs the open hand out along -x by this [m] (the reverse of
+#: the approach's run-in, ``sim.segments.SIDE_RUN_IN``; 004 §IV-A (8): the arm moves back to
+#: its starting position), then rises; lifting the open hand straight up dragged its fingers
+#: and opposed thumb up along a tall light object and tipped it over.
+RETREAT_BACK = 0.1
 #: Object above this at the end of the transport counts as held [m].
 HELD_HEIGHT = 0.05
 #: Replaced: within this of its start on the table [m] and upright within this [deg].
@@ -220,8 +228,14 @@ def run_trial(obj: str, controller: str, seed: int = 0, trace: bool = False) -> 
         L.run_for(3.0, lambda: c.phase == "open")
     elif isinstance(c, GraspPhasesController):
         c.about_to_place()
-        L.segment("place", height=0.16, duration=2.2)
-        if not L.run_for(PLACE_TIMEOUT, lambda: c.phase in ("unload", "retreat", "open")):
+        unloading = lambda: c.phase in ("unload", "retreat", "open")  # noqa: E731
+        L.seg = "place"
+        p.start_segment("place", height=0.16, duration=2.2)
+        while p.segment_active and not unloading():
+            L.tick()
+        if p.segment_active:  # 004 §IV-A (7): down until the controller unloads, then stay
+            p.move_to(p.target.p.copy(), p.target.R.copy(), 0.05)
+        if not L.run_for(PLACE_TIMEOUT, unloading):
             missed = c.phase == "load"
             c.retreat()
         L.run_for(3.0, lambda: c.phase == "open")
@@ -229,6 +243,12 @@ def run_trial(obj: str, controller: str, seed: int = 0, trace: bool = False) -> 
         L.segment("place", height=0.15, duration=2.0)
         c.release()
         L.run_for(3.0, lambda: c.phase == "open")
+    spec = p.monitor.spec
+    if spec is not None and spec.grasp.kind == "side":  # out the way the approach came in
+        L.seg = "retreat"
+        p.move_to(p.target.p - [RETREAT_BACK, 0.0, 0.0], p.target.R, 1.0)
+        while p.segment_active:
+            L.tick()
     L.segment("retreat", height=0.10, duration=1.0)
     L.run_for(0.5)
     status = p.object_status()

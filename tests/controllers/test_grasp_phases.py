@@ -238,11 +238,19 @@ def test_unload_ramps_down_then_holds_each_motor_then_retreats_and_opens() -> No
     assert c.motor_state == ["unloaded", "unloading", "unloading"] and c.phase == "unload"
     c.step(t_half + 2 * DT, q, _frame(baro=_baro([5.0] * 5)))
     assert c.phase == "retreat"
-    pwm = c.step(t_half + 3 * DT, q, _frame())
+    t_re = t_half + 2 * DT
+    ramp = c.params.open_ramp
+    assert ramp > 0.0
+    # the opening PWM ramps from 0 to -c_max over open_ramp, then stays at -c_max (004 §III-D)
+    pwm = c.step(t_re + DT, q, _frame())
+    np.testing.assert_allclose(pwm, [-100.0 * DT / ramp] * 3)
+    pwm = c.step(t_re + ramp / 2, q, _frame())
+    np.testing.assert_allclose(pwm, [-50.0] * 3)
+    pwm = c.step(t_re + ramp, q, _frame())
     np.testing.assert_allclose(pwm, [-100.0] * 3)
-    pwm = c.step(t_half + 4 * DT, np.array([0.05, 1.0, 0.05]), _frame())
+    pwm = c.step(t_re + ramp + DT, np.array([0.05, 1.0, 0.05]), _frame())
     np.testing.assert_allclose(pwm, [0.0, -100.0, 0.0])
-    c.step(t_half + 5 * DT, np.zeros(3), _frame())
+    c.step(t_re + ramp + 2 * DT, np.zeros(3), _frame())
     assert c.phase == "open"
     phases = [p for _, p in c.events if ":" not in p]
     assert phases == ["reach_close", "load", "unload", "retreat", "open"]
