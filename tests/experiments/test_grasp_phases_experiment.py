@@ -46,12 +46,22 @@ def test_grasp_phases_uses_less_motor_effort_than_the_max_force_baseline(summary
 
 def test_grasp_phases_damages_fewer_objects_than_the_baseline(summary: dict) -> None:
     """004 §IV-B c: the baseline damaged 9 of 31, the grasp-phases controller ~1. On the quick
-    subset the baseline crushes the paper cup and the empty can when it closes (54 N and
-    118 N vs crush forces of 10 and 25 N); the grasp-phases controller grips the can below
-    its crush force (16 N peak; the can is then squeezed out in the lift) and still squeezes
-    the cup past its 10 N (12 N: eq 3 raises the target on the fingers' real slip while the
-    cup stays on the table; docs/kit_hand.md, "The Hall sensor's frame")."""
+    subset the baseline crushes the empty can when it closes (151 N vs its crush force of
+    25 N); the grasp-phases controller holds it at 14 N (docs/kit_hand.md, "The thumb's
+    opposition")."""
     c, b = summary["controllers"]["grasp_phases"], summary["controllers"]["max_force"]
     assert "can_333_empty" in b["damaged"] and "can_333_empty" not in c["damaged"]
     assert len(c["damaged"]) < len(b["damaged"])
     assert summary["claims"]["fewer_damaged_than_baseline"] is True
+
+
+def test_grasp_phases_holds_and_replaces_the_can_and_the_cola_bottle(summary: dict) -> None:
+    """004 §IV-B b and the placing: with the thumb opposed to the fingers the grasp-phases
+    controller lifts, carries through the 45° disturbance and replaces the 13 g empty can and
+    the 1.13 kg cola bottle (the former swinging thumb dropped both; docs/kit_hand.md)."""
+    c = summary["controllers"]["grasp_phases"]
+    gp = {t["object"]: t for t in summary["trials"] if t["controller"] == "grasp_phases"}
+    for name in ("can_333_empty", "bottle"):
+        assert name not in c["dropped"], name
+        assert gp[name]["replaced"] is True, name
+    assert c["replaced"] >= 2
