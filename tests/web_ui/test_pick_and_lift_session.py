@@ -6,7 +6,7 @@ at the Scenario panel's default grip and at the hand's recommended one
 sliders as a synthetic ``emg`` command); the engine's state and events reach the script as the
 console's render thread passes them (docs/console.md, "Pick and lift"). Per controller
 (``info.controller.grip``): the slip reflex lifts the tape block in every mode, the IH2's
-position controller and the KIT hand's max_force baseline lift the mug by intent."""
+position controller and the KIT hand's max_force baseline and grasp_phases controller lift the mug by intent."""
 
 from __future__ import annotations
 
@@ -188,7 +188,10 @@ def test_the_pick_lifts_the_block_under_slip_reflex(mode: str) -> None:
     assert 0.9 < st["controller"]["telemetry"]["i_ff"] < 1.3  # ~1.05 A (docs/controllers.md)
 
 
-@pytest.mark.parametrize(("hand", "controller"), [("ih2", "position"), ("kit_soft", "max_force")])
+@pytest.mark.parametrize(
+    ("hand", "controller"),
+    [("ih2", "position"), ("kit_soft", "max_force"), ("kit_soft", "grasp_phases")],
+)
 def test_the_pick_lifts_the_mug_by_intent(hand: str, controller: str) -> None:
     run = _controller_pick("mug", hand, controller)
     r = run["result"]
