@@ -13,9 +13,9 @@ by the procedures of 004 §III-B.
   opened distal pad of the motor's finger (the middle finger for the mechanism's motor), PWM
   ramped 0 -> 100 % over ``RAMP_S``; the table is the PWM, minus f_p at the measured
   position, at which f_Bar first reaches each pressure. 004 identified f_f on the index
-  finger only; we use the index's table for the thumb too (the thumb swings into opposition
-  as it closes, so an open-thumb press is not the same test) and identify the mechanism's
-  motor on its middle finger.
+  finger only; we use the index's table for the thumb too (identified when the thumb swung
+  into opposition as it closed, so an open-thumb press was not the same test) and identify
+  the mechanism's motor on its middle finger.
 
 Both run on the plant the engine builds for ``kit_soft``: its own finger sensors
 (``HandEntry.sensors``, read through ``sim.adapters.control_frame`` into
