@@ -290,3 +290,14 @@ def test_intents_drive_the_signals_through_tick() -> None:
     assert c.telemetry()["place"] is True
     c.tick(frame(0.2, "open"))
     assert c.phase in ("retreat", "open")
+
+
+def test_open_ramp_zero_opens_at_full_speed_at_once_as_004() -> None:
+    """open_ramp = 0: the retreat opens at -c_max from its first tick (004 §III-D)."""
+    c = _ctrl(open_ramp=0.0)
+    t = _to_load(c)
+    c.retreat()
+    pwm = c.step(t + DT, np.array([2.0, 2.0, 2.0]), _frame())
+    np.testing.assert_allclose(pwm, [-100.0] * 3)
+    with pytest.raises(ParameterError, match="open_ramp"):
+        GraspPhasesParams(open_ramp=-0.1).validate()
