@@ -9,17 +9,22 @@ Needs the engine's issue-18 fields (``state.controller.params``, ``cmd/record``,
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
+import numpy as np
 import pytest
 from browser_helpers import PAGE_TIMEOUT_MS, Serve, known_state
 from browser_helpers import launch as _launch
 from console_helpers import wait_for
+from scipy import signal
 from test_console_browser import Page
 
+from controllers.emg import EmgProcessingParams, SyntheticEmgParams, bandpass_sos
 from wire.bus import BusClient, BusConfig
+from wire.protocol import decode
 
 pytestmark = pytest.mark.browser
 sync_api = pytest.importorskip("playwright.sync_api")
@@ -117,29 +122,81 @@ def test_gain_set_over_rest_appears_in_a_second_browser(playwright, page: Page, 
         second.close()
 
 
+def held_mean_sigma(level: float, window: float) -> float:
+    """Standard deviation [activation] of the mean, over `window` [s] of simulated time, of
+    the synthetic EMG's processed activation held at `level` [0-1] (the model of
+    controllers/emg.py; derivation in the docstring of the test below).
+
+    ``sigma = level sqrt(I / window)`` with ``I = int C_|x|(tau) dtau / E|x|^2`` [s], the
+    rectified signal's autocovariance (Gaussian x, normalised autocorrelation rho:
+    ``C_|x| = (2 s^2 / pi) (sqrt(1 - rho^2) + rho asin(rho) - 1)``) integrated over the lag,
+    rho from the power spectrum of the source band-pass (order 4, as SyntheticEmg makes it)
+    times the processing band-pass."""
+    fs = 2000.0
+    src, proc = SyntheticEmgParams(), EmgProcessingParams()
+    n = 1 << 16
+    _, h_src = signal.sosfreqz(bandpass_sos(fs, src.band, 4), worN=n, whole=True)
+    _, h_bp = signal.sosfreqz(bandpass_sos(fs, proc.band, proc.band_order), worN=n, whole=True)
+    r = np.fft.ifft(np.abs(h_src * h_bp) ** 2).real
+    rho = np.clip(r / r[0], -1.0, 1.0)
+    c = (2.0 / math.pi) * (np.sqrt(1.0 - rho**2) + rho * np.arcsin(rho) - 1.0)  # / s^2
+    integral = float(c.sum()) / fs / (2.0 / math.pi)  # [s], relative to E|x|^2
+    return level * math.sqrt(integral / window)
+
+
+#: Envelope settling after the slider step before the averaging window [s] (2nd-order 3 Hz
+#: Butterworth: within 0.1 % after ~0.5 s).
+HOLD_SETTLE_S = 1.0
+#: Averaging window of the held slider [s] of simulated time.
+HOLD_WINDOW_S = 10.0
+
+
 def test_slider_held_at_0_8_for_10_s_is_processed_as_0_8(page: Page, serve: Serve):
     """Issue 18 item 1: the synthetic EMG of a held slider is not eaten by drift removal.
-    The processed value ripples with the synthetic envelope (about ±0.07 sample to sample),
-    so its mean over the last 2 s of simulated time is compared."""
+
+    Every published state (``state`` at 100 Hz over Zenoh) of 10 s of simulated time after
+    a 1 s settling is averaged, and the mean compared with 0.8 at 5 sigma of its model
+    spread. Why the spread of the mean is what it is (controllers/emg.py): the processed
+    value is ``y = LP[|x|] / scale`` with x band-limited Gaussian noise (20-450 Hz, RMS
+    0.8 scale sqrt(pi/2); the 0.01 mV noise floor adds 6e-5) and LP the 3 Hz envelope
+    low-pass of unit DC gain, so E[y] = 0.8. The mean of y over a window T much longer than
+    LP's correlation time (~0.1 s) and sampled much faster than it (10 ms) is the mean of
+    |x| over T: its variance is ``int C_|x| dtau / T`` whatever the low-pass, with C_|x| the
+    rectified noise's autocovariance (:func:`held_mean_sigma`; its integral is 6.3e-4 s
+    relative to E|x|^2, ~1/(2 x 430 Hz) for an ideal band). Hence sigma of the mean =
+    0.8 sqrt(6.3e-4 / T): 0.0142 for the old 2 s window (the clean-clone failure, mean 0.768,
+    was a 2.2 sigma draw), 0.0064 for T = 10 s, a bound of 5 sigma = 0.032. A single sample
+    ripples by 0.8 sqrt(6.3e-4 x 2 x 3.33 Hz) = 0.052 (3.33 Hz: the low-pass's noise
+    bandwidth). Checked by Monte Carlo on SyntheticEmg + EmgProcessor: the sd of 300
+    10 s means is 0.0062 (2 s: 0.0147). A drift removal that ate the held level would lower
+    the mean by up to its 0.5 cap."""
     page.page.get_by_role("tab", name="EMG").click()
+    client = BusClient(BusConfig(serve.instance, connect=(f"tcp/127.0.0.1:{serve.zport}",)))
+    got: list[tuple[float, float]] = []
+
+    def collect(sample) -> None:
+        st = decode(sample.payload.to_bytes())
+        got.append((st["t"], st["emg"]["fds"]))
+
+    sub = client.session.declare_subscriber(client.keys.state, collect)
     try:
         page.type_value("FDS (flexor)", 0.8)
         assert wait_for(lambda: serve.state()["emg"]["slider"][0] == 0.8, 20.0, every=0.2)
-        t0 = serve.state()["t"]
-        assert wait_for(lambda: serve.state()["t"] >= t0 + 8.0, 120.0, every=0.25)
-        samples: dict[float, float] = {}
-        t_end = serve.state()["t"] + 2.0
-        while True:
-            st = serve.state()
-            if st["t"] >= t_end:
-                break
-            samples[st["t"]] = st["emg"]["fds"]
-            wait_for(lambda: False, 0.05)
-        assert len(samples) >= 10, samples
-        mean = sum(samples.values()) / len(samples)
-        assert abs(mean - 0.8) <= 0.03, (mean, serve.state()["emg"])
+        t0 = serve.state()["t"] + HOLD_SETTLE_S
+        t_end = t0 + HOLD_WINDOW_S
+        assert wait_for(lambda: got and got[-1][0] >= t_end, 180.0, every=0.25), got[-1:]
+        assert serve.state()["emg"]["slider"][0] == 0.8  # held throughout
+        window = [v for t, v in got if t0 <= t < t_end]
+        # the spacing must stay well below the envelope's ~0.1 s correlation time
+        assert len(window) >= 0.5 * 100.0 * HOLD_WINDOW_S, len(window)
+        mean = sum(window) / len(window)
+        bound = 5.0 * held_mean_sigma(0.8, HOLD_WINDOW_S)
+        print(f"held FDS mean {mean:.4f} over {len(window)} states; bound ±{bound:.4f}")
+        assert abs(mean - 0.8) <= bound, (mean, bound, serve.state()["emg"])
         assert serve.state()["emg"]["drift_removal"] is False
     finally:
+        sub.undeclare()
+        client.close()
         page.type_value("FDS (flexor)", 0.0)
 
 
