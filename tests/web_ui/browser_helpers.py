@@ -21,6 +21,17 @@ CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 SERVED_NOTICE_S = 8.0
 #: Generous: SwiftShader on 2 cores renders slowly (feasibility §2.4).
 PAGE_TIMEOUT_MS = 45_000
+#: WebGL canvas pixels per CSS px of every test page (viser's ``?fixedDpr=``). Without it
+#: the 3D view renders at ``max(devicePixelRatio, 1)`` (react-three-fiber's default dpr range
+#: [1, 2]) whatever the page's device scale, and SwiftShader's cost is per fragment (the
+#: cascaded-shadow lookups): an open console page on a loaded 2-core host drew 0.07 frames/s
+#: at device scale 0.5, 0.73 frames/s with this, with less CPU taken from the engine.
+CANVAS_DPR = 0.5
+
+
+def console_url(url: str, dpr: float = CANVAS_DPR) -> str:
+    """The console at `url` with its 3D view rendered at `dpr` canvas pixels per CSS px."""
+    return f"{url}{'&' if '?' in url else '?'}fixedDpr={dpr:g}"
 
 
 def require_chromium() -> None:

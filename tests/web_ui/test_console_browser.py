@@ -9,7 +9,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from browser_helpers import PAGE_TIMEOUT_MS, Serve, known_state, require_chromium
+from browser_helpers import PAGE_TIMEOUT_MS, Serve, console_url, known_state, require_chromium
 from browser_helpers import launch as _launch
 from console_helpers import wait_for
 from server_helpers import wait_event
@@ -48,7 +48,7 @@ class Page:
         self.page.on("pageerror", lambda e: self.errors.append(f"pageerror: {e}"))
         self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
         self.page.set_default_timeout(PAGE_TIMEOUT_MS)
-        self.page.goto(url)
+        self.page.goto(console_url(url))
         self.page.get_by_text("FDS (flexor)").first.wait_for()
 
     def number_input(self, label: str):

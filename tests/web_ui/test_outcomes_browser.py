@@ -10,6 +10,7 @@ from browser_helpers import (
     PAGE_TIMEOUT_MS,
     SERVED_NOTICE_S,
     Serve,
+    console_url,
     known_state,
     require_chromium,
 )
@@ -37,7 +38,7 @@ def page(playwright, serve: Serve):
     ctx = b.new_context(viewport={"width": 1100, "height": 700})
     pg = ctx.new_page()
     pg.set_default_timeout(PAGE_TIMEOUT_MS)
-    pg.goto(serve.url)
+    pg.goto(console_url(serve.url))
     pg.get_by_text("engine up").first.wait_for(timeout=2 * PAGE_TIMEOUT_MS)
     pg.get_by_text("FDS (flexor)").first.wait_for()  # the controls are built
     yield pg
@@ -116,7 +117,7 @@ def test_a_browser_opened_later_does_not_show_an_old_rejection(playwright, page,
     try:
         other = ctx.new_page()
         other.set_default_timeout(PAGE_TIMEOUT_MS)
-        other.goto(serve.url)
+        other.goto(console_url(serve.url))
         other.get_by_text("engine up").first.wait_for(timeout=2 * PAGE_TIMEOUT_MS)
         other.get_by_text("FDS (flexor)").first.wait_for()  # the GUI (notices first) is in
         assert not _shows(other, "another_missing_gain")

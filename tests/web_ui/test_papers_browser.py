@@ -8,7 +8,7 @@ engine's phase leaves idle); the per-motor telemetry has its own plot group."""
 from __future__ import annotations
 
 import pytest
-from browser_helpers import PAGE_TIMEOUT_MS, Serve, known_state, require_chromium
+from browser_helpers import PAGE_TIMEOUT_MS, Serve, console_url, known_state, require_chromium
 from browser_helpers import launch as _launch
 from console_helpers import wait_for
 
@@ -35,7 +35,7 @@ def page(playwright, serve: Serve):
     ctx = b.new_context(viewport={"width": 1100, "height": 700})  # small: SwiftShader CPU
     pg = ctx.new_page()
     pg.set_default_timeout(TIMEOUT_MS)
-    pg.goto(serve.url)
+    pg.goto(console_url(serve.url))
     pg.get_by_text("engine up").first.wait_for(timeout=2 * PAGE_TIMEOUT_MS)
     # The console rebuilds its panels from the new hand's info a moment after the engine
     # switched (its own info query): a click on a picker whose options are being replaced

@@ -10,7 +10,7 @@ import io
 from collections.abc import Iterator
 
 import pytest
-from browser_helpers import PAGE_TIMEOUT_MS, launch, require_chromium
+from browser_helpers import PAGE_TIMEOUT_MS, console_url, launch, require_chromium
 from console_helpers import RunningConsole, wait_for
 
 from web_ui.plot_specs import GROUPS
@@ -42,7 +42,7 @@ def page(running: RunningConsole) -> Iterator:
         ctx = b.new_context(viewport={"width": 1600, "height": 900}, accept_downloads=True)
         pg = ctx.new_page()
         pg.set_default_timeout(PAGE_TIMEOUT_MS)
-        pg.goto(running.url)
+        pg.goto(console_url(running.url))
         pg.wait_for_function(
             "() => Object.keys((window.__viserTestpoints || {}).uplots || {}).length >= 3",
             timeout=2 * PAGE_TIMEOUT_MS,

@@ -21,7 +21,7 @@ from collections.abc import Iterator
 import httpx
 import numpy as np
 import pytest
-from browser_helpers import PAGE_TIMEOUT_MS, launch, require_chromium
+from browser_helpers import PAGE_TIMEOUT_MS, console_url, launch, require_chromium
 from console_helpers import RunningConsole, wait_for
 from server_helpers import EngineProc, free_port, wait_http
 
@@ -91,7 +91,7 @@ def page(running: RunningConsole) -> Iterator:
         )
         pg = ctx.new_page()
         pg.set_default_timeout(PAGE_TIMEOUT_MS)
-        pg.goto(running.url)
+        pg.goto(console_url(running.url, SCALE))
         pg.get_by_text("FDS (flexor)").first.wait_for(timeout=2 * PAGE_TIMEOUT_MS)
         pg.locator("canvas").first.wait_for(state="attached")
         yield pg
