@@ -38,6 +38,16 @@ def pytest_collection_finish(session: pytest.Session) -> None:
     session.config.experiment_jobs = Jobs(out, workers=1)  # type: ignore[attr-defined]
 
 
+def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
+    """When each early experiment job ran (seconds after collection ended): shows whether
+    the background worker is done before the experiment tests wait for it."""
+    jobs = getattr(config, "experiment_jobs", None)
+    if jobs is not None:
+        terminalreporter.section("experiment jobs")
+        for line in jobs.report():
+            terminalreporter.write_line(line)
+
+
 def pytest_sessionfinish(session: pytest.Session) -> None:
     """Stop the early experiment jobs if no experiment test did (e.g. an interrupted run)."""
     jobs = getattr(session.config, "experiment_jobs", None)

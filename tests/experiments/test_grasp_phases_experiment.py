@@ -7,17 +7,17 @@ from pathlib import Path
 
 import pytest
 
-from server.experiments import run_experiment
 from sim.objects_kit import QUICK_OBJECTS
 
-#: Six 15-20 s trials on two workers: 2-3 min alone, more on a shared machine.
+#: Six 15-20 s trials (one of the session's experiment jobs, tests/experiments/conftest.py):
+#: 41 s on two workers alone on a quiet machine, more on one worker or a shared machine.
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
 
 
 @pytest.fixture(scope="module")
-def summary(tmp_path_factory: pytest.TempPathFactory) -> dict:
-    out = tmp_path_factory.mktemp("grasp_phases")
-    return run_experiment("grasp-phases", out, quick=True, workers=2)
+def summary(jobs) -> dict:
+    """What ``teleimpedance experiment grasp-phases --quick --json`` printed."""
+    return jobs.result("grasp-phases", timeout=900.0)
 
 
 def test_every_object_runs_with_both_controllers(summary: dict) -> None:
