@@ -18,8 +18,10 @@ import pytest
 from wire.bus import BusClient, BusConfig
 
 ROOT = Path(__file__).resolve().parents[2]
-#: Wall-clock budget for an engine to start publishing [s] (imports + plant build + Zenoh).
-START_TIMEOUT = 30.0
+#: Wall-clock budget for an engine or REST server to start answering [s] (imports + plant
+#: build + Zenoh): a condition, so only a failure waits this long; a ``serve`` took over 30 s
+#: with the host at load 13-17 (full run, three failures at the old 30 s).
+START_TIMEOUT = 120.0
 #: Engine options of every test engine: sleep between ticks instead of spinning the whole
 #: period (the engine's default, which keeps one core busy for its lifetime). On a 2-core
 #: host the spin took a core from the test process, Chromium and the other engine of a

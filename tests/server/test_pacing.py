@@ -74,8 +74,10 @@ def test_pacer_catches_up_after_a_short_preemption() -> None:
         p.done()
     assert p.stalls == 0
     assert p.overruns >= 1
-    # 30 more ticks end at their own deadline, not 10 periods later
-    assert time.perf_counter() - t0 < 31 * period + 0.004
+    # 30 more ticks end on the original schedule, not 10 periods later: the next deadline is
+    # tick 32's (the schedule, not the wall clock, so a preemption of this test at its end
+    # does not count; the elapsed-time check failed at load 13 by 2 ms)
+    assert p._next - t0 < 32 * period + period / 2
 
 
 def test_pacer_rejects_bad_settings() -> None:
