@@ -7,8 +7,10 @@ viser draws labels into the WebGL canvas, not the DOM) and the real REST app on 
 on loopback. To find the hand in a screenshot its geoms are recoloured magenta (the console's
 display colours only; the engine is untouched) and the magenta pixels' bounding box measured.
 The page keeps the console's 1600×900 layout (panel widths, camera aspect) but renders and
-captures at device scale :data:`SCALE`: a quarter of the pixels for SwiftShader to draw and
-encode (each full-size capture took up to a minute on a loaded 2-core host).
+captures at device scale :data:`SCALE`, its canvas too (``?fixedDpr``,
+``browser_helpers.console_url``; the device scale alone leaves the canvas at 1 px per CSS px):
+a quarter of the pixels for SwiftShader to draw and encode (each full-size capture took up to
+a minute on a loaded 2-core host).
 """
 
 from __future__ import annotations
