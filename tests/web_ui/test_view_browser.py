@@ -7,8 +7,10 @@ viser draws labels into the WebGL canvas, not the DOM) and the real REST app on 
 on loopback. To find the hand in a screenshot its geoms are recoloured magenta (the console's
 display colours only; the engine is untouched) and the magenta pixels' bounding box measured.
 The page keeps the console's 1600×900 layout (panel widths, camera aspect) but renders and
-captures at device scale :data:`SCALE`: a quarter of the pixels for SwiftShader to draw and
-encode (each full-size capture took up to a minute on a loaded 2-core host).
+captures at device scale :data:`SCALE`, its canvas too (``?fixedDpr``,
+``browser_helpers.console_url``; the device scale alone leaves the canvas at 1 px per CSS px):
+a quarter of the pixels for SwiftShader to draw and encode (each full-size capture took up to
+a minute on a loaded 2-core host).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from collections.abc import Iterator
 import httpx
 import numpy as np
 import pytest
-from browser_helpers import PAGE_TIMEOUT_MS, launch, require_chromium
+from browser_helpers import PAGE_TIMEOUT_MS, console_url, launch, require_chromium
 from console_helpers import RunningConsole, wait_for
 from server_helpers import EngineProc, free_port, wait_http
 
@@ -91,7 +93,7 @@ def page(running: RunningConsole) -> Iterator:
         )
         pg = ctx.new_page()
         pg.set_default_timeout(PAGE_TIMEOUT_MS)
-        pg.goto(running.url)
+        pg.goto(console_url(running.url, SCALE))
         pg.get_by_text("FDS (flexor)").first.wait_for(timeout=2 * PAGE_TIMEOUT_MS)
         pg.locator("canvas").first.wait_for(state="attached")
         yield pg
