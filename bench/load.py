@@ -97,6 +97,29 @@ def _cpu_s(pid: int) -> float:
         return 0.0
 
 
+def host_cpu_ms(stat: str = "/proc/stat") -> dict[str, float] | None:
+    """The machine's ``steal`` (the hypervisor ran something else on our vCPUs) and
+    ``softirq`` (the kernel's deferred interrupt work, e.g. loopback networking) times since
+    boot [ms], summed over the CPUs (the ``cpu`` line of `stat`, USER_HZ ticks: 10 ms);
+    None where there is no /proc/stat (not Linux)."""
+    try:
+        with open(stat) as f:
+            fields = f.readline().split()
+    except OSError:
+        return None
+    if len(fields) < 9 or fields[0] != "cpu":
+        return None
+    tick_ms = 1e3 / os.sysconf("SC_CLK_TCK")
+    return {"softirq": int(fields[7]) * tick_ms, "steal": int(fields[8]) * tick_ms}
+
+
+def host_rates(h0: dict[str, float] | None, h1: dict[str, float] | None, wall: float) -> dict:
+    """Per-second rates [ms/s] between two :func:`host_cpu_ms` readings `wall` [s] apart."""
+    if h0 is None or h1 is None or wall <= 0:
+        return {}
+    return {k: round((h1[k] - h0[k]) / wall, 2) for k in h0}
+
+
 def _idle(seconds: float) -> int:
     time.sleep(seconds)
     return 0
@@ -234,6 +257,7 @@ def bench_under_load(
             sampler = threading.Thread(target=sample)
             loadavg = os.getloadavg()[0]
             cpu0 = {k: _cpu_s(pid) for k, pid in pids.items()}
+            host0 = host_cpu_ms()
             s0, w0 = client.state(), time.monotonic()
             sampler.start()
             sent = load(seconds)
@@ -241,6 +265,7 @@ def bench_under_load(
             sampler.join()
             s1, w1 = client.state(), time.monotonic()
             cpu = {k: round((_cpu_s(pid) - cpu0[k]) / (w1 - w0), 2) for k, pid in pids.items()}
+            host = host_rates(host0, host_cpu_ms(), w1 - w0)
             assert s0 is not None and s1 is not None
             last = windows[-1] if windows else {}
             t0, t1 = s0["timing"], s1["timing"]
@@ -263,6 +288,7 @@ def bench_under_load(
                     "tick_cost_p50_ms": last.get("tick_cost_p50_ms"),
                     "loop": last.get("loop", {}),
                     "cpu": cpu,
+                    "host": host,
                     "loadavg": round(loadavg, 2),
                     "rejected": s1["timing"]["rejected"] - s0["timing"]["rejected"],
                     "alive": engine.poll() is None,
@@ -330,8 +356,9 @@ def markdown_loop(rows: list[dict[str, Any]]) -> list[str]:
         "| load | load avg | intake / tick / publish per tick, p50 (mean) [us] "
         "| intake CPU per tick, mean [us] | intake p99 [us] "
         "| tick cost p50 [ms] | loop run-queue wait [ms/s] | switches vol / invol [/s] "
-        "| CPU engine (loop + other threads) / console / load generator [cores] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| CPU engine (loop + other threads) / console / load generator [cores] "
+        "| host steal / softirq, all CPUs [ms/s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
 
     def num(x: Any) -> str:
@@ -352,7 +379,8 @@ def markdown_loop(rows: list[dict[str, Any]]) -> list[str]:
             f"| {num(lp.get('voluntary_per_s'))} / {num(lp.get('involuntary_per_s'))} "
             f"| {num(cpu.get('engine'))} ({num(lp.get('cpu'))} + "
             f"{num(lp.get('other_threads_cpu'))}) / {num(cpu.get('console'))} "
-            f"/ {num(cpu.get('load'))} |"
+            f"/ {num(cpu.get('load'))} "
+            f"| {num(r.get('host', {}).get('steal'))} / {num(r.get('host', {}).get('softirq'))} |"
         )
     return out
 
