@@ -20,7 +20,7 @@ report only).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -66,6 +66,38 @@ def no_estimate(plant: Plant, reason: str) -> dict[str, Any]:
     }
 
 
+class _Motion:
+    """The estimator of one protocol segment (``slide``, ``twist``): started once the arm's
+    set-point (`setpoint` of the plant) first differs from its value at the segment's start
+    (the press before the motion only lowers or holds it), fed while the segment runs and
+    stopped after it."""
+
+    def __init__(
+        self, segment: str, setpoint: Callable[[Plant], np.ndarray],
+        params: FrictionEstimationParams,
+    ) -> None:  # fmt: skip
+        self.segment = segment
+        self.setpoint = setpoint
+        self.estimator = FrictionEstimator(params)
+        self._press: np.ndarray | None = None
+        self.moving = False
+        """The set-point has moved: the estimator runs (or ran)."""
+
+    def update(self, plant: Plant, contacts: Mapping[str, TipContact], dt: float) -> None:
+        if plant.segment_active != self.segment:
+            if self.moving:
+                self.estimator.stop()
+            return
+        x = self.setpoint(plant)
+        if self._press is None:
+            self._press = x.copy()
+        elif not self.moving and not np.array_equal(x, self._press):
+            self.moving = True
+            self.estimator.start()
+        if self.moving:
+            self.estimator.update(contacts, dt)
+
+
 class FrictionRun:
     """The estimator of one ``friction`` protocol run, fed every control tick.
 
@@ -77,49 +109,24 @@ class FrictionRun:
 
     def __init__(self, fingers: Sequence[str], control_dt: float) -> None:
         self.params = FrictionEstimationParams(fingers=tuple(fingers))
-        self.estimator = FrictionEstimator(self.params)
-        """mu_T: the drag's estimator."""
-        self.twist_estimator = FrictionEstimator(self.params)
-        """mu_R: the twist's estimator."""
         self.control_dt = control_dt
-        self._press_xy: np.ndarray | None = None
-        self._press_R: np.ndarray | None = None
-        self.dragging = False
-        self.twisting = False
+        self.drag = _Motion("slide", lambda plant: plant.target.p[:2], self.params)
+        """mu_T: the drag (the set-point moves horizontally)."""
+        self.twist = _Motion("twist", lambda plant: plant.target.R, self.params)
+        """mu_R: the twist (the set-point turns)."""
 
     def update(self, plant: Plant, contacts: Mapping[str, TipContact]) -> None:
         """One control tick: `contacts` are the tick's ``ControlFrame.tip_contact`` (read only
         while the drag or the twist runs, so the other ticks do not evaluate them)."""
-        seg = plant.segment_active
-        if seg != "slide" and self.dragging:
-            self.estimator.stop()
-        if seg != "twist" and self.twisting:
-            self.twist_estimator.stop()
-        if seg == "slide":
-            xy = plant.target.p[:2]
-            if self._press_xy is None:
-                self._press_xy = xy.copy()
-            elif not self.dragging and not np.array_equal(xy, self._press_xy):
-                self.dragging = True
-                self.estimator.start()
-            if self.dragging:
-                self.estimator.update(contacts, self.control_dt)
-        elif seg == "twist":
-            R = plant.target.R
-            if self._press_R is None:
-                self._press_R = R.copy()
-            elif not self.twisting and not np.array_equal(R, self._press_R):
-                self.twisting = True
-                self.twist_estimator.start()
-            if self.twisting:
-                self.twist_estimator.update(contacts, self.control_dt)
+        self.drag.update(plant, contacts, self.control_dt)
+        self.twist.update(plant, contacts, self.control_dt)
 
     def result(self, plant: Plant) -> dict[str, Any]:
         """The ``friction_estimate`` event body: the estimate of the finger that slid against
         the model's mu of the object's surface; ``reason`` set (and the estimates None) when
         the drag never started or too few samples carried the minimum normal force."""
-        est: FrictionEstimate = self.estimator.estimate()
-        if not self.dragging:
+        est: FrictionEstimate = self.drag.estimator.estimate()
+        if not self.drag.moving:
             return no_estimate(plant, "the slide's drag did not start")
         if est.samples == 0:
             return no_estimate(plant, NO_CONTACT)
@@ -136,8 +143,8 @@ class FrictionRun:
             error=None if mu_true is None else _r(est.mu_t - mu_true),
             reason=None,
         )
-        tw: FrictionEstimate = self.twist_estimator.estimate()
-        if self.twisting and tw.valid and tw.rotational:
+        tw: FrictionEstimate = self.twist.estimator.estimate()
+        if self.twist.moving and tw.valid and tw.rotational:
             mu_r_true = body["mu_r_true"]
             body.update(
                 mu_r=_r(tw.mu_r, 6),
