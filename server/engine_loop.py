@@ -158,6 +158,9 @@ class Engine:
         self._vibro: list[np.ndarray] = []
         self._timing: dict[str, Any] = {}
         self._timing_next: dict[str, Any] = {}  # being built by the stages
+        #: Tick offset after the "stats" phase -> the name of the ``timing`` stage run then
+        #: (looked up on the instance at each call, so bench/tickprofile.py can wrap it).
+        self._timing_stages = {off: f"_timing_stage{i}" for i, off in enumerate(STATS_STAGES)}
         self._state_out: dict[str, Any] | None = None  # snapshot to send at the next tick
         self._latency = np.zeros(2000)
         self._n_latency = 0
@@ -413,12 +416,6 @@ class Engine:
             out["emg_latency_p99_ms"] = e99 * 1e3
         return {k: round(v, 3) for k, v in out.items()}
 
-    def _update_timing(self, stage: int | None = None) -> None:
-        """Recompute the ``timing`` figures: one of the :data:`STATS_STAGES` (0-3; the last
-        publishes the new figures), or all at once (None)."""
-        for j in range(len(STATS_STAGES)) if stage is None else (stage,):
-            getattr(self, f"_timing_stage{j}")()
-
     def _timing_stage0(self) -> None:
         st: dict[str, Any] = dict(self.pacer.stats().as_dict())
         n = min(self._n_latency, len(self._latency))
@@ -515,9 +512,9 @@ class Engine:
             if k % n == ph:
                 self._publish("viz", s.viz())
             n, ph = every["stats"]
-            j = (k - ph) % n
-            if j in STATS_STAGES:
-                self._update_timing(STATS_STAGES.index(j))
+            stage = self._timing_stages.get((k - ph) % n)
+            if stage is not None:  # the last one publishes the new figures
+                getattr(self, stage)()
             n, ph = every["state"]
             if k % n == ph:  # sent at the start of the next tick (PHASES)
                 snap = s.snapshot()
