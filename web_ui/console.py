@@ -38,6 +38,7 @@ import zenoh
 from web_ui.commands_out import CommandSender
 from web_ui.contact_arrows import ContactArrows, per_finger
 from web_ui.controls import Controls
+from web_ui.hand_switch import HandSwitchWatch, info_hand
 from web_ui.haptic_arm import HapticArmView
 from web_ui.notices import FAULT_TTL_S, INFO_TTL_S, REJECTION_TTL_S, Notice, NoticeBoard
 from web_ui.panels.scenario import object_props
@@ -91,6 +92,8 @@ class Console:
         self._new_info: dict[str, Any] | None = None
         self.notices = NoticeBoard(notice_seconds)
         self._notice_lock = threading.Lock()
+        #: The hand the panels are built for against the engine's (render thread only).
+        self.hand_switch = HandSwitchWatch()
         self.sender = CommandSender(client, self.notify)
         self.replica: Replica | None = None
         self.view: SceneView | None = None
@@ -193,9 +196,16 @@ class Console:
             key = "refused" if title in ("Refused", "Not sent") else f"console:{title}"
         ttl = {"error": FAULT_TTL_S, "warn": REJECTION_TTL_S}.get(level, INFO_TTL_S)
         now = time.monotonic()
+        self.post(Notice(key, level, title, body, now, now + ttl))
+
+    def post(self, notice: Notice | None) -> None:
+        """Show `notice` (none: nothing) on the notice board and toast it to every
+        browser."""
+        if notice is None:
+            return
         with self._notice_lock:
-            notice = self.notices.post(Notice(key, level, title, body, now, now + ttl))
-            self._render_notices(now)
+            notice = self.notices.post(notice)
+            self._render_notices(time.monotonic())
         self._toast(notice)
 
     def _notice_event(self, ev: dict[str, Any]) -> None:
@@ -231,6 +241,18 @@ class Console:
 
     # ------------------------------------------------------------------ model
     def _apply_info(self, info: dict[str, Any]) -> None:
+        """Build (or rebuild, after a hand, controller, object switch or an engine restart)
+        scene, controls and plots from an ``info``; says when that follows a hand switch or
+        fails to (:class:`~web_ui.hand_switch.HandSwitchWatch`)."""
+        hand = info_hand(info)
+        try:
+            self._build(info)
+        except Exception as exc:
+            self.post(self.hand_switch.failed(hand, exc, time.monotonic()))
+            raise
+        self.post(self.hand_switch.applied(hand, time.monotonic()))
+
+    def _build(self, info: dict[str, Any]) -> None:
         model = info["model"]
         xml = model.get("xml")
         self._object = model.get("object")
@@ -289,16 +311,21 @@ class Console:
         self._was_alive = alive
         got = self.client.latest("state")
         state = got[1] if got else None
+        now = time.monotonic()
         while self._events:
             ev = self._events.popleft()
             if ev.get("type") in ("engine_started", "scenario_loaded"):
                 self._want_info.set()
+            self.post(self.hand_switch.on_event(ev, now))
             self.plots.mark(ev)
             if self.controls is not None:
                 self.controls.on_event(ev)
         if state is not None:
             obj = (state.get("object") or {}).get("name") or "none"
             if self._object is not None and obj != self._object and self.replica is not None:
+                self._want_info.set()
+            self.post(self.hand_switch.on_hand(state.get("hand"), now))
+            if self.hand_switch.want_info(now):  # the panels are still another hand's
                 self._want_info.set()
             sizes = extra_sizes(state)
             if sizes != self._extra_sizes:  # the hand's sensor channels: their plots

@@ -12,7 +12,8 @@ inside one ``server.atomic()`` block at :data:`PLOT_HZ`, decimated so one update
 * y is each axis's physical range, grown only to show a value outside it
   (:func:`web_ui.plot_ranges.next_range`), with tick values and labels computed here and
   sent as static ``splits``/``values`` (the correct number of decimals for the step);
-* events (:meth:`LivePlots.mark`: lift, slip, drop, damage, disturbance, reset, rejected)
+* events (:meth:`LivePlots.mark`: lift, slip, drop, damage, disturbance, reset, rejected,
+  friction estimate, hand switch)
   are triangles at the top of every plot of the shown group at their simulation time,
   scrolling with the window, and listed by name under the selector.
 
@@ -66,6 +67,7 @@ _MARKS = {
     "reset": "reset",
     "rejected": "rejected",
     "friction_estimate": "friction estimate",
+    "hand_changed": "hand",
 }
 
 
@@ -76,6 +78,8 @@ def marker_label(event: dict[str, Any]) -> str | None:
         return None
     if base == "disturbance" and event.get("kind"):
         return f"disturbance {event['kind']}"
+    if base == "hand" and event.get("hand"):
+        return f"hand {event['hand']}"
     if base == "rejected":
         field = event.get("field") or event.get("command") or ""
         return f"rejected {field}".strip()
@@ -223,21 +227,28 @@ class LivePlots:
         return str(self.selector.value)
 
     def set_specs(self, specs: Sequence[PlotSpec]) -> None:
-        """Replace the plots (in the current GUI container); the window restarts."""
+        """Replace the plots (in the current GUI container); the window restarts.
+
+        The group selector is changed before the lock is taken: viser runs a dropdown's
+        ``on_update`` callbacks synchronously in the thread that assigns its options or
+        value, and ours (:meth:`_show_group`) takes the lock. Under the lock, a switch from a
+        hand showing a group to one without it (the KIT hand's Motors to the SoftHand)
+        deadlocked the console's render thread inside ``server.atomic()``: no browser got
+        another update and a new page never showed "engine up"."""
+        col, plots = 0, []
+        for s in specs:
+            plots.append(_Plot(s, col))
+            col += len(s.traces)
+        groups = tuple(g for g in GROUPS if any(p.spec.group == g for p in plots))
+        if groups and self.selector.options != groups:
+            self.selector.options = groups  # sets the value to groups[0] if it is not one
+        if groups and self.group not in groups:
+            self.selector.value = groups[0]  # type: ignore[misc]  # viser types it read-only
         with self._lock:
             self._remove_plots()
-            col, plots = 0, []
-            for s in specs:
-                plots.append(_Plot(s, col))
-                col += len(s.traces)
             self.buffer = RollingBuffer(
                 max(col, 1), self.window, capacity=CAPACITY, max_points=self.max_points
             )
-            groups = tuple(g for g in GROUPS if any(p.spec.group == g for p in plots))
-            if groups and self.selector.options != groups:
-                self.selector.options = groups
-            if groups and self.group not in groups:
-                self.selector.value = groups[0]  # type: ignore[misc]  # viser types it read-only
             per_group = {g: sum(p.spec.group == g for p in plots) for g in groups}
             for p in plots:
                 x = np.zeros(0)
