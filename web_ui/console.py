@@ -20,15 +20,19 @@ shares with the REST API. The console
 Threads: Zenoh callbacks only store the newest message or queue an event; viser callbacks
 only send commands; everything that touches the scene runs on the :meth:`Console.run` thread
 (the "copy, then push inside ``atomic()``" of STYLE.md). A browser connecting or leaving
-costs the engine nothing: the engine only publishes.
+costs the engine nothing: the engine only publishes. The info thread also watches the render
+thread: no frame for :data:`STALL_S` prints its stack to stderr (nothing else could say so:
+a thread stuck inside ``atomic()`` holds back every message to the browsers).
 """
 
 from __future__ import annotations
 
 import collections
 import contextlib
+import sys
 import threading
 import time
+import traceback
 from typing import Any, Literal
 
 import numpy as np
@@ -56,6 +60,9 @@ RENDER_HZ = 30.0
 PANEL_HZ = PLOT_HZ
 #: Frame-cost samples kept for statistics.
 COST_SAMPLES = 600
+#: No scene frame finished for this long [s] is a stalled render thread: the console prints
+#: where it is to stderr (a frame takes milliseconds; a rebuild for a new hand well under 1 s).
+STALL_S = 10.0
 
 _COLORS: dict[str, Literal["blue", "yellow", "red", "green"]] = {
     "ok": "green",
@@ -111,6 +118,13 @@ class Console:
         self.panel_costs = np.zeros(COST_SAMPLES)
         self._n_panel = 0
         self.started = time.monotonic()
+        #: Seconds without a finished scene frame that count as a stall (:data:`STALL_S`).
+        self.stall_s = STALL_S
+        #: Stalls of the render thread reported so far.
+        self.stalls = 0
+        self._frame_t = self.started  # when the last frame finished (monotonic) [s]
+        self._render_ident: int | None = None
+        self._stalled_at: float | None = None
         server.gui.configure_theme(
             control_width="large", show_share_button=False, brand_color=(40, 90, 160)
         )
@@ -164,6 +178,7 @@ class Console:
         """Fetch the engine's info whenever asked (blocking queries stay off the render
         thread)."""
         while not self._stop.is_set():
+            self._check_stall(time.monotonic())
             if not self._want_info.wait(0.2):
                 continue
             if not self.client.engine_alive:
@@ -179,6 +194,26 @@ class Console:
                 self._want_info.clear()
             else:
                 self._stop.wait(0.3)
+
+    def _check_stall(self, now: float) -> None:
+        """Print the render thread's stack to stderr once it has finished no frame for
+        :attr:`stall_s` (a notice could not reach the browsers: a thread stuck inside
+        ``server.atomic()`` holds back every message); once per stall."""
+        ident = self._render_ident
+        age = now - self._frame_t
+        if ident is None or self._stalled_at is not None or age < self.stall_s:
+            return
+        self._stalled_at = self._frame_t
+        self.stalls += 1
+        frame = sys._current_frames().get(ident)
+        stack = "".join(traceback.format_stack(frame)) if frame is not None else "(gone)\n"
+        print(
+            f"teleimpedance console: no scene frame for {age:.0f} s; the render thread is at:\n"
+            f"{stack}",
+            file=sys.stderr,
+            end="",
+            flush=True,
+        )
 
     # ------------------------------------------------------------------ messages
     def notify(self, title: str, body: str, level: str = "info", key: str | None = None) -> None:
@@ -397,12 +432,22 @@ class Console:
         every = max(1, round(RENDER_HZ / PANEL_HZ))
         deadline = time.perf_counter()
         k = 0
+        self._render_ident, self._frame_t = threading.get_ident(), time.monotonic()
         while not stop.is_set():
             try:
                 self.frame(panels=k % every == 0)
             except Exception as exc:  # noqa: BLE001 - the console must keep drawing
                 self.notify("Console error", repr(exc), "error")
             k += 1
+            self._frame_t = time.monotonic()
+            if self._stalled_at is not None:
+                gone = self._frame_t - self._stalled_at
+                print(
+                    f"teleimpedance console: drawing again after {gone:.1f} s without a frame",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                self._stalled_at = None
             now = time.perf_counter()
             deadline = max(deadline + period, now)
             stop.wait(deadline - now)

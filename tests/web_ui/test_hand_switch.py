@@ -1,7 +1,8 @@
 """The console across live hand switches (issue 15): the plot rebuild for a hand without the
 shown plot group (real viser server), :class:`web_ui.hand_switch.HandSwitchWatch`'s notices
 (pure), and the console on a real engine switched SoftHand → KIT (Motors group shown) →
-SoftHand → IH2 → SoftHand: it keeps drawing, its panels follow and it says so."""
+SoftHand → IH2 → SoftHand: it keeps drawing, its panels follow and it says so; a stalled
+render thread is reported on stderr with its stack."""
 
 from __future__ import annotations
 
@@ -166,3 +167,30 @@ def test_live_switches_keep_the_console_drawing_and_say_so(running: RunningConso
     finally:
         c.controls.controller.hand_panel.hand.value = "softhand"
         running.client.wait_state(lambda s: s["hand"] == "softhand", timeout=20.0)
+
+
+def test_a_stalled_render_thread_is_reported_with_its_stack(running: RunningConsole, capfd):
+    """The render thread held up (the lock it takes at the start of each frame held here,
+    as a hung rebuild would hold it up): the console prints, once, how long it has drawn
+    nothing and where the thread is, and that it draws again once released."""
+    c = running.console
+    assert wait_for(lambda: c.hand_switch.target is None and c.frames > 0, 20.0)
+    err: list[str] = []
+
+    def said(text: str) -> bool:
+        err.append(capfd.readouterr().err)
+        return text in "".join(err)
+
+    c.stall_s = 0.5
+    stalls = c.stalls
+    try:
+        with c._lock:  # noqa: SLF001 - the fault: a frame that cannot start
+            assert wait_for(lambda: said("no scene frame for"), 10.0, every=0.05), err
+            frames = c.frames
+            assert not wait_for(lambda: c.frames > frames, 1.0, every=0.05)  # still held up
+        assert c.stalls == stalls + 1  # once per stall
+        assert "web_ui/console.py" in "".join(err) and ", in frame\n" in "".join(err), err
+        assert wait_for(lambda: said("drawing again after"), 10.0, every=0.05), err
+        assert c.frames > frames
+    finally:
+        c.stall_s = 10.0
