@@ -331,16 +331,27 @@ def run_trial(cfg: TrialConfig, on_tick: TickHook | None = None) -> TrialResult:
     return TrialResult(cfg, tuple(phases), trace, true_mu, bool(st.dropped), float(st.height))
 
 
-def slip_events(speed: np.ndarray, dt: float = TRACE_DT) -> int:
-    """Number of intervals with the palm-frame speed above :data:`SLIP_SPEED` for at least
-    :data:`SLIP_MIN_TIME` (`speed` (n,) [m/s] sampled every `dt` [s])."""
-    fast = speed > SLIP_SPEED
+def slip_intervals(speed: np.ndarray, dt: float = TRACE_DT) -> list[tuple[int, int]]:
+    """Sample ranges [first, last] of the intervals with the palm-frame speed above
+    :data:`SLIP_SPEED` for at least :data:`SLIP_MIN_TIME` (`speed` (n,) [m/s] sampled every
+    `dt` [s])."""
+    fast = np.append(np.asarray(speed) > SLIP_SPEED, False)
     n_min = max(1, math.ceil(SLIP_MIN_TIME / dt))
-    events = run = 0
-    for f in fast:
-        run = run + 1 if f else 0
-        events += run == n_min
-    return events
+    out: list[tuple[int, int]] = []
+    start = -1
+    for i, f in enumerate(fast):
+        if f and start < 0:
+            start = i
+        elif not f and start >= 0:
+            if i - start >= n_min:
+                out.append((start, i - 1))
+            start = -1
+    return out
+
+
+def slip_events(speed: np.ndarray, dt: float = TRACE_DT) -> int:
+    """Number of :func:`slip_intervals` of `speed` (n,) [m/s] sampled every `dt` [s]."""
+    return len(slip_intervals(speed, dt))
 
 
 def _r(x: float, nd: int = 4) -> float | None:

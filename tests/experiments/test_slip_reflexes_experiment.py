@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+from controllers.rotations import rotation_from_axis_angle
 from controllers.slip_reflex_params import gain_set
 from server.experiments import experiment_options
 from server.experiments.cli import experiment_main
@@ -28,6 +29,7 @@ from server.experiments.slip_reflexes import (
     run,
     trial_plan,
 )
+from server.experiments.slip_reflexes_bursts import Pose, pad_slip, split_motion
 from server.experiments.slip_reflexes_probe import (
     PHASES,
     SIGNALS,
@@ -42,6 +44,7 @@ from server.experiments.slip_trial import (
     TrialConfig,
     TrialResult,
     slip_events,
+    slip_intervals,
 )
 from sim.errors import ConfigError
 from sim.hands.softhand import HAND, PINCH
@@ -96,6 +99,62 @@ def test_slip_events_count_debounced_runs() -> None:
     v[50:52] = 2 * SLIP_SPEED  # 4 ms: debounced
     v[100:160] = 2 * SLIP_SPEED  # 120 ms
     assert slip_events(v) == 2
+    assert slip_intervals(v) == [(10, 19), (100, 159)]
+    v[190:] = 2 * SLIP_SPEED  # a run still going at the trace's end counts
+    assert slip_intervals(v)[-1] == (190, 199)
+
+
+def _rot(axis: tuple[float, float, float], deg: float) -> np.ndarray:
+    return rotation_from_axis_angle(np.radians(deg) * np.array(axis, dtype=float))
+
+
+def test_a_swing_about_the_pinch_is_not_a_slide() -> None:
+    """A block whose centre hangs 30 mm below the pinch point: turned 10 deg about the pinch
+    axis (x) through that point, its centre moves 2 * 30 mm * sin(5 deg) = 5.23 mm, all of it
+    swing (the material point at the pinch stays); shifted by 3 mm as well, the shift is the
+    slide and the swing is unchanged; a turn about another axis is not counted as about the
+    pinch axis."""
+    pivot, axis = np.array([0.07, 0.01, 0.05]), np.array([1.0, 0.0, 0.0])
+    c0, r0 = pivot + np.array([0.0, 0.0, -0.03]), _rot((0, 0, 1), 20.0)
+    r = _rot((1, 0, 0), 10.0)
+    c1 = pivot + r @ (c0 - pivot)
+    s = split_motion(c0, r0, c1, r @ r0, pivot, axis)
+    swing = 2 * 0.03 * math.sin(math.radians(5.0))
+    assert np.linalg.norm(s.total) == pytest.approx(swing, rel=1e-9)
+    assert np.linalg.norm(s.slide) == pytest.approx(0.0, abs=1e-12)
+    assert np.allclose(s.swing, s.total)
+    assert math.degrees(s.angle_axis) == pytest.approx(10.0) and s.angle_other < 1e-9
+    shift = np.array([0.0, 0.003, 0.0])
+    s2 = split_motion(c0, r0, c1 + shift, r @ r0, pivot, -2 * axis)
+    assert np.allclose(s2.slide, shift) and np.allclose(s2.swing, s.swing)
+    assert math.degrees(s2.angle_axis) == pytest.approx(-10.0)  # the axis' own sense
+    s3 = split_motion(c0, r0, c0, _rot((0, 1, 0), 4.0) @ r0, pivot, axis)
+    assert abs(s3.angle_axis) < 1e-9 and math.degrees(s3.angle_other) == pytest.approx(4.0)
+
+
+def test_the_pad_slip_of_an_object_the_tip_carries_is_zero() -> None:
+    """Object and tip moved by one rigid motion (the soft finger yielding with the block):
+    no pad slide, no spin; the object turned 5 deg about the contact normal through the
+    contact point with the tip still: spin 5 deg, no slide there; shifted 2 mm along the pad:
+    a 2 mm slide."""
+    one = lambda p, r: Pose(np.array([p], dtype=float), np.array([r]))  # noqa: E731
+    obj0, tip0 = one([0.0, 0.0, 0.0], np.eye(3)), one([0.03, 0.0, 0.01], _rot((0, 1, 0), 30.0))
+    point, normal = np.array([0.025, 0.0, 0.01]), np.array([1.0, 0.0, 0.0])
+    g = _rot((1, 1, 0), 12.0)
+    t = np.array([0.01, -0.02, 0.05])
+
+    def move(p: Pose) -> Pose:
+        return one(g @ p.pos[0] + t, g @ p.rot[0])
+
+    assert pad_slip(obj0, tip0, move(obj0), move(tip0), point, normal) == pytest.approx(
+        (0.0, 0.0), abs=1e-12
+    )
+    r = _rot((1, 0, 0), 5.0)
+    spun = one(point + r @ (obj0.pos[0] - point), r @ obj0.rot[0])
+    d, spin = pad_slip(obj0, tip0, spun, tip0, point, normal)
+    assert d == pytest.approx(0.0, abs=1e-12) and math.degrees(spin) == pytest.approx(5.0)
+    slid = one(obj0.pos[0] + [0.0, 0.002, 0.0], obj0.rot[0])
+    assert pad_slip(obj0, tip0, slid, tip0, point, normal) == pytest.approx((0.002, 0.0))
 
 
 def test_the_probe_timeline_of_a_known_lift() -> None:
