@@ -172,14 +172,17 @@ class SlipReflexParams:
 #: K_pose 30), with the push bounded ("Why the lift-off slip needed the current limit"):
 #: q_0 does not follow the reflex's own closure (qd_margin 0), dq_d <= 0.2 rad and K <= K_pose
 #: (k_max 30, 000 footnote 8), so Pose and Impedance stay below the 2.165 A limit and
-#: Impedance holds with less grip than Pose.
+#: Impedance holds with less grip than Pose. c_P = c_I 0.3 rad/N (slip15f, docs/slip_reflex.md
+#: "What the remaining slip is"): at 0.2 the push fell off its cap mid-burst as S_w dropped
+#: below 1 N and the lift-off slipped in 2-3 bursts; at 0.3 it stays at the cap down to
+#: 0.67 N and the lift-off has no slip event.
 GAIN_SETS: dict[str, dict[str, float]] = {
     "side": {},
     "pinch": {
         "c_f": 0.4,
-        "c_p": 0.2,
+        "c_p": 0.3,
         "k_pose": 30.0,
-        "c_i": 0.2,
+        "c_i": 0.3,
         "c_i_bar": 10.0,
         "k_max": 30.0,
         "dq_max": 0.2,

@@ -13,7 +13,11 @@ reflexes use the Slide phase's friction of each surface (``friction-estimation``
 * **Fig. 8** (block_tape, I_FF 0.45 A, in the narrow window docs/slip_reflex.md found):
   baseline / Current / Pose / Impedance. Claims: the baseline loses the block, all three
   reflexes hold it; Pose and Impedance stop the slip (no slip event: palm-frame speed above
-  2 cm/s for 10 ms; displacement in the palm below 5 mm, a quarter of the tip pad);
+  2 cm/s for 10 ms; displacement in the palm below 5 mm, a quarter of the tip pad) from the
+  lift to after the push, and in lift and hold (000 Fig. 8's window: its push is Fig. 9's);
+  and, where 000 measures slip (at its ThimbleSenses' contacts, eq 2), the same test on the
+  object's slip against each sensed tip in lift and hold (``slip_trial.PadTracker``: the
+  soft fingers yielding with the block is not slip);
   Impedance holds with lower peak and mean grip (total normal) force than Pose.
 * **Fig. 10** (block_tape / block_wood / block_sandpaper, same shape and mass, I_FF the
   smallest multiple of 0.05 A at which the baseline holds the sandpaper block: it loses it
@@ -278,9 +282,24 @@ def run(
     f8 = {m: trials[f"fig8/{m}"] for m in MODES}
     pose, imp = f8["pose"], f8["impedance"]
 
-    def stopped(s: dict[str, Any]) -> bool:
+    def stopped(s: dict[str, Any], window: str = "") -> bool:
+        """Held, no palm-frame slip event, at most STOPPED_DISP in the palm (``window`` "" =
+        lift to after the push, "_lift_hold" = lift and hold)."""
         return bool(
-            s["held_in_air"] and s["slip_events"] == 0 and s["rel_disp_max_m"] <= STOPPED_DISP
+            s["held_in_air"]
+            and s[f"slip_events{window}"] == 0
+            and s[f"rel_disp{window}_max_m"] <= STOPPED_DISP
+        )
+
+    def stopped_at_tips(s: dict[str, Any]) -> bool:
+        """Held, and in lift and hold no slip event and at most STOPPED_DISP of slip against
+        either sensed tip."""
+        pads = s["pad_slip_lift_hold_max_m"].values()
+        return bool(
+            s["held_in_air"]
+            and s["pad_slip_lift_hold_events"] == 0
+            and None not in pads
+            and max(pads) <= STOPPED_DISP
         )
 
     # Fig. 10
@@ -317,6 +336,10 @@ def run(
             f8[m]["held_in_air"] for m in ("current", "pose", "impedance")
         ),
         "fig8_pose_and_impedance_stop_slip": stopped(pose) and stopped(imp),
+        "fig8_pose_and_impedance_stop_slip_in_lift_and_hold": stopped(pose, "_lift_hold")
+        and stopped(imp, "_lift_hold"),
+        "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold": stopped_at_tips(pose)
+        and stopped_at_tips(imp),
         "fig8_impedance_lower_peak_force": _lt(imp["grip_peak_n"], pose["grip_peak_n"]),
         "fig8_impedance_lower_mean_force": _lt(imp["grip_mean_n"], pose["grip_mean_n"]),
         "fig10_i_ff_just_enough_for_sandpaper": bool(

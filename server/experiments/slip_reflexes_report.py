@@ -37,6 +37,17 @@ READING: dict[str, tuple[str, str]] = {
         "as 000 Fig. 8: no slip event, the block moves < 5 mm in the palm.",
         "Pose or Impedance let the block slip (see the table).",
     ),
+    "fig8_pose_and_impedance_stop_slip_in_lift_and_hold": (
+        "as 000 Fig. 8 (the pick: lift-off and hold; its push is Fig. 9's): no slip event, "
+        "the block moves < 5 mm in the palm.",
+        "Pose or Impedance let the block slip in the lift or the hold (see the table).",
+    ),
+    "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold": (
+        "and where 000 measures slip (at the sensed tips' contacts): the object slips < 5 mm "
+        "against each sensed tip in lift and hold, with no slip event there.",
+        "Pose or Impedance let the block slip against a sensed tip in the lift or the hold "
+        "(see the table).",
+    ),
     "fig8_impedance_lower_peak_force": (
         "as 000 Fig. 8 (footnote 8): Impedance reaches the hold with a lower peak grip.",
         "Impedance peaked above Pose.",
@@ -129,12 +140,24 @@ READING: dict[str, tuple[str, str]] = {
 PINCH_READING: dict[str, tuple[str, str]] = {
     "fig8_pose_and_impedance_stop_slip": (
         "as 000 Fig. 8: no slip event, the block moves < 5 mm in the palm.",
-        "not as 000: Pose and Impedance cut the slip to millimetres (the baseline's is the "
-        "whole lift) in a few short bursts at lift-off and at the push, but not below the "
-        "claim's 5 mm and no event. The pinch's bounded push (dq_max 0.2 rad, q_0 fixed "
-        "while the reflex acts) is what keeps the current below its limit: the old gains "
-        "stopped the slip only by running the current to the 2.165 A limit before the lift "
-        '(docs/slip_reflex.md, "Why the lift-off slip needed the current limit").',
+        "not through the push: in lift and hold the block stays within 5 mm of where it "
+        "was in the palm with no slip event (the next claim), but the 1 N push (000's Fig. 9 "
+        "disturbance, not in its Fig. 8) makes a few short bursts. It is not a swing (the "
+        "pinch line passes within 4 mm of the centre of mass: < 0.1 mm of the motion is "
+        "rotation about the pinch). In the lift the block moves with the thumb tip, whose "
+        "distal joint yields ~4 mm under the load and the fingers' squeeze, and slips ~1 mm "
+        "against either sensed tip; at the push S_w takes the reflex's closure to its cap "
+        "(dq_max 0.2 rad), the fingers curl with the thumb at its arc's end and the middle "
+        "tip sweeps 8-10 mm along the block's face. A smaller cap or gain loses the block at "
+        "the push or lets it slide 2 cm, a larger cap (0.3 rad) runs the current to its "
+        'limit and sweeps the tips 3 cm (docs/slip_reflex.md "What the remaining slip is").',
+    ),
+    "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold": (
+        "and where 000 measures slip (at the sensed tips' contacts): the object slips < 5 mm "
+        "against each sensed tip in lift and hold, with no slip event there.",
+        "not quite: in lift and hold the block slips at most ~1 mm against either sensed "
+        "tip, but under Pose once faster than 2 cm/s for 10 ms at the middle tip (see the "
+        "table; Impedance has no such event).",
     ),
     "fig8_impedance_lower_peak_force": (
         "as 000 Fig. 8 (footnote 8): Impedance reaches the hold with a lower peak grip, with "
@@ -156,8 +179,9 @@ PINCH_READING: dict[str, tuple[str, str]] = {
     "fig10_reflex_only_for_slippery": (
         "as 000 Fig. 10: K and q_d rise most for tape, less for wood, hardly for sandpaper "
         "(mean dK < 1 Nm/rad).",
-        "not as 000: K and q_d rise in the order tape > wood > sandpaper, but sandpaper's "
-        "mean dK stays above 1 Nm/rad: on the pinch the sandpaper block swings in the grasp "
+        "not as 000: K and q_d rise alike for tape and wood (within a few %) and less for "
+        "sandpaper, but sandpaper's mean dK stays above 1 Nm/rad: on the pinch the "
+        "sandpaper block swings in the grasp "
         "at lift-off: on the table the fingers tilt it (9 deg) before the thumb tip meets it, "
         "0.2 s into the lift, and it pivots on its bottom edge to 26 deg before it leaves the "
         "table (4 cm in the palm in the baseline's lift too; docs/slip_reflex.md \"The thumb "
@@ -214,6 +238,19 @@ def _fmt(v: Any, nd: int = 2) -> str:
     if isinstance(v, float):
         return f"{v:.{nd}f}"
     return str(v)
+
+
+def _pads(t: dict[str, Any]) -> str:
+    """'thumb / middle; thumb / middle (events)' of a trial summary's slip against the
+    sensed tips [mm] (lift and hold; lift to after the push)."""
+
+    def mm(d: dict[str, float | None]) -> str:
+        return " / ".join("–" if v is None else f"{1e3 * v:.1f}" for v in d.values())
+
+    return (
+        f"{mm(t['pad_slip_lift_hold_max_m'])} ({t['pad_slip_lift_hold_events']}); "
+        f"{mm(t['pad_slip_max_m'])} ({t['pad_slip_events']})"
+    )
 
 
 def _plot_runs(ax: Any, runs: dict[str, TrialResult], keys: tuple[str, ...], lift0: bool) -> None:
@@ -317,15 +354,19 @@ def write_report(res: SlipReflexesResult, out_dir: Path) -> list[Path]:
         "(docs/slip_reflex.md). Grip = total normal force of the hand on the object; tip F_n = "
         "the two sensed tips. One seed (0).\n",
         f"## Fig. 8: modes on block_tape, I_FF {I_FF_FIG8} A\n",
-        "| mode | held in air | slip events | max displacement in palm [mm] | grip mean / peak "
-        "[N] | tip F_n mean / peak [N] | peak S_w [N] | peak current [A] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| mode | held in air | slip events (lift and hold) | max displacement in palm "
+        "(lift and hold) [mm] | slip against thumb / middle tip, lift and hold; through the "
+        "push [mm] (events) | grip mean / peak [N] | tip F_n mean / peak [N] | peak S_w [N] "
+        "| peak current [A] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for m in MODES:
         t = f8[m]
         L.append(
-            f"| {m} | {_fmt(t['held_in_air'])} | {t['slip_events']} | "
-            f"{1e3 * t['rel_disp_max_m']:.1f} | {_fmt(t['grip_mean_n'], 1)} / "
+            f"| {m} | {_fmt(t['held_in_air'])} | {t['slip_events']} "
+            f"({t['slip_events_lift_hold']}) | {1e3 * t['rel_disp_max_m']:.1f} "
+            f"({1e3 * t['rel_disp_lift_hold_max_m']:.1f}) | {_pads(t)} | "
+            f"{_fmt(t['grip_mean_n'], 1)} / "
             f"{_fmt(t['grip_peak_n'], 1)} | {_fmt(t['tip_fn_mean_n'])} / "
             f"{_fmt(t['tip_fn_peak_n'])} | {_fmt(t['s_w_peak_n'])} | "
             f"{_fmt(t['current_cmd_peak_a'])} |"

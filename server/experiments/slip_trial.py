@@ -167,7 +167,10 @@ class TrialResult:
     tips' ||F_n||); f_slip [N] (sum over the sensed tips of ||F_t||/mu_T + ||tau||/mu_R: the
     normal force eq 1 needs, true friction); s_w [N]; current_cmd [A]; current [A] (drive
     current after the loop lag); stiffness [paper Nm/rad]; delta_q [rad]; motor_q [rad];
-    armed [0/1].
+    armed [0/1]; pad_thumb, pad_middle [m] (the object's slip against each sensed tip since
+    lift-off: the distance between the object's and the tip body's material points that
+    met at the tip's contact centroid at lift-off; NaN without that contact, 0 before the
+    lift); pad_speed [m/s] (the faster tip's rate of that slip).
     """
 
     config: TrialConfig
@@ -185,6 +188,59 @@ class TrialResult:
     def phase_start(self, name: str) -> float:
         """Start of the first phase `name` [s]."""
         return next(t for n, t in self.phases if n == name)
+
+
+def contact_centroid(plant: Plant, geom: int) -> np.ndarray | None:
+    """Force-weighted centroid (3,) [m] (world) of the contacts of hand geom `geom` with the
+    object, None without one."""
+    d = plant.data
+    obj = plant.monitor.is_object_geom
+    acc, w = np.zeros(3), 0.0
+    for j in range(d.ncon):
+        con = d.contact[j]
+        g1, g2 = int(con.geom[0]), int(con.geom[1])
+        if con.efc_address < 0 or not ((g1 == geom and obj[g2]) or (g2 == geom and obj[g1])):
+            continue
+        fn = abs(float(d.efc_force[con.efc_address]))
+        acc += fn * con.pos
+        w += fn
+    return acc / w if w > 1e-6 else None
+
+
+class PadTracker:
+    """The object's slip against one sensed tip body since :meth:`start`: the material points
+    of object and tip that coincide at the tip's contact centroid then, and their distance
+    later (a slide or a spin at the pad; the tip yielding with the object is not slip)."""
+
+    def __init__(self, plant: Plant, finger: str) -> None:
+        m = plant.model
+        self.plant = plant
+        self.geom = plant.monitor.tip_geoms[finger]
+        self.tip = int(m.geom_bodyid[self.geom])
+        self.obj = m.body("object").id
+        self._b: tuple[np.ndarray, np.ndarray] | None = None
+
+    def start(self) -> None:
+        """Latch the contact point (no contact: :meth:`slip` is NaN)."""
+        d = self.plant.data
+        x = contact_centroid(self.plant, self.geom)
+        if x is None:
+            self._b = None
+            return
+        bo = d.xmat[self.obj].reshape(3, 3).T @ (x - d.xpos[self.obj])
+        bt = d.xmat[self.tip].reshape(3, 3).T @ (x - d.xpos[self.tip])
+        self._b = (bo, bt)
+
+    def slip(self) -> np.ndarray:
+        """Object's material point minus the tip's (3,) [m], world (NaN without a latched
+        contact)."""
+        if self._b is None:
+            return np.full(3, np.nan)
+        d = self.plant.data
+        bo, bt = self._b
+        xo = d.xpos[self.obj] + d.xmat[self.obj].reshape(3, 3) @ bo
+        xt = d.xpos[self.tip] + d.xmat[self.tip].reshape(3, 3) @ bt
+        return np.asarray(xo - xt)
 
 
 def slip_control_step(
@@ -250,6 +306,9 @@ def run_trial(cfg: TrialConfig, on_tick: TickHook | None = None) -> TrialResult:
         return R.T @ (d.xpos[obj] - d.xpos[palm])
 
     prev = [rel_pos()]
+    pads = {f: PadTracker(plant, f) for f in ("thumb", "middle")}
+    pad_prev = {f: np.zeros(3) for f in pads}
+    started = [False]
 
     def run(name: str, seconds: float) -> None:
         phases.append((name, plant.time))
@@ -266,6 +325,11 @@ def run_trial(cfg: TrialConfig, on_tick: TickHook | None = None) -> TrialResult:
             p = rel_pos()
             speed = float(np.linalg.norm(p - prev[0])) / (every * period)
             prev[0] = p
+            pad = {f: pt.slip() if started[0] else np.zeros(3) for f, pt in pads.items()}
+            pad_speed = float(
+                np.nanmax([np.linalg.norm(pad[f] - pad_prev[f]) for f in pads] + [0.0])
+            ) / (every * period)
+            pad_prev.update(pad)
             r0 = ref[0]
             disp = float(np.linalg.norm(p - r0)) if r0 is not None else 0.0
             c = step.frame.tip_contact if hasattr(step.frame, "tip_contact") else {}
@@ -293,6 +357,9 @@ def run_trial(cfg: TrialConfig, on_tick: TickHook | None = None) -> TrialResult:
                     float(tel["delta_q"]),  # type: ignore[arg-type]
                     float(step.frame.motor_angle[0]),
                     float(bool(tel["armed"])),
+                    float(np.linalg.norm(pad["thumb"])),
+                    float(np.linalg.norm(pad["middle"])),
+                    pad_speed,
                 )
             )
 
@@ -303,6 +370,9 @@ def run_trial(cfg: TrialConfig, on_tick: TickHook | None = None) -> TrialResult:
     if cfg.mode != "baseline":
         ctl.arm()
     ref[0] = rel_pos()
+    for pt in pads.values():
+        pt.start()
+    started[0] = True
     plant.start_segment("lift", duration=cfg.lift_time, height=cfg.lift_height)
     run("lift", cfg.lift_time)
 
@@ -323,7 +393,7 @@ def run_trial(cfg: TrialConfig, on_tick: TickHook | None = None) -> TrialResult:
         run("place", cfg.place_time)
     names = (
         "t phase height rel_disp rel_speed grip fn_thumb fn_middle f_slip s_w current_cmd "
-        "current stiffness delta_q motor_q armed"
+        "current stiffness delta_q motor_q armed pad_thumb pad_middle pad_speed"
     ).split()
     arr = np.array(rows)
     trace = {n: arr[:, i] for i, n in enumerate(names)}
@@ -359,6 +429,15 @@ def _r(x: float, nd: int = 4) -> float | None:
     return round(v, nd) if math.isfinite(v) else None
 
 
+def _pad_max(a: dict[str, np.ndarray], w: np.ndarray) -> dict[str, float | None]:
+    """Largest slip against each sensed tip in window `w` [m] (None: no contact latched)."""
+    out: dict[str, float | None] = {}
+    for f in ("thumb", "middle"):
+        x = a[f"pad_{f}"][w]
+        out[f] = _r(float(np.max(x))) if x.size and np.all(np.isfinite(x)) else None
+    return out
+
+
 def summarise(res: TrialResult) -> dict[str, Any]:
     """JSON-ready metrics of a trial. Windows: ``lift`` = lift-off; ``held`` = lift, hold,
     push and after-push (the object in the air)."""
@@ -368,6 +447,7 @@ def summarise(res: TrialResult) -> dict[str, Any]:
     lift = res.window("lift")
     air = res.window("hold", "push", "after_push")
     hold = res.window("hold")
+    lift_hold = res.window("lift", "hold")
     before_place = held & ~res.window("place")
     h_end = float(a["height"][before_place][-1]) if before_place.any() else 0.0
     lifted = bool(np.max(a["height"][held], initial=0.0) >= LIFTED_HEIGHT)
@@ -393,6 +473,14 @@ def summarise(res: TrialResult) -> dict[str, Any]:
         "final_height_m": _r(res.final_height),
         "slip_events": slip_events(a["rel_speed"][held]) if held.any() else 0,
         "rel_disp_max_m": _r(np.max(a["rel_disp"][held], initial=0.0)),
+        "rel_disp_lift_hold_max_m": _r(np.max(a["rel_disp"][lift_hold], initial=0.0)),
+        "pad_slip_max_m": _pad_max(a, held),
+        "pad_slip_lift_hold_max_m": _pad_max(a, lift_hold),
+        "pad_slip_events": slip_events(a["pad_speed"][held]) if held.any() else 0,
+        "slip_events_lift_hold": slip_events(a["rel_speed"][lift_hold]) if lift_hold.any() else 0,
+        "pad_slip_lift_hold_events": slip_events(a["pad_speed"][lift_hold])
+        if lift_hold.any()
+        else 0,
         "rel_disp_end_m": _r(a["rel_disp"][before_place][-1]) if before_place.any() else None,
         "grip_peak_n": _r(np.max(grip[contact], initial=0.0), 3),
         "grip_mean_n": _r(np.mean(grip[contact]), 3) if contact.any() else None,

@@ -53,6 +53,8 @@ SLIP_CLAIMS = {
     "fig8_baseline_loses_tape_block",
     "fig8_all_reflexes_hold_tape_block",
     "fig8_pose_and_impedance_stop_slip",
+    "fig8_pose_and_impedance_stop_slip_in_lift_and_hold",
+    "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold",
     "fig8_impedance_lower_peak_force",
     "fig8_impedance_lower_mean_force",
     "fig10_i_ff_just_enough_for_sandpaper",
@@ -293,20 +295,48 @@ def test_the_sensed_tips_carry_about_half_of_the_pinch(slip) -> None:
 
 def test_fig8_reflexes_hold_what_the_baseline_drops(slip) -> None:
     """The baseline loses the tape block (15 cm in the palm), every reflex holds it. With
-    the pinch's bounded push (dq_max 0.2 rad, q_0 fixed while the reflex acts) Pose and
-    Impedance cut the slip to a few millimetres but do not stop it outright as 000's claim
-    asks: a few short bursts (at lift-off, at the push) add up to 5-10 mm in the palm
-    (docs/slip_reflex.md "Why the lift-off slip needed the current limit")."""
+    the pinch's gains (c_P = c_I 0.3 rad/N, the push bounded: dq_max 0.2 rad, q_0 fixed while
+    the reflex acts) Pose and Impedance stop the slip in lift and hold (000 Fig. 8's window):
+    no slip event, < 5 mm in the palm; the 1 N push (000's Fig. 9 disturbance) then makes a
+    few short bursts, 5-10 mm in the palm in all (docs/slip_reflex.md "What the remaining
+    slip is")."""
     f8, c = slip["fig8"], slip["claims"]
+    assert slip["set_up"]["gains"]["c_p"] == slip["set_up"]["gains"]["c_i"] == 0.3
     assert not f8["baseline"]["held_in_air"] and f8["baseline"]["rel_disp_max_m"] > 0.1
     for m in ("current", "pose", "impedance"):
         assert f8[m]["held_in_air"], m
     for m in ("pose", "impedance"):
+        assert f8[m]["slip_events_lift_hold"] == 0, m
+        assert f8[m]["rel_disp_lift_hold_max_m"] <= STOPPED_DISP, m
         assert f8[m]["slip_events"] > 0, m
         assert STOPPED_DISP < f8[m]["rel_disp_max_m"] < 2 * STOPPED_DISP, m
     assert c["fig8_baseline_loses_tape_block"] is True
     assert c["fig8_all_reflexes_hold_tape_block"] is True
+    assert c["fig8_pose_and_impedance_stop_slip_in_lift_and_hold"] is True
     assert c["fig8_pose_and_impedance_stop_slip"] is False
+
+
+def test_fig8_the_slip_against_the_sensed_tips(slip) -> None:
+    """Where 000 measures slip (at its ThimbleSenses' contacts): in lift and hold the tape
+    block slips less than half the 5 mm bound against the thumb and the middle tip under
+    Pose and Impedance, while it moves at least twice that in the palm: the motion in the
+    palm is the thumb yielding with the block. Impedance has no slip event at the tips;
+    Pose one short one at lift-off (~1 mm), so the claim is False. Through the push the
+    reflex's closure curls the fingers and the middle tip sweeps more than 5 mm along the
+    block's face, the thumb pad still holding (docs/slip_reflex.md "What the remaining slip
+    is"). The baseline's block slides out past both tips."""
+    f8, c = slip["fig8"], slip["claims"]
+    for m in ("pose", "impedance"):
+        t = f8[m]
+        lift = t["pad_slip_lift_hold_max_m"]
+        assert max(lift.values()) < 0.5 * STOPPED_DISP, (m, lift)
+        assert t["rel_disp_lift_hold_max_m"] > 2 * max(lift.values()), (m, t)
+        push = t["pad_slip_max_m"]
+        assert push["middle"] > STOPPED_DISP > push["thumb"], (m, push)
+    assert f8["impedance"]["pad_slip_lift_hold_events"] == 0
+    assert f8["pose"]["pad_slip_lift_hold_events"] >= 1
+    assert max(f8["baseline"]["pad_slip_max_m"].values()) > 0.05
+    assert c["fig8_no_slip_at_the_sensed_tips_in_lift_and_hold"] is False
 
 
 def test_fig8_impedance_holds_with_less_force_than_pose_below_the_limit(slip) -> None:
@@ -363,19 +393,21 @@ def test_fig10_what_does_not_reproduce_and_why(slip) -> None:
     """Not as in 000 (README): the sandpaper block swings in the pinch at lift-off (the
     fingers tilt it on the table before the thumb tip meets it, 0.2 s into the lift; it then
     pivots on the table before it leaves it: > 2 cm in the palm in the baseline's lift too;
-    docs/slip_reflex.md "The thumb at the grasp"), so Impedance acts on it as well. Its increments are ordered tape >
-    wood > sandpaper but sandpaper's mean dK stays above a tenth of K_0; sandpaper gets the
-    least hold grip, but the bounded push gives tape and wood about the same (within 10 %).
-    The tips' safety margins: only tape's (the slipperiest, its tips held at the index's
-    m = 0.2 by the reflex) lies in the human 16-42 %; wood and sandpaper are held far inside
-    their cones (the old 18-20 % on all three were the runaway's: the squeeze kept every tip
-    at the index's own margin)."""
+    docs/slip_reflex.md "The thumb at the grasp"), so Impedance acts on it as well. Its
+    increments for tape and wood are alike (within 5 %), sandpaper's lower but its mean dK
+    above a tenth of K_0; sandpaper gets the least hold grip, but the bounded push gives
+    tape and wood about the same (within 10 %). The tips' safety margins: only tape's (the
+    slipperiest) lies in the human 16-42 %; wood and sandpaper are held far inside their
+    cones (the old 18-20 % on all three were the runaway's: the squeeze kept every tip at
+    the index's own margin)."""
     base, imp, c = slip["surfaces"]["baseline"], slip["surfaces"]["impedance"], slip["claims"]
     assert base["sandpaper"]["rel_disp_max_m"] > 0.02
     dk = [imp[s]["delta_k_mean"] for s in ("tape", "wood", "sandpaper")]
     dq = [imp[s]["delta_q_mean_rad"] for s in ("tape", "wood", "sandpaper")]
     grip = [imp[s]["grip_mean_hold_n"] for s in ("tape", "wood", "sandpaper")]
-    assert dk[0] > dk[1] > dk[2] > 1.0 and dq[0] > dq[1] > dq[2]
+    for x in (dk, dq):
+        assert x[2] < min(x[0], x[1]) and abs(x[0] - x[1]) < 0.05 * x[1], x
+    assert dk[2] > 1.0
     assert grip[2] < min(grip[0], grip[1]) and abs(grip[0] - grip[1]) < 0.1 * grip[1]
     assert c["fig10_reflex_only_for_slippery"] is False
     assert c["fig10_normal_force_tape_wood_sandpaper"] is (grip[0] > grip[1] > grip[2])
