@@ -29,7 +29,7 @@ from server.experiments.slip_reflexes import (
     run,
     trial_plan,
 )
-from server.experiments.slip_reflexes_bursts import Pose, pad_slip, split_motion
+from server.experiments.slip_reflexes_bursts import Pose, bursts, pad_slip, split_motion
 from server.experiments.slip_reflexes_probe import (
     PHASES,
     SIGNALS,
@@ -266,6 +266,47 @@ def test_each_grasp_runs_its_gain_set_and_its_fig9_current() -> None:
         c = pinch[f"fig9/{mode}"]
         assert (c.object_name, c.mode, c.i_ff) == ("tied_blocks", mode, I_FF_FIG9["pinch"])
         assert c.push_force == PUSH[0] and c.i_ff < I_FF_TIED
+
+
+def test_the_burst_split_of_a_known_swing() -> None:
+    """A 1 ms record (the probe's keys) of a block pinched along the palm's x axis, its centre
+    30 mm below the pinch point: in the lift it turns 10 deg about the pinch axis at a constant
+    rate within 0.2-0.4 s, palm and tips still. The probe finds one slip event there, all of
+    it swing (5.23 mm, 10 deg about the pinch axis, no slide, no slip at the pads' contact
+    points, which lie on the axis, but a spin of 10 deg about each contact normal)."""
+    n = 1000
+    t = np.arange(n) * 0.001
+    theta = np.radians(10.0) * np.clip((t - 0.2) / 0.2, 0.0, 1.0)
+    pivot = np.array([0.09, 0.01, 0.06])
+    c0 = pivot + np.array([0.0, 0.0, 0.03])
+    rot = np.array([_rot((1, 0, 0), math.degrees(a)) for a in theta])
+    eye = np.repeat(np.eye(3)[None], n, axis=0)
+    thumb, fingers = pivot - [0.02, 0.0, 0.0], pivot + [0.02, 0.0, 0.0]
+    rec = {k: np.zeros(n) for k in ("s_w", "delta_q", "stiffness", "current_cmd", "grip")}
+    rec.update(t=t, phase=np.full(n, 2.0), s_w=np.where(theta > 0, 1.0, 0.0))
+    rec.update(palm_pos=np.zeros((n, 3)), palm_rot=eye)
+    rec.update(object_pos=pivot + np.einsum("nij,j->ni", rot, c0 - pivot), object_rot=rot)
+    for name, at in (("thumb", thumb), ("middle", fingers)):
+        rec[f"{name}_tip_pos"], rec[f"{name}_tip_rot"] = np.tile(at, (n, 1)), eye
+    for name, at, normal in (
+        ("thumb", thumb, [-1.0, 0.0, 0.0]),
+        ("fingers", fingers, [1.0, 0.0, 0.0]),
+        ("middle", fingers, [1.0, 0.0, 0.0]),
+    ):
+        rec[f"{name}_c"], rec[f"{name}_n"] = np.tile(at, (n, 1)), np.tile(normal, (n, 1))
+    out = bursts(rec)
+    (b,) = out["bursts"]
+    assert b["phase"] == "lift" and b["t_s"][0] == pytest.approx(0.2, abs=0.005)
+    assert b["t_s"][1] == pytest.approx(0.4, abs=0.005)
+    assert b["total_mm"] == pytest.approx(5.23, abs=0.02) and b["slide_mm"] < 0.01
+    assert b["swing_mm"] == pytest.approx(b["total_mm"], abs=0.01)
+    assert b["swing_pinch_axis_deg"] == pytest.approx(10.0, abs=0.1)
+    assert b["pinch_to_com_mm"] == pytest.approx(30.0, abs=0.1)
+    assert b["thumb_pad_slide_mm"] < 0.01 and b["middle_pad_slide_mm"] < 0.01
+    assert b["thumb_pad_spin_deg"] == pytest.approx(-10.0, abs=0.1)
+    assert b["middle_pad_spin_deg"] == pytest.approx(10.0, abs=0.1)
+    assert b["s_w_peak"] == 1.0
+    assert out["to_end"]["swing_mm"] == pytest.approx(5.23, abs=0.02)
 
 
 # ---------------------------------------------------------------- slip-reflexes
