@@ -143,7 +143,7 @@ PINCH_READING: dict[str, tuple[str, str]] = {
         "not through the push: in lift and hold the block stays within 5 mm of where it "
         "was in the palm with no slip event (the next claim), but the 1 N push (000's Fig. 9 "
         "disturbance, not in its Fig. 8) makes a few short bursts. It is not a swing (the "
-        "pinch line passes within 4 mm of the centre of mass: < 0.1 mm of the motion is "
+        "pinch line passes within 5 mm of the centre of mass: < 0.1 mm of the motion is "
         "rotation about the pinch). In the lift the block moves with the thumb tip, whose "
         "distal joint yields ~4 mm under the load and the fingers' squeeze, and slips ~1 mm "
         "against either sensed tip; at the push S_w takes the reflex's closure to its cap "
