@@ -168,7 +168,7 @@ class SlipReflexParams:
 #: declared parameter of :data:`PARAMETERS` within its range (checked by :func:`gain_set`).
 #: ``side``: the dataclass defaults, set on the SoftHand's side grasp of block_tape.
 #: ``pinch``: tuned on the pinch (the two F/T tips carry ~56 % of the grip) by the sweep of
-#: docs/slip_reflex.md "Gains on the pinch" (c_F 0.4 A/N, c_P = c_I 0.2 rad/N, cbar_I 10,
+#: docs/slip_reflex.md "Gains on the pinch" (c_F 0.4 A/N, c_P = c_I 0.2 rad/N then, cbar_I 10,
 #: K_pose 30), with the push bounded ("Why the lift-off slip needed the current limit"):
 #: q_0 does not follow the reflex's own closure (qd_margin 0), dq_d <= 0.2 rad and K <= K_pose
 #: (k_max 30, 000 footnote 8), so Pose and Impedance stay below the 2.165 A limit and
