@@ -194,10 +194,11 @@ PINCH_READING: dict[str, tuple[str, str]] = {
     ),
     "fig10_safety_margin_in_human_range": (
         "as 000 §II: every surface's tip margin lies in the human 16-42 %.",
-        "not as the humans of 000 §II: tape's tips sit at the slippage index's own margin "
-        "m = 0.2 where the reflex holds them, wood's and sandpaper's well inside their "
-        "cones (see the table). The 18-20 % on all three before the bounded law were the "
-        "runaway's: the squeeze kept every tip at the index's margin.",
+        "not as the humans of 000 §II: only tape's tips lie in the range (the reflex holds "
+        "them not far above the slippage index's own margin m = 0.2), wood's and "
+        "sandpaper's well inside their cones (see the table). The 18-20 % on all three "
+        "before the bounded law were the runaway's: the squeeze kept every tip at the "
+        "index's margin.",
     ),
     "fig9_baseline_loses_tied_blocks": (
         "as 000: without the reflex the tied blocks are lost. On the pinch Fig. 9 runs at the "
