@@ -440,7 +440,10 @@ def _pad_max(a: dict[str, np.ndarray], w: np.ndarray) -> dict[str, float | None]
 
 def summarise(res: TrialResult) -> dict[str, Any]:
     """JSON-ready metrics of a trial. Windows: ``lift`` = lift-off; ``held`` = lift, hold,
-    push and after-push (the object in the air)."""
+    push and after-push (the object in the air); ``lift_hold`` = lift and hold (000 Fig. 8's
+    pick, before the push; the ``*_lift_hold*`` keys). ``pad_slip*``: the object's slip
+    against the thumb and the middle tip (``pad_thumb``, ``pad_middle``) [m] and its events
+    (``pad_speed``, the test of :func:`slip_events`)."""
     a = res.trace
     cfg = res.config
     held = res.window("lift", "hold", "push", "after_push")
