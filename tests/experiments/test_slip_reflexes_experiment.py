@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+from controllers.rotations import rotation_from_axis_angle
 from controllers.slip_reflex_params import gain_set
 from server.experiments import experiment_options
 from server.experiments.cli import experiment_main
@@ -28,6 +29,7 @@ from server.experiments.slip_reflexes import (
     run,
     trial_plan,
 )
+from server.experiments.slip_reflexes_bursts import Pose, bursts, pad_slip, split_motion
 from server.experiments.slip_reflexes_probe import (
     PHASES,
     SIGNALS,
@@ -42,6 +44,7 @@ from server.experiments.slip_trial import (
     TrialConfig,
     TrialResult,
     slip_events,
+    slip_intervals,
 )
 from sim.errors import ConfigError
 from sim.hands.softhand import HAND, PINCH
@@ -50,6 +53,8 @@ SLIP_CLAIMS = {
     "fig8_baseline_loses_tape_block",
     "fig8_all_reflexes_hold_tape_block",
     "fig8_pose_and_impedance_stop_slip",
+    "fig8_pose_and_impedance_stop_slip_in_lift_and_hold",
+    "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold",
     "fig8_impedance_lower_peak_force",
     "fig8_impedance_lower_mean_force",
     "fig10_i_ff_just_enough_for_sandpaper",
@@ -96,6 +101,62 @@ def test_slip_events_count_debounced_runs() -> None:
     v[50:52] = 2 * SLIP_SPEED  # 4 ms: debounced
     v[100:160] = 2 * SLIP_SPEED  # 120 ms
     assert slip_events(v) == 2
+    assert slip_intervals(v) == [(10, 19), (100, 159)]
+    v[190:] = 2 * SLIP_SPEED  # a run still going at the trace's end counts
+    assert slip_intervals(v)[-1] == (190, 199)
+
+
+def _rot(axis: tuple[float, float, float], deg: float) -> np.ndarray:
+    return rotation_from_axis_angle(np.radians(deg) * np.array(axis, dtype=float))
+
+
+def test_a_swing_about_the_pinch_is_not_a_slide() -> None:
+    """A block whose centre hangs 30 mm below the pinch point: turned 10 deg about the pinch
+    axis (x) through that point, its centre moves 2 * 30 mm * sin(5 deg) = 5.23 mm, all of it
+    swing (the material point at the pinch stays); shifted by 3 mm as well, the shift is the
+    slide and the swing is unchanged; a turn about another axis is not counted as about the
+    pinch axis."""
+    pivot, axis = np.array([0.07, 0.01, 0.05]), np.array([1.0, 0.0, 0.0])
+    c0, r0 = pivot + np.array([0.0, 0.0, -0.03]), _rot((0, 0, 1), 20.0)
+    r = _rot((1, 0, 0), 10.0)
+    c1 = pivot + r @ (c0 - pivot)
+    s = split_motion(c0, r0, c1, r @ r0, pivot, axis)
+    swing = 2 * 0.03 * math.sin(math.radians(5.0))
+    assert np.linalg.norm(s.total) == pytest.approx(swing, rel=1e-9)
+    assert np.linalg.norm(s.slide) == pytest.approx(0.0, abs=1e-12)
+    assert np.allclose(s.swing, s.total)
+    assert math.degrees(s.angle_axis) == pytest.approx(10.0) and s.angle_other < 1e-9
+    shift = np.array([0.0, 0.003, 0.0])
+    s2 = split_motion(c0, r0, c1 + shift, r @ r0, pivot, -2 * axis)
+    assert np.allclose(s2.slide, shift) and np.allclose(s2.swing, s.swing)
+    assert math.degrees(s2.angle_axis) == pytest.approx(-10.0)  # the axis' own sense
+    s3 = split_motion(c0, r0, c0, _rot((0, 1, 0), 4.0) @ r0, pivot, axis)
+    assert abs(s3.angle_axis) < 1e-9 and math.degrees(s3.angle_other) == pytest.approx(4.0)
+
+
+def test_the_pad_slip_of_an_object_the_tip_carries_is_zero() -> None:
+    """Object and tip moved by one rigid motion (the soft finger yielding with the block):
+    no pad slide, no spin; the object turned 5 deg about the contact normal through the
+    contact point with the tip still: spin 5 deg, no slide there; shifted 2 mm along the pad:
+    a 2 mm slide."""
+    one = lambda p, r: Pose(np.array([p], dtype=float), np.array([r]))  # noqa: E731
+    obj0, tip0 = one([0.0, 0.0, 0.0], np.eye(3)), one([0.03, 0.0, 0.01], _rot((0, 1, 0), 30.0))
+    point, normal = np.array([0.025, 0.0, 0.01]), np.array([1.0, 0.0, 0.0])
+    g = _rot((1, 1, 0), 12.0)
+    t = np.array([0.01, -0.02, 0.05])
+
+    def move(p: Pose) -> Pose:
+        return one(g @ p.pos[0] + t, g @ p.rot[0])
+
+    assert pad_slip(obj0, tip0, move(obj0), move(tip0), point, normal) == pytest.approx(
+        (0.0, 0.0), abs=1e-12
+    )
+    r = _rot((1, 0, 0), 5.0)
+    spun = one(point + r @ (obj0.pos[0] - point), r @ obj0.rot[0])
+    d, spin = pad_slip(obj0, tip0, spun, tip0, point, normal)
+    assert d == pytest.approx(0.0, abs=1e-12) and math.degrees(spin) == pytest.approx(5.0)
+    slid = one(obj0.pos[0] + [0.0, 0.002, 0.0], obj0.rot[0])
+    assert pad_slip(obj0, tip0, slid, tip0, point, normal) == pytest.approx((0.002, 0.0))
 
 
 def test_the_probe_timeline_of_a_known_lift() -> None:
@@ -207,6 +268,47 @@ def test_each_grasp_runs_its_gain_set_and_its_fig9_current() -> None:
         assert c.push_force == PUSH[0] and c.i_ff < I_FF_TIED
 
 
+def test_the_burst_split_of_a_known_swing() -> None:
+    """A 1 ms record (the probe's keys) of a block pinched along the palm's x axis, its centre
+    30 mm below the pinch point: in the lift it turns 10 deg about the pinch axis at a constant
+    rate within 0.2-0.4 s, palm and tips still. The probe finds one slip event there, all of
+    it swing (5.23 mm, 10 deg about the pinch axis, no slide, no slip at the pads' contact
+    points, which lie on the axis, but a spin of 10 deg about each contact normal)."""
+    n = 1000
+    t = np.arange(n) * 0.001
+    theta = np.radians(10.0) * np.clip((t - 0.2) / 0.2, 0.0, 1.0)
+    pivot = np.array([0.09, 0.01, 0.06])
+    c0 = pivot + np.array([0.0, 0.0, 0.03])
+    rot = np.array([_rot((1, 0, 0), math.degrees(a)) for a in theta])
+    eye = np.repeat(np.eye(3)[None], n, axis=0)
+    thumb, fingers = pivot - [0.02, 0.0, 0.0], pivot + [0.02, 0.0, 0.0]
+    rec = {k: np.zeros(n) for k in ("s_w", "delta_q", "stiffness", "current_cmd", "grip")}
+    rec.update(t=t, phase=np.full(n, 2.0), s_w=np.where(theta > 0, 1.0, 0.0))
+    rec.update(palm_pos=np.zeros((n, 3)), palm_rot=eye)
+    rec.update(object_pos=pivot + np.einsum("nij,j->ni", rot, c0 - pivot), object_rot=rot)
+    for name, at in (("thumb", thumb), ("middle", fingers)):
+        rec[f"{name}_tip_pos"], rec[f"{name}_tip_rot"] = np.tile(at, (n, 1)), eye
+    for name, at, normal in (
+        ("thumb", thumb, [-1.0, 0.0, 0.0]),
+        ("fingers", fingers, [1.0, 0.0, 0.0]),
+        ("middle", fingers, [1.0, 0.0, 0.0]),
+    ):
+        rec[f"{name}_c"], rec[f"{name}_n"] = np.tile(at, (n, 1)), np.tile(normal, (n, 1))
+    out = bursts(rec)
+    (b,) = out["bursts"]
+    assert b["phase"] == "lift" and b["t_s"][0] == pytest.approx(0.2, abs=0.005)
+    assert b["t_s"][1] == pytest.approx(0.4, abs=0.005)
+    assert b["total_mm"] == pytest.approx(5.23, abs=0.02) and b["slide_mm"] < 0.01
+    assert b["swing_mm"] == pytest.approx(b["total_mm"], abs=0.01)
+    assert b["swing_pinch_axis_deg"] == pytest.approx(10.0, abs=0.1)
+    assert b["pinch_to_com_mm"] == pytest.approx(30.0, abs=0.1)
+    assert b["thumb_pad_slide_mm"] < 0.01 and b["middle_pad_slide_mm"] < 0.01
+    assert b["thumb_pad_spin_deg"] == pytest.approx(-10.0, abs=0.1)
+    assert b["middle_pad_spin_deg"] == pytest.approx(10.0, abs=0.1)
+    assert b["s_w_peak"] == 1.0
+    assert out["to_end"]["swing_mm"] == pytest.approx(5.23, abs=0.02)
+
+
 # ---------------------------------------------------------------- slip-reflexes
 @pytest.fixture(scope="module")
 def slip(jobs):
@@ -234,20 +336,48 @@ def test_the_sensed_tips_carry_about_half_of_the_pinch(slip) -> None:
 
 def test_fig8_reflexes_hold_what_the_baseline_drops(slip) -> None:
     """The baseline loses the tape block (15 cm in the palm), every reflex holds it. With
-    the pinch's bounded push (dq_max 0.2 rad, q_0 fixed while the reflex acts) Pose and
-    Impedance cut the slip to a few millimetres but do not stop it outright as 000's claim
-    asks: a few short bursts (at lift-off, at the push) add up to 5-10 mm in the palm
-    (docs/slip_reflex.md "Why the lift-off slip needed the current limit")."""
+    the pinch's gains (c_P = c_I 0.3 rad/N, the push bounded: dq_max 0.2 rad, q_0 fixed while
+    the reflex acts) Pose and Impedance stop the slip in lift and hold (000 Fig. 8's window):
+    no slip event, < 5 mm in the palm; the 1 N push (000's Fig. 9 disturbance) then makes a
+    few short bursts, 5-10 mm in the palm in all (docs/slip_reflex.md "What the remaining
+    slip is")."""
     f8, c = slip["fig8"], slip["claims"]
+    assert slip["set_up"]["gains"]["c_p"] == slip["set_up"]["gains"]["c_i"] == 0.3
     assert not f8["baseline"]["held_in_air"] and f8["baseline"]["rel_disp_max_m"] > 0.1
     for m in ("current", "pose", "impedance"):
         assert f8[m]["held_in_air"], m
     for m in ("pose", "impedance"):
+        assert f8[m]["slip_events_lift_hold"] == 0, m
+        assert f8[m]["rel_disp_lift_hold_max_m"] <= STOPPED_DISP, m
         assert f8[m]["slip_events"] > 0, m
         assert STOPPED_DISP < f8[m]["rel_disp_max_m"] < 2 * STOPPED_DISP, m
     assert c["fig8_baseline_loses_tape_block"] is True
     assert c["fig8_all_reflexes_hold_tape_block"] is True
+    assert c["fig8_pose_and_impedance_stop_slip_in_lift_and_hold"] is True
     assert c["fig8_pose_and_impedance_stop_slip"] is False
+
+
+def test_fig8_the_slip_against_the_sensed_tips(slip) -> None:
+    """Where 000 measures slip (at its ThimbleSenses' contacts): in lift and hold the tape
+    block slips less than half the 5 mm bound against the thumb and the middle tip under
+    Pose and Impedance, while it moves at least twice that in the palm: the motion in the
+    palm is the thumb yielding with the block. Impedance has no slip event at the tips;
+    Pose one short one at lift-off (~1 mm), so the claim is False. Through the push the
+    reflex's closure curls the fingers and the middle tip sweeps more than 5 mm along the
+    block's face, the thumb pad still holding (docs/slip_reflex.md "What the remaining slip
+    is"). The baseline's block slides out past both tips."""
+    f8, c = slip["fig8"], slip["claims"]
+    for m in ("pose", "impedance"):
+        t = f8[m]
+        lift = t["pad_slip_lift_hold_max_m"]
+        assert max(lift.values()) < 0.5 * STOPPED_DISP, (m, lift)
+        assert t["rel_disp_lift_hold_max_m"] > 2 * max(lift.values()), (m, t)
+        push = t["pad_slip_max_m"]
+        assert push["middle"] > STOPPED_DISP > push["thumb"], (m, push)
+    assert f8["impedance"]["pad_slip_lift_hold_events"] == 0
+    assert f8["pose"]["pad_slip_lift_hold_events"] >= 1
+    assert max(f8["baseline"]["pad_slip_max_m"].values()) > 0.05
+    assert c["fig8_no_slip_at_the_sensed_tips_in_lift_and_hold"] is False
 
 
 def test_fig8_impedance_holds_with_less_force_than_pose_below_the_limit(slip) -> None:
@@ -304,19 +434,21 @@ def test_fig10_what_does_not_reproduce_and_why(slip) -> None:
     """Not as in 000 (README): the sandpaper block swings in the pinch at lift-off (the
     fingers tilt it on the table before the thumb tip meets it, 0.2 s into the lift; it then
     pivots on the table before it leaves it: > 2 cm in the palm in the baseline's lift too;
-    docs/slip_reflex.md "The thumb at the grasp"), so Impedance acts on it as well. Its increments are ordered tape >
-    wood > sandpaper but sandpaper's mean dK stays above a tenth of K_0; sandpaper gets the
-    least hold grip, but the bounded push gives tape and wood about the same (within 10 %).
-    The tips' safety margins: only tape's (the slipperiest, its tips held at the index's
-    m = 0.2 by the reflex) lies in the human 16-42 %; wood and sandpaper are held far inside
-    their cones (the old 18-20 % on all three were the runaway's: the squeeze kept every tip
-    at the index's own margin)."""
+    docs/slip_reflex.md "The thumb at the grasp"), so Impedance acts on it as well. Its
+    increments for tape and wood are alike (within 5 %), sandpaper's lower but its mean dK
+    above a tenth of K_0; sandpaper gets the least hold grip, but the bounded push gives
+    tape and wood about the same (within 10 %). The tips' safety margins: only tape's (the
+    slipperiest) lies in the human 16-42 %; wood and sandpaper are held far inside their
+    cones (the old 18-20 % on all three were the runaway's: the squeeze kept every tip at
+    the index's own margin)."""
     base, imp, c = slip["surfaces"]["baseline"], slip["surfaces"]["impedance"], slip["claims"]
     assert base["sandpaper"]["rel_disp_max_m"] > 0.02
     dk = [imp[s]["delta_k_mean"] for s in ("tape", "wood", "sandpaper")]
     dq = [imp[s]["delta_q_mean_rad"] for s in ("tape", "wood", "sandpaper")]
     grip = [imp[s]["grip_mean_hold_n"] for s in ("tape", "wood", "sandpaper")]
-    assert dk[0] > dk[1] > dk[2] > 1.0 and dq[0] > dq[1] > dq[2]
+    for x in (dk, dq):
+        assert x[2] < min(x[0], x[1]) and abs(x[0] - x[1]) < 0.05 * x[1], x
+    assert dk[2] > 1.0
     assert grip[2] < min(grip[0], grip[1]) and abs(grip[0] - grip[1]) < 0.1 * grip[1]
     assert c["fig10_reflex_only_for_slippery"] is False
     assert c["fig10_normal_force_tape_wood_sandpaper"] is (grip[0] > grip[1] > grip[2])
