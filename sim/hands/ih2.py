@@ -17,8 +17,9 @@ a cable on the opposition hinge against its spring: a simplification (our choice
 Sizes: a human-sized hand, 640 g (002 §III-A); palm and long-finger bases as the SoftHand's so
 the arm's grasp poses carry over, the thumb's base moved towards the fingers and into the palm
 (``THUMB_BASE``) so that its pad opposes the index's across the 35 mm ball. Closing order: the
-thumb A/A closes ``AA_CLOSE_DELAY`` after the F/E motors (``ActuationGroupSpec.close_delay``).
-Motor constants are not published in 002: a small DC motor with
+thumb A/A swings into opposition first, the F/E motors close ``FE_CLOSE_DELAY`` after it
+(``ActuationGroupSpec.close_delay``), as 002 presets the A/A before a grasp. Skin: a silicone
+cosmetic glove (``SKIN_FRICTION``). Motor constants are not published in 002: a small DC motor with
 a 0.4 Nm holding torque at the slider drive (our choice, giving ~40 N cable tension and a few
 newtons per fingertip). Sensors: FSRs on thumb and index pads (002: 0-20 N, 0.2 N); the
 dorsal accelerometers of the simulated hands are kept for the vibrotactile feedback (not in
@@ -94,11 +95,21 @@ _MCP_HI, _PIP_HI = 1.45, 1.6
 #: ball (docs/ih2.md, *35 mm ball*: from the SoftHand's base they oppose only at gaps of
 #: 65 mm and more).
 THUMB_BASE = (0.055, 0.035, 0.01)
-#: The thumb A/A's closing delay [s] (``ActuationGroupSpec.close_delay``): it swings into
-#: opposition once the F/E motors' references have closed (the position controller closes in
-#: 1 / closure_rate = 0.4 s), so it does not reach into the palm before the fingers wrap the
-#: object.
-AA_CLOSE_DELAY = 0.4
+#: The F/E motors' closing delay [s] (``ActuationGroupSpec.close_delay``; the thumb A/A has
+#: none): the thumb swings into opposition first (the position controller closes a motor in
+#: 1 / closure_rate = 0.4 s), then the fingers and the thumb's phalanges close onto the
+#: object, in the order of 002 §IV (the A/A preset, then the grasp). With the fingers first
+#: the thumb came down onto the mug's rim and pressed it with its middle phalanx; with the A/A
+#: first its tip opposes the fingers on the mug's body (docs/ih2.md, *The mug after the lift*).
+FE_CLOSE_DELAY = 0.4
+#: Sliding friction of the hand's skin against the objects [-] (``HandSpec.skin_friction``; a
+#: contact takes the larger of this and the object surface's): the IH2 is worn under a
+#: silicone cosmetic glove, which 002 simulates on the thumb and index with a silicone cover
+#: (§III-A, Fig. 5); 1.0 is the friction the ih2-slip rig gives its objects on that ground
+#: (docs/ih2.md), within dry silicone's ~0.6-2 on smooth glass, metal or ceramic
+#: (docs/kit_hand.md). Without it the mug's ceramic (0.6) governs and the ih2_force_slip grip
+#: loses the mug after the lift (docs/ih2.md, *The mug after the lift*).
+SKIN_FRICTION = 1.0
 
 
 def ih2_spec() -> HandSpec:
@@ -143,14 +154,16 @@ def ih2_spec() -> HandSpec:
         return {k: v for n in names for k, v in ((f"{n}_mcp", R_MCP), (f"{n}_pip", R_PIP))}
 
     actuation = (
-        group("thumb_fe", {"thumb_mcp": R_MCP, "thumb_ip": R_PIP}, travel),
-        group("index_fe", fe("index"), travel),
-        group("middle_fe", fe("middle"), travel),
-        group("ring_little_fe", fe("ring", "little"), 2.0 * travel),
-        replace(
-            group("thumb_aa", {"thumb_tm": 0.006}, 0.006 * tm_angle / SLIDER_RADIUS + 0.4),
-            close_delay=AA_CLOSE_DELAY,
+        *(
+            replace(g, close_delay=FE_CLOSE_DELAY)
+            for g in (
+                group("thumb_fe", {"thumb_mcp": R_MCP, "thumb_ip": R_PIP}, travel),
+                group("index_fe", fe("index"), travel),
+                group("middle_fe", fe("middle"), travel),
+                group("ring_little_fe", fe("ring", "little"), 2.0 * travel),
+            )
         ),
+        group("thumb_aa", {"thumb_tm": 0.006}, 0.006 * tm_angle / SLIDER_RADIUS + 0.4),
     )
     spec = HandSpec(
         name="ih2",
@@ -164,6 +177,7 @@ def ih2_spec() -> HandSpec:
             fsr=("thumb", "index"),
             accelerometer=("thumb", "index", "middle", "ring", "little"),
         ),
+        skin_friction=SKIN_FRICTION,
     )
     spec.validate()
     return spec
@@ -181,9 +195,9 @@ HAND = HandEntry(
         # (measured: with the object's own pose the ball falls; with this one it is lifted 15 cm)
         "soft_ball": Grasp("top", dx=-0.07, dz=-0.01),
         # the mug from the side with the palm 2 cm closer and 1.5 cm further past it than the
-        # object's own pose: the moved thumb's middle phalanx then meets the mug's body and
-        # the fingers wrap the body (with the object's pose the fingers hook the handle and
-        # drag the mug 7 cm along the palm; docs/ih2.md, *The moved thumb*)
+        # object's own pose: the opposed thumb's tip then meets the mug's body across from
+        # the four fingertips (with the object's pose the fingers hook the handle and drag the
+        # mug 7 cm along the palm; docs/ih2.md, *The moved thumb*, *The mug after the lift*)
         "mug": Grasp("side", dx=-0.045, dy=-0.02),
     },
     sensors=lambda plant: PadSensors(plant),

@@ -13,6 +13,8 @@ from __future__ import annotations
 from types import SimpleNamespace
 from typing import Any
 
+import mujoco
+import numpy as np
 import pytest
 from panel_stand_ins import Slider
 
@@ -210,17 +212,42 @@ def test_the_pick_lifts_the_mug_by_intent(hand: str, controller: str) -> None:
 
 #: The IH2 must still hold the mug this long after ``lift_and_hold`` ends [s] (issue 16).
 IH2_AFTER_S = 5.0
+#: ... with its axis turning by less than this over that time [rad] (before the fix it tilted
+#: 0.13 -> 0.22 rad in the first second and the grasp collapsed; docs/ih2.md).
+IH2_TILT_DRIFT = 0.05
+#: ... and the thumb's tip pressing on it with at least this normal force [N] (before the fix
+#: the thumb pressed the mug's rim with its middle phalanx only, its tip carried 0 N).
+IH2_THUMB_TIP_N = 1.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 16 open: the IH2's fingertip hold of the mug tilts out 1-2 s after "
-    "lift_and_hold ends (docs/ih2.md, *The mug after the lift*)",
-)
+def _mug_tilt(s: Session) -> float:
+    """Angle [rad] between the mug's axis (its body z) and the world vertical."""
+    z = s.plant.data.body("object").xmat.reshape(3, 3)[:, 2]
+    return float(np.arccos(np.clip(z[2], -1.0, 1.0)))
+
+
+def _normal_force(s: Session, geom: str) -> float:
+    """Sum of the normal forces [N] of `geom`'s contacts with the object's geoms now."""
+    m, d = s.plant.model, s.plant.data
+    g = m.geom(geom).id
+    obj = m.body("object").id
+    f6 = np.zeros(6)
+    total = 0.0
+    for i in range(d.ncon):
+        c = d.contact[i]
+        pair = {int(c.geom1), int(c.geom2)}
+        other = (pair - {g}).pop() if g in pair and len(pair) == 2 else None
+        if other is not None and m.geom_bodyid[other] == obj:
+            mujoco.mj_contactForce(m, d, i, f6)
+            total += abs(float(f6[0]))
+    return total
+
+
 @pytest.mark.parametrize("controller", ["position", "ih2_force_slip"])
 def test_the_ih2_still_holds_the_mug_5_s_after_the_protocol(controller: str) -> None:
     """The console's pick, then the session runs on with no command until the protocol has
-    ended (no arm segment left) and :data:`IH2_AFTER_S` more: the mug is still lifted."""
+    ended (no arm segment left) and :data:`IH2_AFTER_S` more: the mug is still lifted, it has
+    not tilted further and the thumb's tip is on it (the opposed thumb, docs/ih2.md)."""
     run = _controller_pick("mug", "ih2", controller)
     r = run["result"]
     assert r is not None and r.ok, r
@@ -229,11 +256,13 @@ def test_the_ih2_still_holds_the_mug_5_s_after_the_protocol(controller: str) -> 
     while s.plant.segment_active is not None and s.time < limit:
         s.tick()
     assert s.plant.segment_active is None, "lift_and_hold did not end"
-    end = s.time
+    end, tilt0 = s.time, _mug_tilt(s)
     while s.time < end + IH2_AFTER_S:
         s.tick()
     st = s.snapshot()["object"]
     assert st["lifted"] and st["height"] >= MIN_HEIGHT, (controller, s.time, st)
+    assert abs(_mug_tilt(s) - tilt0) < IH2_TILT_DRIFT, (controller, tilt0, _mug_tilt(s))
+    assert _normal_force(s, "thumb_tip_g") >= IH2_THUMB_TIP_N, controller
 
 
 def test_the_script_reads_the_grip_from_info_and_falls_back_to_fds_g() -> None:
