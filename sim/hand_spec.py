@@ -263,9 +263,10 @@ class HandSpec:
         sensors: Fingertip sensors.
         friction: Sliding friction coefficient of the finger/palm skin [-].
         skin_friction: Sliding friction of the hand's skin against the objects [-], in
-            ``SKIN_FRICTION_RANGE``; None (the default, every hand but the KIT's): a
-            hand-object contact takes the object's surface friction (``sim.objects.SURFACES``,
-            "against the finger skin"; the object geoms' MuJoCo ``priority`` governs). A
+            ``SKIN_FRICTION_RANGE``; None (the default, every hand but the KIT's and the
+            IH2's): a hand-object contact takes the object's surface friction
+            (``sim.objects.SURFACES``, "against the finger skin"; the object geoms' MuJoCo
+            ``priority`` governs). A
             value: each hand-object contact is an explicit pair with the larger of this and
             the surface's friction and still the object's softness (``sim.scene``).
     """

@@ -1,5 +1,6 @@
 """The hand skin friction (``HandSpec.skin_friction``, sim/scene.py's explicit hand-object
-pairs): the KIT hand's silicone against the objects, every other hand unchanged."""
+pairs): the KIT hand's (and the IH2's glove's) silicone against the objects, every other hand
+unchanged."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from sim.errors import ConfigError
 from sim.hand_mjcf import HAND_CONTYPE, hand_contact_geoms
 from sim.hand_spec import SKIN_FRICTION_RANGE
 from sim.hands import get_hand, hand_names
+from sim.hands.ih2 import SKIN_FRICTION as IH2_SKIN_FRICTION
 from sim.hands.kit import SKIN_FRICTION
 from sim.objects import get_object
 from sim.scene import SceneConfig, build_model
@@ -41,10 +43,11 @@ def _contacts_at_index_tip(obj: str, skin: float | None) -> dict[str, np.ndarray
     return out
 
 
-def test_only_the_kit_hand_has_a_skin_friction() -> None:
+def test_only_the_kit_hand_and_the_ih2_have_a_skin_friction() -> None:
     assert get_hand("kit_soft").spec.skin_friction == SKIN_FRICTION
+    assert get_hand("ih2").spec.skin_friction == IH2_SKIN_FRICTION  # docs/ih2.md
     for name in hand_names():
-        if name != "kit_soft":
+        if name not in ("kit_soft", "ih2"):
             spec = get_hand(name).spec
             assert spec.skin_friction is None, name
             m = build_model(SceneConfig(object_name="paper_cup", hand=spec))
