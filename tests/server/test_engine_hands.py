@@ -82,8 +82,8 @@ def test_live_switch_to_ih2_and_back_over_zenoh(engine: EngineProc) -> None:
     c.put("intent", {"action": "close", "id": "close"})
     assert wait_event(c, lambda e: e.get("id") == "close")["type"] == "accepted"
     s = c.wait_state(lambda s: s["controller"]["telemetry"].get("closure", 0) > 0.99, timeout=5)
-    assert s is not None and min(s["motor"]["q"][:4]) > 0.5
-    # the thumb A/A closes after the F/E motors (the IH2's closing order, docs/model.md)
+    assert s is not None and s["motor"]["q"][4] > 0.5
+    # the F/E motors close after the thumb A/A (the IH2's closing order, docs/model.md)
     s = c.wait_state(lambda s: min(s["motor"]["q"]) > 0.5, timeout=5)
     assert s is not None
     _switch(engine, "softhand", "to-soft")
