@@ -36,9 +36,16 @@ def slip_frame(
 
 
 def true_friction(plant: Plant) -> tuple[float, float]:
-    """(mu_T [-], mu_R [m]) of the object's first geom as MuJoCo uses them against the hand:
+    """(mu_T [-], mu_R [m]) of the object's first geom as MuJoCo uses them against the hand.
+
+    For a hand with a skin (``HandSpec.skin_friction``) the hand-object contacts are explicit
+    ``pair`` s whose friction (the larger of the skin's and the surface's,
+    ``sim.scene._skin_contacts``) governs: the pair's sliding and spin coefficients. Otherwise
     the object geoms have ``priority`` 1, so their sliding and torsional coefficients govern
-    the hand's contacts with them (docs/model.md). Ground truth, never for controllers."""
+    (docs/model.md). Ground truth, never for controllers."""
     m = plant.model
     geom = m.geom("object_g0").id
+    for k in range(m.npair):
+        if geom in (m.pair_geom1[k], m.pair_geom2[k]):
+            return float(m.pair_friction[k][0]), float(m.pair_friction[k][2])
     return float(m.geom_friction[geom][0]), float(m.geom_friction[geom][1])

@@ -11,7 +11,9 @@ from sim.hand_mjcf import hand_contact_geoms
 from sim.hands import get_hand
 from sim.hands.ih2 import SKIN_FRICTION
 from sim.objects import SURFACES, get_object
+from sim.plant import Plant
 from sim.scene import SceneConfig, build_model
+from sim.slip_adapter import true_friction
 
 
 def test_the_mug_meets_every_ih2_geom_with_the_gloves_friction() -> None:
@@ -31,3 +33,15 @@ def test_the_mug_meets_every_ih2_geom_with_the_gloves_friction() -> None:
         assert friction[0] == pytest.approx(SKIN_FRICTION)
         assert solref[0] == pytest.approx(mug.contact_timeconst)
     assert m.nexclude == len(geoms)  # each hand body x the mug: its automatic contacts off
+
+
+def test_the_true_friction_is_the_gloves_not_the_ceramics() -> None:
+    """The friction protocol's ground truth (``sim.slip_adapter.true_friction``) is what the
+    contacts use: the skin pair's, not the object geom's own (the mug's ceramic)."""
+    hand = get_hand("ih2")
+    mug = get_object("mug")
+    plant = Plant(SceneConfig(object_name="mug", hand=hand.spec, grasps=hand.grasps))
+    assert plant.model.geom_friction[plant.model.geom("object_g0").id][0] == pytest.approx(
+        SURFACES[mug.surface].friction
+    )
+    assert true_friction(plant) == pytest.approx((SKIN_FRICTION, 0.005))
