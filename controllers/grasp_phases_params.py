@@ -23,37 +23,38 @@ from controllers.declaration import ParamSpec, check_all
 from controllers.errors import ParameterError
 
 #: Identified f_p tables per motor (thumb, index, mrl): (position [rad], PWM [%]); output of
-#: ``python -m server.experiments.grasp_phases_identify`` (8 s ramps, seed 0, on the hand's
-#: own sensors and PWM drive): up to the free hand's closed end, flat beyond it (past it the
-#: ramp only stretches the tendon against the joint stops; docs/kit_hand.md).
+#: ``python -m server.experiments.grasp_phases_identify`` (8 s ramps to 80 %, seed 0, on the
+#: hand's own sensors and PWM drive): up to the free hand's closed end, flat beyond it (past it
+#: the ramp only stretches the tendon against the joint stops; docs/kit_hand.md).
 F_P_DEFAULT: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = (
     (
-        (0.0, 0.545, 1.091, 1.636, 2.181, 2.726, 3.272, 3.817, 4.362, 5.862),
-        (0.0, 1.47, 3.18, 4.87, 6.57, 8.24, 9.91, 11.75, 18.46, 18.46),
+        (0.0, 0.545, 1.09, 1.636, 2.181, 2.726, 3.272, 3.817, 4.362, 5.862),
+        (0.0, 4.0, 6.32, 8.45, 10.4, 12.19, 14.45, 16.97, 21.8, 21.8),
     ),
     (
         (0.0, 0.596, 1.192, 1.788, 2.383, 2.979, 3.575, 4.171, 4.767, 6.267),
-        (0.0, 1.72, 3.75, 5.8, 7.86, 9.92, 13.09, 17.87, 24.49, 24.49),
+        (0.0, 1.79, 4.16, 6.57, 9.01, 11.45, 15.62, 20.62, 30.72, 30.72),
     ),
     (
         (0.0, 0.596, 1.192, 1.787, 2.383, 2.979, 3.575, 4.171, 4.767, 6.267),
-        (0.0, 3.84, 9.22, 14.71, 20.28, 25.9, 31.53, 43.25, 55.51, 55.51),
+        (0.0, 2.74, 8.72, 15.12, 21.76, 28.54, 37.87, 52.19, 67.53, 67.53),
     ),
 )
 #: Identified f_f tables per motor: (target f_Bar [mbar], PWM [%]); the thumb uses the
 #: index's (004 identified f_f on the index finger), the mechanism's motor its middle finger.
-#: Re-identified on the hand's own sensors and drive: within 0.1 % PWM of the tables the
-#: former private sensor/drive copies gave.
+#: Each ends at the largest f_Bar its 100 % ramp reached. Re-identified for the hand's force
+#: calibrated to [28] (``sim.hands.kit.FORCE_SCALE``, issue 17; docs/kit_hand.md "The hand's
+#: force"): the PWM for a pressure is ~2.2x the former tables' (index 600 mbar: 14.1 -> 31.1 %).
 _FF_INDEX = (
-    (0.0, 50.0, 150.0, 300.0, 600.0, 1000.0, 1500.0, 2000.0, 3000.0),
-    (0.0, 1.43, 3.77, 7.4, 14.13, 22.57, 32.46, 41.8, 90.38),
+    (0.0, 50.0, 150.0, 300.0, 600.0, 1000.0, 1500.0, 2000.0, 2014.4),
+    (0.0, 2.76, 8.95, 16.95, 31.14, 49.65, 72.03, 95.0, 95.67),
 )
 F_F_DEFAULT: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = (
     _FF_INDEX,
     _FF_INDEX,
     (
-        (0.0, 50.0, 150.0, 300.0, 600.0, 1000.0, 1356.8),
-        (0.0, 1.32, 4.13, 7.57, 19.0, 34.29, 48.88),
+        (0.0, 50.0, 150.0, 300.0, 600.0, 649.7),
+        (0.0, 3.64, 10.2, 22.94, 52.66, 57.67),
     ),
 )
 

@@ -22,11 +22,20 @@ Checked against 004's own results (§IV-B b, c): its max-force baseline damaged 
 and paper cup, both empty cans, the empty juice box, the toast, the bananas, the open PET
 bottle, the papercraft cube and the yeast dumpling (:data:`DAMAGED_BY_004_BASELINE`), and
 lifted every other object it held undamaged. So in one consistent damage model every object
-the baseline held undamaged bears at least the largest crush force among those it damaged:
-the empty cans' dent force (our 25 N, :data:`BASELINE_DAMAGE_BOUND`). The ice cone, the mie
-noodles, the salt sticks and the peppermint tea had lower estimates (10, 10, 15, 15 N) and
-now take that bound (a lower bound from 004's result, not a measurement); the jelly cup,
-which the baseline pushed out of the hand instead of holding, keeps its estimate.
+it damaged is weaker than the hand's full grip and every object it held undamaged bears it.
+The full grip: 004's hand is based on [28] (same motors and mechanism), whose grasp force is
+31.8 N (``sim.hands.kit.KIT_GRASP_FORCE``, to which our hand's force is calibrated); as a
+total normal force on the object, both sides of the grasp, that is 2 x 31.8 = 63.6 N
+(:data:`BASELINE_HELD_BOUND`; our baseline measured 64.7 N on the rigid cola glass,
+``server.experiments.grasp_phases_force``). Every object the baseline damaged has an estimate
+of at most 25 N (the empty cans' dent, :data:`BASELINE_DAMAGE_BOUND`), below it. The objects
+the baseline held undamaged with a lower estimate take the bound, a lower bound from 004's
+result, not a measurement: the empty rectangular bottle (25 N), the potato starch carton and
+the bell pepper (40 N), the chips tube and the mustard bottle (60 N), and the ice cone, the
+mie noodles, the salt sticks and the peppermint tea (first estimated 10-15 N, then the cans'
+25 N). The library's apple (80 N) and orange (60 N, ``sim.objects``, shared with 003) keep
+theirs. The jelly cup, which the baseline pushed out of the hand instead of holding, keeps
+its estimate.
 
 Softness is the contact's solref time constant (0.004 rigid ... 0.03 very soft).
 """
@@ -77,9 +86,11 @@ DAMAGED_BY_004_BASELINE: tuple[str, ...] = (
     "plastic_cup", "paper_cup", "can_333_empty", "can_500_empty", "boxed_juice_empty",
     "toast_slices", "bananas", "pet_bottle_open", "papercraft_box", "yeast_dumpling",
 )  # fmt: skip
-#: The largest crush force among them, the empty cans' dent [N]: the objects the baseline held
-#: undamaged bear at least this (module doc).
+#: The largest crush force among them, the empty cans' dent [N] (module doc).
 BASELINE_DAMAGE_BOUND = 25.0
+#: The objects 004's baseline held undamaged bear at least the hand's full grip: twice [28]'s
+#: grasp force of 31.8 N as a total normal force on the object [N] (module doc).
+BASELINE_HELD_BOUND = 2 * 31.8
 _SIDE = Grasp("side", dx=-0.03)
 _TOP = Grasp("top", dx=-0.05)
 #: Top grasps of 004's boxes and the dumpling (4-7.5 cm tall) for the KIT hand, whose thumb
@@ -92,10 +103,12 @@ _TOP_ROLLED = Grasp("top", dx=-0.02, dz=0.02, roll=math.pi / 2)
 
 #: 004 Fig. 4 objects not already in ``sim.objects`` (name -> spec).
 NEW_OBJECTS: tuple[ObjectSpec, ...] = (
-    _o("chips", "chips tube 75 mm x 230 mm, 190 g (estimate)", 0.19, _cyl(0.0375, 0.23),
-       0.115, "paper", (0.9, 0.2, 0.1, 1.0), 60.0),
-    _o("rect_bottle_empty", "rectangular empty plastic bottle 60 x 60 x 200 mm, 40 g", 0.04,
-       _box(0.06, 0.06, 0.2), 0.1, "plastic", (0.8, 0.9, 1.0, 0.7), 25.0, 0.008),
+    _o("chips", "chips tube 75 mm x 230 mm, 190 g; held undamaged by 004's baseline "
+       "(estimate 60 N)", 0.19, _cyl(0.0375, 0.23), 0.115, "paper", (0.9, 0.2, 0.1, 1.0),
+       BASELINE_HELD_BOUND),
+    _o("rect_bottle_empty", "rectangular empty plastic bottle 60 x 60 x 200 mm, 40 g; held "
+       "undamaged by 004's baseline (estimate 25 N)", 0.04, _box(0.06, 0.06, 0.2), 0.1,
+       "plastic", (0.8, 0.9, 1.0, 0.7), BASELINE_HELD_BOUND, 0.008),
     _o("cola_glass", "empty cola glass 70 mm x 150 mm, 300 g", 0.30, _cyl(0.035, 0.15),
        0.075, "glass", (0.8, 0.9, 0.9, 0.5), math.inf),
     _o("cola_glass_full", "cola glass 70 mm x 150 mm with 300 ml, 600 g", 0.60,
@@ -110,9 +123,11 @@ NEW_OBJECTS: tuple[ObjectSpec, ...] = (
     _o("metal_bottle_full", "metal drinking bottle 70 mm x 240 mm with 500 ml, 750 g", 0.75,
        _cyl(0.035, 0.24), 0.12, "glass", (0.5, 0.5, 0.6, 1.0), math.inf),
     _o("mustard_bottle", "mustard squeeze bottle 55 x 80 x 190 mm, 300 g", 0.30,
-       _box(0.08, 0.055, 0.19), 0.095, "plastic", (1.0, 0.85, 0.1, 1.0), 60.0, 0.006),
+       _box(0.08, 0.055, 0.19), 0.095, "plastic", (1.0, 0.85, 0.1, 1.0), BASELINE_HELD_BOUND,
+       0.006),
     _o("potato_starch", "potato starch carton 50 x 100 x 160 mm, 500 g", 0.5,
-       _box(0.1, 0.05, 0.16), 0.08, "paper", (0.95, 0.95, 0.85, 1.0), 40.0, 0.006),
+       _box(0.1, 0.05, 0.16), 0.08, "paper", (0.95, 0.95, 0.85, 1.0), BASELINE_HELD_BOUND,
+       0.006),
     _o("capri_sun_empty", "empty Capri-Sun pouch 110 x 20 x 170 mm, 5 g (a bag: no damage)",
        0.005, _box(0.11, 0.02, 0.17), 0.085, "plastic", (0.7, 0.7, 0.8, 1.0), math.inf, 0.02),
     _o("capri_sun_full", "full Capri-Sun pouch 110 x 30 x 170 mm, 215 g", 0.215,
@@ -128,13 +143,13 @@ NEW_OBJECTS: tuple[ObjectSpec, ...] = (
     _o("elephant_plushie", "elephant plushie ~100 mm, 60 g", 0.06,
        (GeomSpec("sphere", (0.045,)),), 0.045, "paper", (0.6, 0.6, 0.7, 1.0), math.inf, 0.03),
     _o("peppermint_tea", "peppermint tea box 65 x 130 x 75 mm, 40 g (top grasp); held "
-       "undamaged by 004's baseline: >= 25 N", 0.04, _box(0.13, 0.065, 0.075), 0.0375,
-       "paper", (0.3, 0.7, 0.3, 1.0), BASELINE_DAMAGE_BOUND, 0.005, _TOP_ROLLED),
+       "undamaged by 004's baseline", 0.04, _box(0.13, 0.065, 0.075), 0.0375,
+       "paper", (0.3, 0.7, 0.3, 1.0), BASELINE_HELD_BOUND, 0.005, _TOP_ROLLED),
     _o("salt_sticks", "salt sticks box 40 x 80 x 200 mm, 250 g; held undamaged by 004's "
-       "baseline: >= 25 N", 0.25, _box(0.08, 0.04, 0.2), 0.1, "paper", (0.2, 0.3, 0.8, 1.0),
-       BASELINE_DAMAGE_BOUND, 0.005),
+       "baseline", 0.25, _box(0.08, 0.04, 0.2), 0.1, "paper", (0.2, 0.3, 0.8, 1.0),
+       BASELINE_HELD_BOUND, 0.005),
     _o("bell_pepper", "bell pepper 80 mm, 160 g", 0.16, (GeomSpec("sphere", (0.04,)),), 0.04,
-       "fruit", (0.9, 0.1, 0.1, 1.0), 40.0, 0.008),
+       "fruit", (0.9, 0.1, 0.1, 1.0), BASELINE_HELD_BOUND, 0.008),
     _o("papercraft_box", "papercraft cube 60 mm, 15 g; folds in at ~8 N", 0.015,
        _box(0.06, 0.06, 0.06), 0.03, "paper", (0.9, 0.9, 0.6, 1.0), 8.0, 0.006),
     _o("plastic_cup", "empty thin plastic cup 75 mm x 95 mm, 5 g; buckles at ~6 N", 0.005,
@@ -151,14 +166,14 @@ NEW_OBJECTS: tuple[ObjectSpec, ...] = (
        0.10, (GeomSpec("ellipsoid", (0.045, 0.045, 0.035)),), 0.035, "paper",
        (0.95, 0.92, 0.85, 1.0), 5.0, 0.025, _TOP_ROLLED),
     _o("ice_cone", "ice-cream cone (wafer) 50 mm x 120 mm, 20 g; held undamaged by 004's "
-       "baseline: >= 25 N", 0.02, _cyl(0.025, 0.12), 0.06, "paper", (0.85, 0.7, 0.4, 1.0),
-       BASELINE_DAMAGE_BOUND, 0.005),
+       "baseline", 0.02, _cyl(0.025, 0.12), 0.06, "paper", (0.85, 0.7, 0.4, 1.0),
+       BASELINE_HELD_BOUND, 0.005),
     _o("bananas", "three bananas ~60 x 120 x 40 mm bunch, 500 g; bruise at ~20 N (top)", 0.5,
        (GeomSpec("capsule", (0.02, 0.06), euler=(0.0, math.pi / 2, 0.0)),), 0.02, "fruit",
        (1.0, 0.9, 0.2, 1.0), 20.0, 0.012, _TOP),
     _o("mie_noodles", "mie noodles pack 30 x 120 x 190 mm, 250 g; held undamaged by 004's "
-       "baseline: >= 25 N", 0.25, _box(0.12, 0.03, 0.19), 0.095, "paper",
-       (1.0, 0.8, 0.2, 1.0), BASELINE_DAMAGE_BOUND, 0.006),
+       "baseline", 0.25, _box(0.12, 0.03, 0.19), 0.095, "paper",
+       (1.0, 0.8, 0.2, 1.0), BASELINE_HELD_BOUND, 0.006),
 )  # fmt: skip
 
 #: The grasps of 004 §IV in Fig. 4 order (library names): the 30 names of Fig. 4's caption
@@ -175,5 +190,38 @@ KIT_OBJECTS: tuple[str, ...] = (
 )  # fmt: skip
 #: The --quick subset: fragile and heavy, rigid and soft.
 QUICK_OBJECTS: tuple[str, ...] = ("paper_cup", "can_333_empty", "bottle")
+
+
+def crush_sources() -> list[tuple[str, float, str]]:
+    """Each of the 33 grasps' crush force [N] (inf: none) and where it comes from, in
+    ``KIT_OBJECTS`` order: (name, crush force, source); the table of docs/kit_hand.md
+    ("The damage model's bounds")."""
+    from sim.objects import get_object
+
+    pack = {o.name for o in NEW_OBJECTS}
+    unbound = {
+        "jelly_cup": "estimate; 004's baseline pushed it out of the hand (no verdict)",
+        "plastic_cup_water": "the plastic cup's estimate (004: one verdict per vessel)",
+    }
+    out = []
+    for name in KIT_OBJECTS:
+        f = get_object(name).fragility
+        own = "" if name in pack else " (library object, `sim.objects`)"
+        if name in DAMAGED_BY_004_BASELINE:
+            src = "estimate of its class, damaged by 004's baseline: below the full grip"
+        elif name in unbound:
+            src = unbound[name]
+        elif f == BASELINE_HELD_BOUND:
+            src = "held undamaged by 004's baseline: the full grip, 2 x 31.8 N ([28])"
+        elif math.isinf(f):
+            src = "no damage (glass, metal, full bottle, bag, sponge or plushie)"
+        elif f > BASELINE_HELD_BOUND:
+            src = "estimate of its class, above the full grip (held undamaged by 004's baseline)"
+        else:
+            src = "estimate, below the full grip although 004's baseline held it undamaged"
+        src += own
+        out.append((name, f, src))
+    return out
+
 
 register_objects(NEW_OBJECTS)

@@ -39,7 +39,7 @@ from sim.kit_motor import PwmDrive
 from sim.plant import Plant
 from sim.scene import SceneConfig
 
-RAMP_S, FP_MAX = 8.0, 60.0
+RAMP_S, FP_MAX = 8.0, 80.0
 #: Breakpoints of the tables: positions as fractions of each motor's travel, pressures [mbar].
 FP_FRACTIONS = np.linspace(0.0, 1.0, 9)
 FF_PRESSURES = np.array([0.0, 50.0, 150.0, 300.0, 600.0, 1000.0, 1500.0, 2000.0, 3000.0])

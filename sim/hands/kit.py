@@ -21,9 +21,21 @@ has priority, ``sim.scene``), which is where our objects carry their softness.
 
 Motors: PWM-driven DC motors (004: "PWM targets"), modelled by ``sim.kit_motor`` as a
 voltage source with back-EMF in front of the plant's current loop. Constants (not published
-in 004; a 17 mm 12 V coreless motor class, our choice): R = 8.7 Ohm, K_t = K_e = 6.6 mNm/A,
-12 V supply (stall current 1.38 A), gear 100:1, 6 mm spool: 0.91 Nm / 152 N of tendon pull
-at stall. Encoders are relative (zero at power-on, the hand open), 12 bits per output turn.
+in 004; a 17 mm 12 V coreless motor class, our choice): K_t = K_e = 6.6 mNm/A, 12 V supply,
+gear 100:1, 6 mm spool, and the winding resistance R = 8.7 Ohm / :data:`FORCE_SCALE`.
+Encoders are relative (zero at power-on, the hand open), 12 bits per output turn.
+
+Force calibration (issue 17): 004 publishes no force, but its hand "is based on our previous
+design presented in [28]" with the same three motors and block and tackle, and [28]
+(Hundhausen, Starke, Asfour, "A Soft Humanoid Hand with In-Finger Visual Perception", IROS
+2020, abstract) measured "a grasp force of 31.8 +- 1.2 N" (:data:`KIT_GRASP_FORCE`). With
+R = 8.7 Ohm (0.91 Nm, 152 N tendon pull at stall) our hand closed at 100 % PWM on a rigid
+70 mm cylinder (the cola glass) with 150 N of total normal force, i.e. a two-sided squeeze of
+75 N: 2.4x [28]. :data:`FORCE_SCALE` scales the stall torque (through R: the no-load speed
+V / (K_e N) is unchanged) *and* the leaf springs (the tensions at which the joints reach their
+stops) by the same factor, so the PWM that holds a free-hand position (004's f_p) and the
+closing motion are those of before, and the grip at a given PWM is FORCE_SCALE of it
+(docs/kit_hand.md, "The hand's force").
 
 Sensors (per finger; models and noise in ``sim.kit_sensors``): barometers B_ProxL, B_ProxR,
 B_DistJ, B_DistT [mbar], a Hall 3-D shear/normal force sensor [N], a proximity sensor 0..1,
@@ -60,8 +72,17 @@ if TYPE_CHECKING:
 SPOOL_RADIUS = 0.006
 #: Tendon moment arms at MCP, PIP, DIP [m] (our choice, a human-sized finger).
 C_MCP, C_PIP, C_DIP = 0.009, 0.007, 0.005
-#: Finger tendon tension at which MCP / PIP / DIP reach their limit [N] (progressive spring).
-T_MCP, T_PIP, T_DIP = 15.0, 30.0, 50.0
+#: The KIT soft hand's grasp force [N]: [28] of 004 (Hundhausen et al. 2020, abstract:
+#: 31.8 +- 1.2 N), the design 004's hand is based on (same motors and mechanism, §II-C).
+KIT_GRASP_FORCE = 31.8
+#: Scale of the motors' stall torque and the springs' tensions against our first choice
+#: (152 N stall pull; MCP / PIP / DIP stops at 15 / 30 / 50 N) [-]: that hand squeezed a
+#: rigid 70 mm cylinder at 100 % PWM with 150 N of total normal force (75 N a side), 2.4x
+#: :data:`KIT_GRASP_FORCE`; 31.8 / 75 = 0.42 (docs/kit_hand.md, "The hand's force").
+FORCE_SCALE = 0.42
+#: Finger tendon tension at which MCP / PIP / DIP reach their limit [N] (progressive spring;
+#: our first choice 15 / 30 / 50 N, scaled with the motors by FORCE_SCALE).
+T_MCP, T_PIP, T_DIP = 15.0 * FORCE_SCALE, 30.0 * FORCE_SCALE, 50.0 * FORCE_SCALE
 #: Joint upper limits MCP, PIP, DIP [rad].
 HI_MCP, HI_PIP, HI_DIP = 1.4, 1.5, 1.1
 #: The underactuation mechanism's force and excursion share per finger (3 fingers) [-].
@@ -76,9 +97,11 @@ MRL_SHARE = 1.0 / 3.0
 #: docs/kit_hand.md, "The silicone skin's friction").
 SKIN_FRICTION = 0.6
 
-#: PWM driver constants (``sim.kit_motor``): supply [V], winding resistance [Ohm].
+#: PWM driver constants (``sim.kit_motor``): supply [V], winding resistance [Ohm] (8.7 Ohm
+#: our first choice, raised by 1 / FORCE_SCALE: a higher-resistance winding of the same motor,
+#: the stall torque FORCE_SCALE x 0.91 Nm = 0.38 Nm, 64 N of tendon pull).
 SUPPLY_VOLTAGE = 12.0
-WINDING_RESISTANCE = 8.7
+WINDING_RESISTANCE = 8.7 / FORCE_SCALE
 TORQUE_CONSTANT = 0.0066
 GEAR_RATIO = 100.0
 STALL_CURRENT = SUPPLY_VOLTAGE / WINDING_RESISTANCE
@@ -157,7 +180,7 @@ def kit_spec() -> HandSpec:
         )
         fingers.append(FingerSpec(name, pos, _yaw_axes(yaw), phalanges))
     tm_angle = THUMB_TM_RANGE
-    tm = _flex("thumb_tm", tm_angle, 0.006, 15.0)
+    tm = _flex("thumb_tm", tm_angle, 0.006, T_MCP)
     t_mcp = _flex("thumb_mcp", 1.0, C_MCP, T_MCP)
     t_ip = _flex("thumb_ip", 1.2, C_PIP, T_PIP)
     thumb = FingerSpec(

@@ -14,7 +14,14 @@ import pytest
 from controllers.kit_tactile import ACCEL_WINDOW, FINGERS
 from controllers.registry import get_controller
 from sim.hands import get_hand, hand_names
-from sim.hands.kit import GEAR_RATIO, STALL_CURRENT, SUPPLY_VOLTAGE, TORQUE_CONSTANT
+from sim.hands.kit import (
+    GEAR_RATIO,
+    KIT_GRASP_FORCE,
+    STALL_CURRENT,
+    SUPPLY_VOLTAGE,
+    TORQUE_CONSTANT,
+    WINDING_RESISTANCE,
+)
 from sim.kit_motor import PwmDrive
 from sim.kit_sensors import BARO_GAIN, KitSensors
 from sim.plant import Plant
@@ -69,7 +76,7 @@ def test_registry_entry_three_motors_and_its_controllers() -> None:
     assert get_controller(h.default_controller).motors == (3, 3)
     assert h.as_dict()["sensors"]["accelerometer"] == list(FINGERS)
     (m,) = {(mo.gear_ratio, mo.torque_constant, mo.current_limit) for mo in h.motors}
-    assert m == (GEAR_RATIO, TORQUE_CONSTANT, pytest.approx(SUPPLY_VOLTAGE / 8.7))
+    assert m == (GEAR_RATIO, TORQUE_CONSTANT, pytest.approx(SUPPLY_VOLTAGE / WINDING_RESISTANCE))
 
 
 def test_each_motor_moves_only_its_own_fingers(free: Plant) -> None:
@@ -138,7 +145,9 @@ def test_pwm_drive_stall_current_and_back_emf(free: Plant) -> None:
     no_load = SUPPLY_VOLTAGE / (TORQUE_CONSTANT * GEAR_RATIO)  # [rad/s] at the output
     assert np.all(w > 0.2 * no_load) and np.all(w < no_load)
     i = drive.currents(np.ones(3))
-    np.testing.assert_allclose(i, (SUPPLY_VOLTAGE - TORQUE_CONSTANT * GEAR_RATIO * w) / 8.7)
+    np.testing.assert_allclose(
+        i, (SUPPLY_VOLTAGE - TORQUE_CONSTANT * GEAR_RATIO * w) / WINDING_RESISTANCE
+    )
 
 
 def test_sensors_at_rest_read_no_contact(free: Plant) -> None:
@@ -220,3 +229,15 @@ def test_opposed_thumb_closes_its_sensed_pad_against_the_fingers() -> None:
     assert tip > 0.5 and tip > max(prox, mid), r
     assert r.f_bar >= THETA_CONTACT and r.sensed, r
     assert r.oppose < 0.0, r
+
+
+def test_full_grip_is_the_published_kit_hands_grasp_force() -> None:
+    """The max-force baseline's 100 % PWM on the rigid cola glass squeezes it with [28]'s
+    grasp force, 31.8 N (``sim.hands.kit.FORCE_SCALE``; half the total normal force: one
+    side of the two-sided grasp), within 15 %; the thumb, the fingers and the palm all
+    carry part of it (docs/kit_hand.md, "The hand's force")."""
+    from server.experiments.grasp_phases_force import full_grip
+
+    g = full_grip("cola_glass")
+    assert g.squeeze == pytest.approx(KIT_GRASP_FORCE, rel=0.15), g
+    assert min(g.thumb, g.fingers, g.palm) > 0.1 * g.total, g
