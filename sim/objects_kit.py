@@ -25,17 +25,20 @@ lifted every other object it held undamaged. So in one consistent damage model e
 it damaged is weaker than the hand's full grip and every object it held undamaged bears it.
 The full grip: 004's hand is based on [28] (same motors and mechanism), whose grasp force is
 31.8 N (``sim.hands.kit.KIT_GRASP_FORCE``, to which our hand's force is calibrated); as a
-total normal force on the object, both sides of the grasp, that is 2 x 31.8 = 63.6 N
-(:data:`BASELINE_HELD_BOUND`; our baseline measured 64.7 N on the rigid cola glass,
-``server.experiments.grasp_phases_force``). Every object the baseline damaged has an estimate
-of at most 25 N (the empty cans' dent, :data:`BASELINE_DAMAGE_BOUND`), below it. The objects
+total normal force on the object, both sides of the grasp, that is 2 x 31.8 = 63.6 N on a
+rigid cylinder (our baseline: 64.7 N on the cola glass, ``server.experiments.grasp_phases_force``).
+On boxes and irregular objects more of the hand presses (palm, proximal phalanges) and the
+calibrated 100 % grasp reaches 58-76 N on the objects 004's baseline held undamaged (75.7 N on
+the salt sticks; docs/kit_hand.md, "The damage model's bounds"): the bound is that, rounded
+up, 80 N (:data:`BASELINE_HELD_BOUND`). Every object the baseline damaged has an estimate of
+at most 25 N (the empty cans' dent, :data:`BASELINE_DAMAGE_BOUND`), below 63.6 N. The objects
 the baseline held undamaged with a lower estimate take the bound, a lower bound from 004's
-result, not a measurement: the empty rectangular bottle (25 N), the potato starch carton and
-the bell pepper (40 N), the chips tube and the mustard bottle (60 N), and the ice cone, the
-mie noodles, the salt sticks and the peppermint tea (first estimated 10-15 N, then the cans'
-25 N). The library's apple (80 N) and orange (60 N, ``sim.objects``, shared with 003) keep
-theirs. The jelly cup, which the baseline pushed out of the hand instead of holding, keeps
-its estimate.
+result through our calibrated hand, not a measurement of the object: the empty rectangular
+bottle (25 N), the potato starch carton and the bell pepper (40 N), the chips tube and the
+mustard bottle (60 N), and the ice cone, the mie noodles, the salt sticks and the peppermint
+tea (first estimated 10-15 N, then the cans' 25 N). The library's apple (80 N) and orange
+(60 N, ``sim.objects``, shared with 003) keep theirs (the orange's is below the bound). The
+jelly cup, which the baseline pushed out of the hand instead of holding, keeps its estimate.
 
 Softness is the contact's solref time constant (0.004 rigid ... 0.03 very soft).
 """
@@ -88,9 +91,11 @@ DAMAGED_BY_004_BASELINE: tuple[str, ...] = (
 )  # fmt: skip
 #: The largest crush force among them, the empty cans' dent [N] (module doc).
 BASELINE_DAMAGE_BOUND = 25.0
-#: The objects 004's baseline held undamaged bear at least the hand's full grip: twice [28]'s
-#: grasp force of 31.8 N as a total normal force on the object [N] (module doc).
-BASELINE_HELD_BOUND = 2 * 31.8
+#: The objects 004's baseline held undamaged bear at least the hand's full grip [N]: the
+#: largest total normal force of the 100 % grasp (force calibrated to [28]'s 31.8 N, i.e.
+#: 2 x 31.8 = 63.6 N on a rigid cylinder) on those objects, 75.7 N measured on the salt sticks,
+#: rounded up (module doc).
+BASELINE_HELD_BOUND = 80.0
 _SIDE = Grasp("side", dx=-0.03)
 _TOP = Grasp("top", dx=-0.05)
 #: Top grasps of 004's boxes and the dumpling (4-7.5 cm tall) for the KIT hand, whose thumb
@@ -208,15 +213,15 @@ def crush_sources() -> list[tuple[str, float, str]]:
         f = get_object(name).fragility
         own = "" if name in pack else " (library object, `sim.objects`)"
         if name in DAMAGED_BY_004_BASELINE:
-            src = "estimate of its class, damaged by 004's baseline: below the full grip"
+            src = "estimate of its class, damaged by 004's baseline: below 2 x 31.8 N"
         elif name in unbound:
             src = unbound[name]
-        elif f == BASELINE_HELD_BOUND:
-            src = "held undamaged by 004's baseline: the full grip, 2 x 31.8 N ([28])"
+        elif f == BASELINE_HELD_BOUND and name in pack:
+            src = "held undamaged by 004's baseline: the calibrated hand's full grip"
         elif math.isinf(f):
             src = "no damage (glass, metal, full bottle, bag, sponge or plushie)"
-        elif f > BASELINE_HELD_BOUND:
-            src = "estimate of its class, above the full grip (held undamaged by 004's baseline)"
+        elif f >= BASELINE_HELD_BOUND:
+            src = "estimate of its class, at least the full grip (004's baseline: undamaged)"
         else:
             src = "estimate, below the full grip although 004's baseline held it undamaged"
         src += own

@@ -46,8 +46,9 @@ def test_grasp_phases_uses_less_motor_effort_than_the_max_force_baseline(summary
 
 def test_grasp_phases_damages_fewer_objects_than_the_baseline(summary: dict) -> None:
     """004 §IV-B c: the baseline damaged 9 of 31, the grasp-phases controller ~1. On the quick
-    subset the baseline crushes the empty can and the paper cup when it closes (~150-180 N
-    vs their crush forces of 25 and 10 N). The grasp-phases controller crushes the can too
+    subset the baseline crushes the empty can and the paper cup when it closes (~63-64 N with
+    the hand's force calibrated to [28]'s 31.8 N grasp force, vs their crush forces of 25 and
+    10 N; docs/kit_hand.md, "The hand's force"). The grasp-phases controller crushes the can too
     (35 N) since the silicone skin's friction lets eq 3's target rise further while the hand
     slides up the can in the lift (docs/kit_hand.md, "The silicone skin's friction")."""
     c, b = summary["controllers"]["grasp_phases"], summary["controllers"]["max_force"]

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import math
 
-import pytest
-
 from sim.hands.kit import KIT_GRASP_FORCE
 from sim.objects import get_object
 from sim.objects_kit import (
@@ -27,9 +25,11 @@ def test_objects_the_baseline_damaged_are_in_the_pack() -> None:
     assert len(DAMAGED_BY_004_BASELINE) == 10  # 004: nine (§IV-B c) and the dumpling (b)
 
 
-def test_the_held_bound_is_the_hands_full_grip_on_both_sides() -> None:
-    assert BASELINE_HELD_BOUND == pytest.approx(2.0 * KIT_GRASP_FORCE)
-    assert BASELINE_DAMAGE_BOUND < BASELINE_HELD_BOUND
+def test_the_bounds_bracket_the_hands_full_grip() -> None:
+    """Damaged by 004's baseline: below the full grip on a rigid cylinder, both sides of
+    [28]'s 31.8 N; held undamaged: at least that (the largest 100 % grip measured on them,
+    docs/kit_hand.md)."""
+    assert BASELINE_DAMAGE_BOUND < 2.0 * KIT_GRASP_FORCE <= BASELINE_HELD_BOUND
 
 
 def test_crush_forces_order_as_004s_baseline_damaged_them() -> None:
