@@ -91,6 +91,9 @@ class GeomSpec:
 GRASP_KINDS = ("top", "side")
 #: Largest hand roll of a top grasp about the approach axis [rad] (``Grasp.roll``).
 ROLL_LIMIT = math.pi
+#: Largest hand pitch of a top grasp about the hand's across-the-palm axis [rad]
+#: (``Grasp.pitch``): a quarter turn, fingers pointing straight down or straight up.
+PITCH_LIMIT = math.pi / 2
 #: Centre distance of the bodies of a chained object [m].
 CHAIN_SPACING = 0.07
 
@@ -109,7 +112,11 @@ class Grasp:
     the approach axis (the vertical, positive counter-clockwise seen from above) by this, and
     ``dx``/``dy`` turned with it (they stay along the fingers and across the palm), so that a
     thumb opposed to the fingers closes across the object's short side; within
-    ``ROLL_LIMIT``.
+    ``ROLL_LIMIT``. ``pitch`` [rad], top grasps only: the palm-down hand tilted about the
+    horizontal axis across the palm through the TCP before the roll, positive fingertips
+    down (as the ``touch`` segment's ``pitch_deg``), so that a thumb pointing out of the palm
+    comes in obliquely instead of straight down; the TCP's position is unchanged; within
+    ``PITCH_LIMIT``.
     """
 
     kind: str = "top"
@@ -117,6 +124,7 @@ class Grasp:
     dz: float = 0.0
     dy: float = 0.0
     roll: float = 0.0
+    pitch: float = 0.0
 
     def __post_init__(self) -> None:
         if self.kind not in GRASP_KINDS:
@@ -132,6 +140,15 @@ class Grasp:
             )
         if self.roll != 0.0 and self.kind != "top":
             raise ConfigError(f"grasp: roll is for top grasps only (kind 'top'), got {self.kind!r}")
+        if not (math.isfinite(self.pitch) and abs(self.pitch) <= PITCH_LIMIT):
+            raise ConfigError(
+                f"grasp: pitch must be in [-{PITCH_LIMIT:.4g}, {PITCH_LIMIT:.4g}] rad (±90°), "
+                f"got {self.pitch}"
+            )
+        if self.pitch != 0.0 and self.kind != "top":
+            raise ConfigError(
+                f"grasp: pitch is for top grasps only (kind 'top'), got {self.kind!r}"
+            )
 
     def half_width_y(self, geom: GeomSpec) -> float:
         """Half extent along y of the object's main primitive (upright, unrotated about z)."""

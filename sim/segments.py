@@ -217,7 +217,9 @@ def _approach(target: Pose, monitor, P: dict[str, float]) -> list[Segment]:
         # the grasp's roll about the vertical turns the hand and its own (dx, dy) with it
         turn = rotation_from_axis_angle(np.array([0.0, 0.0, g.roll]))
         offset = turn @ np.array([g.dx, g.dy, 0.0]) + np.array([P["dx"], P["dy"], P["dz"]])
-        R = turn @ R_PALM_DOWN
+        # the pitch tilts the palm-down hand about the world y axis (across the palm) first
+        tilt = rotation_from_axis_angle(np.array([0.0, g.pitch, 0.0]))
+        R = turn @ tilt @ R_PALM_DOWN
         top = obj[2] + spec.rest_height
         grasp = np.array([obj[0], obj[1], top + 0.005 + g.dz]) + offset
         pre = grasp + np.array([0.0, 0.0, P["clearance"]])
