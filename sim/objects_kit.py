@@ -89,6 +89,13 @@ _TOP = Grasp("top", dx=-0.05)
 #: thumb's tip clears the table beside the object instead of propping the hand on it (probe
 #: and census, docs/kit_hand.md "Top grasps").
 _TOP_ROLLED = Grasp("top", dx=-0.02, dz=0.02, roll=math.pi / 2)
+#: The bananas' top grasp (4 cm tall: the palm-down thumb, 10.5 cm out of the palm, props the
+#: hand on the table beside them, docs/kit_hand.md "Top grasps"): the hand pitched 0.5 rad
+#: (29°) fingertips down (``Grasp.pitch``), so the thumb comes in obliquely from behind and
+#: its distal pad meets the bunch's back end while the fingers close on its front (probe:
+#: thumb f_Bar 92 mbar, Hall 2.7 N; palm down: none), 2 cm further in than ``_TOP``
+#: (docs/kit_hand.md "The bananas and the paper cup").
+_TOP_PITCHED = Grasp("top", dx=-0.03, pitch=0.5)
 
 #: 004 Fig. 4 objects not already in ``sim.objects`` (name -> spec).
 NEW_OBJECTS: tuple[ObjectSpec, ...] = (
@@ -155,7 +162,7 @@ NEW_OBJECTS: tuple[ObjectSpec, ...] = (
        BASELINE_DAMAGE_BOUND, 0.005),
     _o("bananas", "three bananas ~60 x 120 x 40 mm bunch, 500 g; bruise at ~20 N (top)", 0.5,
        (GeomSpec("capsule", (0.02, 0.06), euler=(0.0, math.pi / 2, 0.0)),), 0.02, "fruit",
-       (1.0, 0.9, 0.2, 1.0), 20.0, 0.012, _TOP),
+       (1.0, 0.9, 0.2, 1.0), 20.0, 0.012, _TOP_PITCHED),
     _o("mie_noodles", "mie noodles pack 30 x 120 x 190 mm, 250 g; held undamaged by 004's "
        "baseline: >= 25 N", 0.25, _box(0.12, 0.03, 0.19), 0.095, "paper",
        (1.0, 0.8, 0.2, 1.0), BASELINE_DAMAGE_BOUND, 0.006),

@@ -127,7 +127,8 @@ def place_report(run: PlaceRun) -> dict[str, Any]:
     in the touch-down (:data:`TOUCH_WINDOW` from the object's first table contact in the
     ``place`` segment), the most fingertips above theta_re at one tick of the touch-down, the
     object's largest table force in it [N], whether the hand touched the table, and whether
-    the controller unloaded and when."""
+    the controller unloaded, when, on which energies, with the object how high [m] and how
+    hard on the table [N]."""
     r = run.rec
     t = np.array(r["t"])
     e = np.array(r["energy"]).reshape(-1, len(FINGERS))
@@ -138,8 +139,13 @@ def place_report(run: PlaceRun) -> dict[str, Any]:
     out["carry_max"] = dict(zip(FINGERS, e[back].max(axis=0).round(0).tolist(), strict=True))
     placing = seg == "place"
     touch = np.flatnonzero(placing & (table > CONTACT_FORCE))
-    unload = [tt for tt, ph in zip(r["t"], r["phase"], strict=True) if ph == "unload"]
-    out["unload_t"] = round(unload[0], 3) if unload else None
+    unload = np.flatnonzero(np.array(r["phase"]) == "unload")
+    out["unload_t"] = round(float(t[unload[0]]), 3) if unload.size else None
+    if unload.size:  # what the controller saw when it unloaded, and where the object was
+        k = int(unload[0])
+        out["unload_energy"] = dict(zip(FINGERS, e[k].round(0).tolist(), strict=True))
+        out["unload_height"] = round(float(r["height"][k]), 4)
+        out["unload_table_n"] = round(float(table[k]), 2)
     out["missed_place"] = run.trial.missed_place
     if touch.size == 0:
         out["touch_t"] = None

@@ -45,10 +45,10 @@ def test_roll_turns_the_hand_and_its_offset_about_the_vertical() -> None:
 
 
 def test_a_top_grasp_without_roll_plans_palm_down_as_before() -> None:
-    spec = get_object("bananas")
+    spec = get_object("soft_ball")  # (the bananas' top grasp is pitched now: Grasp.pitch)
     g = spec.grasp
-    assert g.kind == "top" and g.roll == 0.0
-    p, R, obj = _final_approach("bananas")
+    assert g.kind == "top" and g.roll == 0.0 and g.pitch == 0.0
+    p, R, obj = _final_approach("soft_ball")
     np.testing.assert_allclose(R, R_PALM_DOWN, atol=1e-12)
     np.testing.assert_allclose(p[:2], obj[:2] + [g.dx, g.dy], atol=1e-9)
 
