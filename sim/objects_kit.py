@@ -92,9 +92,10 @@ _TOP_ROLLED = Grasp("top", dx=-0.02, dz=0.02, roll=math.pi / 2)
 #: The bananas' top grasp (4 cm tall: the palm-down thumb, 10.5 cm out of the palm, props the
 #: hand on the table beside them, docs/kit_hand.md "Top grasps"): the hand pitched 0.5 rad
 #: (29°) fingertips down (``Grasp.pitch``), so the thumb comes in obliquely from behind and
-#: its distal pad meets the bunch's back end while the fingers close on its front (probe:
-#: thumb f_Bar 92 mbar, Hall 2.7 N; palm down: none), 2 cm further in than ``_TOP``
-#: (docs/kit_hand.md "The bananas and the paper cup").
+#: its distal pad meets the bunch (probe: thumb f_Bar 92 mbar, Hall normal 2.7 N on the
+#: distal pad; palm down: no thumb contact), the TCP 2 cm further along the fingers
+#: than ``_TOP``'s (docs/kit_hand.md "The bananas: a pitched top grasp"; the max-force
+#: baseline now lifts them, the grasp-phases controller's finger targets do not).
 _TOP_PITCHED = Grasp("top", dx=-0.03, pitch=0.5)
 
 #: 004 Fig. 4 objects not already in ``sim.objects`` (name -> spec).
