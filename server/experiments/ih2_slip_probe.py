@@ -11,13 +11,21 @@ term's path to the fingertip*).
     The experiment's outcomes (both variants, `TRIALS` pushes per object, comma-separated
     `OBJECTS`) with controller parameters overridden (``kp3`` only in the slip-term variant):
     compensated, dropped and detected counts and the slip term before the pushes.
+``python -m server.experiments.ih2_slip_probe pair OBJECT TRIALS [NAME=VALUE ...]``
+    The same pushes (comma-separated trial numbers) with and without the slip term, side by
+    side: outcome, first alpha [ms], alpha samples and samples over the threshold the pinch
+    rule rejects in the first 100 ms, e_s [count] at 20 / 50 / 100 / 300 ms, the true tip
+    force (thumb + index) with minus without [N] at the same times, the first time a tip
+    reads 0 [ms], the times the object is 5 and 20 mm off [ms] and how long it slides [ms]
+    (:func:`pair_metrics`).
 ``python -m server.experiments.ih2_slip_probe oppose [DX DZ]``
     The thumb-index pad gaps [mm, 5 mm bins] at which both pads face the line joining them
     within OPPOSE_DEG, from the controller's kinematics (thumb A/A 40-80 deg, both cable
     tensions 0-14 N), with the thumb's base moved by DX along the palm (towards the fingers)
     and DZ along its normal [m] (docs/ih2.md, *35 mm ball*).
 
-Parameters are :class:`~controllers.ih2_force_slip.ForceSlipParams` names.
+Parameters are :class:`~controllers.ih2_force_slip.ForceSlipParams` names, and
+``object_friction`` (the set-up's object-pad friction coefficient, ``ih2_slip.OBJECT_FRICTION``).
 """
 
 from __future__ import annotations
@@ -43,8 +51,14 @@ def _rig(obj: str, variant: str, params: dict[str, float]) -> tuple[X._Rig, int]
     """The experiment's rig of `obj` in `variant` with `params` ([kp3] only with the slip
     term), grasped and settled; its seed."""
     seed = 1 + X.OBJECTS.index(obj)
+    if "object_friction" in params:  # the set-up's, not a controller parameter
+        X.OBJECT_FRICTION = params["object_friction"]
     rig = X._Rig(obj, X.VARIANTS[variant], seed)
-    own = {k: v for k, v in params.items() if not (k == "kp3" and variant == "no_slip_term")}
+    own = {
+        k: v
+        for k, v in params.items()
+        if k != "object_friction" and not (k == "kp3" and variant == "no_slip_term")
+    }
     if own:
         rig.ctl.set_params(None, **own)
     rig.grasp()
@@ -82,6 +96,59 @@ def trace(obj: str, trial: int, params: dict[str, float]) -> list[tuple[float, .
         )  # fmt: skip
     print(f"{obj} trial {trial}: push {mag:.2f} N at {math.degrees(ang):.0f} deg, {params}")
     return rows
+
+
+#: Times after the push onset [ms] at which :func:`pair_metrics` samples e_s and the tip force.
+PAIR_MS = (20, 50, 100, 300)
+
+
+def pair_metrics(rows: list[tuple]) -> dict[str, Any]:
+    """Per-trial numbers of one trial's trace (rows of :data:`ih2_slip.TRACE_COLUMNS` at 1 ms):
+    first alpha [ms]; alpha samples and rejected samples (over the threshold, alpha 0: the pinch
+    rule, e.g. a pad bouncing to 0) in the first 100 ms; e_s [count] and the true tip forces'
+    sum [N] at PAIR_MS; the first sample a true tip force is 0 [ms]; the first time the object
+    is 5 / 20 mm off its pre-push place on the pads [ms]; sliding time (either pad faster than
+    the stick speed, 2 mm/s) [ms]."""
+    a = np.array(rows)
+    t = np.rint(a[:, 0] * 1e3)
+    alpha, rate, disp = a[:, 4], a[:, 3], a[:, 5]
+    first = np.flatnonzero(alpha > 0)
+    early = t <= 100
+    off = np.flatnonzero(np.minimum(a[:, 12], a[:, 13]) <= 0.0)
+
+    def at(col: int, ms: int) -> float:
+        return float(a[min(ms, len(a) - 1), col])
+
+    def cross(mm: float) -> float | None:
+        k = np.flatnonzero(disp > mm)
+        return float(t[k[0]]) if k.size else None
+
+    return {
+        "alpha_ms": float(t[first[0]]) if first.size else None,
+        "alpha_100": int(np.count_nonzero(alpha[early] > 0)),
+        "rejected_100": int(np.count_nonzero((rate[early] > 0.15) & (alpha[early] == 0))),
+        "e_s": [round(at(8, ms), 1) for ms in PAIR_MS],
+        "tip": [round(at(12, ms) + at(13, ms), 3) for ms in PAIR_MS],
+        "off_ms": float(t[off[0]]) if off.size else None,
+        "t5_ms": cross(5.0),
+        "t20_ms": cross(20.0),
+        "slide_ms": int(np.count_nonzero(np.maximum(a[:, 6], a[:, 7]) > 2.0)),
+    }
+
+
+def pair(obj: str, trials: list[int], params: dict[str, float]) -> list[dict[str, Any]]:
+    """Trials `trials` of `obj` with and without the slip term: per trial and variant the
+    push, the outcome and :func:`pair_metrics`."""
+    out: list[dict[str, Any]] = []
+    rigs = {v: _rig(obj, v, params) for v in X.VARIANTS}
+    for i in trials:
+        row: dict[str, Any] = {"trial": i}
+        for v, (rig, seed) in rigs.items():
+            t = X._trial(copy.deepcopy(rig), np.random.default_rng(seed * 1000 + i))
+            m = pair_metrics(t.pop("trace"))
+            row[v] = {**t, **m}
+        out.append(row)
+    return out
 
 
 def _counts(args: tuple[str, str, int, dict[str, float]]) -> dict[str, Any]:
@@ -168,6 +235,26 @@ def main(argv: list[str]) -> int:
                 f"compensated {len(r['compensated'])}/{r['trials']} detected {r['detected']} "
                 f"lost {r['lost']} dropped {r['dropped']}"
             )
+        return 0
+    if len(argv) >= 3 and argv[0] == "pair":
+        trials = [int(v) for v in argv[2].split(",")]
+        for r in pair(argv[1], trials, _params(argv[3:])):
+            w = r["slip_term"]
+            print(
+                f"{argv[1]} trial {r['trial']}: push {w['push_n']:.2f} N at "
+                f"{w['push_dir_deg']:.0f} deg"
+            )
+            tip0 = r["no_slip_term"]["tip"]
+            for v in X.VARIANTS:
+                m = r[v]
+                dtip = [round(a - b, 2) for a, b in zip(m["tip"], tip0, strict=True)]
+                print(
+                    f"  {v:13s} comp {int(m['compensated'])} held {int(m['held'])} "
+                    f"final {m['final_disp_mm']:5.1f} mm | alpha@{m['alpha_ms']} n100 "
+                    f"{m['alpha_100']} rej100 {m['rejected_100']} | e_s {m['e_s']} | tip "
+                    f"{m['tip']} d {dtip} | off@{m['off_ms']} 5mm@{m['t5_ms']} "
+                    f"20mm@{m['t20_ms']} slide {m['slide_ms']} ms"
+                )
         return 0
     if argv and argv[0] == "oppose":
         dx, dz = (float(v) for v in argv[1:3]) if len(argv) >= 3 else (0.0, 0.0)
