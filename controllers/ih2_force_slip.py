@@ -223,13 +223,15 @@ class ForceSlipParams:
         quantisation toggle of a grip resting near 0.3 N (0.2 <-> 0.4 N: sqrt(0.4) -
         sqrt(0.2) = 0.18). On the 0.2 N grid both readings are then >= 0.4 N, where one
         0.2 N step stays under the 0.15 threshold (sqrt(0.6) - sqrt(0.4) = 0.14).
-    pinch_latch: 0 (the default): the per-sample rule above. > 0: the pinch is *latched*
-        once both digits have read >= ``slip_min_force`` for this long [ms], and released
-        once they have not for this long; while latched every sample over the threshold is
-        a slip, a pad bouncing off the object (reading 0) included. An alternative we
-        measured and do not use (docs/ih2.md, *The slip term's path*): it flags the pushes
-        that knock a pad off, and the squeeze it then adds drops more glasses than it saves
-        balls.
+    pinch_latch: > 0 (the default, 50 ms): the pinch is *latched* once both digits have
+        read >= ``slip_min_force`` for this long [ms], and released once they have not for
+        this long; while latched every sample over the threshold is a slip, a pad bouncing
+        off the object (reading 0) included: 002's plain threshold on a held grasp, the
+        contact onset kept out (our choice; docs/ih2.md, *Why the slip term changed no
+        outcome, and the friction*: a pushed ball sliding out of the pinch rattles between
+        the pads, and the per-sample rule rejected 56-71 of its first 100 samples over the
+        threshold). 0: the per-sample rule above (both digits loaded in the previous and
+        the current sample).
     """
 
     f_ref_index: float = 0.70
@@ -246,7 +248,7 @@ class ForceSlipParams:
     aa_preset: float = 86.0
     velocity_cutoff: float = 20.0
     slip_min_force: float = 0.3
-    pinch_latch: float = 0.0
+    pinch_latch: float = 50.0
 
     def validate(self) -> None:
         check_all(self, PARAMS)
@@ -365,6 +367,12 @@ class ForceSlipController:
         new.validate()
         self.params = new
         self._gains()
+
+    def reset_slip_term(self) -> None:
+        """Clear the slip integral (e_s = K_p3 sum(alpha) back to 0); the force loop, the
+        detector's history and the pinch latch are kept (the experiment's pushes start each
+        variant from the same grasp, ``server/experiments/ih2_slip.py``)."""
+        self._slip_sum = 0.0
 
     def set_mode(self, name: str) -> None:
         """``force_slip`` grasps, ``preshape`` opposes the thumb (A/A at its preset, the other

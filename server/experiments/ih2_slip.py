@@ -8,16 +8,20 @@ the object's centre is at the hand-frame pinch point ``PINCH[obj]`` (found from 
 kinematics: the thumb and index pads facing each other across the object; the hand raised by
 ``GRIP_ABOVE_CENTRE_M`` so the pads grip the glass near its rim), the thumb's A/A at
 ``AA_PRESET[obj]`` (our model's opposition angle: 002's 86 deg lies past our TM range and
-opposes the pads less). The object's friction is set to 1.0 (002's pads are silicone-covered;
-the object's own surface would otherwise decide the contact). Protocol per object and
-variant: preshape above the object (1.5 s), down (1 s), grasp (``force_slip``, GRASP_S), lift
-by LIFT_M (1 s), settle (1 s); the state is then copied for each trial, which pushes the object
-with a force of magnitude uniform in PUSH_N for PUSH_S in a direction uniform in the plane
-tangential to the pads (perpendicular to the thumb-index pinch axis; angle 0 horizontal, 90 deg
-down, seeded per trial), and watches it for OBSERVE_S. A push along the pinch axis unloads a
-pad rather than making the object slip over it, and a push well above the grip's friction
-capacity (2 mu F_n ~ 1.6 N at the 0.8 N grip) knocks the object out within a few ms,
-before any finger can move (docs/ih2.md, *The push*).
+opposes the pads less). The object-pad friction is OBJECT_FRICTION (0.6: the Table II grips
+then hold the 60 mm ball and the glass with a safety margin over their weight of 37 % and
+31 %, measured, inside the humans' 16-42 % (000), from whom 002 took these forces; at 1.0 the
+margins were 124 % and 113 % and no push needed more grip than the steady one: docs/ih2.md,
+*Why the slip term changed no outcome, and the friction*). Protocol per object: preshape
+above the object (1.5 s), down (1 s), grasp (``force_slip``, GRASP_S), lift by LIFT_M
+(LIFT_S), settle (1 s), all with K_p3 = 0, so both variants push from the same grasp
+(:func:`grasped`); the state is then copied for each trial, the variant's K_p3 set (the slip
+integral cleared), and the object pushed with a force of magnitude uniform in PUSH_N for
+PUSH_S in a direction uniform in the plane tangential to the pads (perpendicular to the
+thumb-index pinch axis; angle 0 horizontal, 90 deg down, seeded per trial), and watched for
+OBSERVE_S. A push along the pinch axis unloads a pad rather than making the object slip over
+it; the range runs from a third of the grip's friction capacity 2 mu F_n to 1.25 times it
+(docs/ih2.md, *The push*).
 
 Per trial: slip detected (alpha within DETECT_WINDOW_S of the push) and its latency; the
 object's displacement relative to the fingertips (the midpoint of the thumb and index pads, in
@@ -69,13 +73,16 @@ GRIP_ABOVE_CENTRE_M: dict[str, float] = {"ball_60": 0.0, "ball_35": 0.0, "glass"
 AA_PRESET: dict[str, float] = {"ball_60": 69.0, "ball_35": 76.0, "glass": 70.0}
 PITCH_DEG = 29.0
 PEDESTAL_M = 0.06
-OBJECT_FRICTION = 1.0
+#: Object-pad sliding friction [-]: the Table II grips' measured safety margin over the
+#: weight is then 37 % (60 mm ball) and 31 % (glass), inside the humans' 16-42 % (000).
+OBJECT_FRICTION = 0.6
 OBJECT_XY = (0.72, 0.0)
 TABLE_Z = 0.72
-GRASP_S, LIFT_M = 5.0, 0.03
-#: Push magnitude range [N]: from a third of the grip's friction capacity to above it
-#: (2 mu F_n = 1.6 N at mu 1.0, F_n 0.8 N; the ball's weight takes 0.57 N of it).
-PUSH_N = (0.5, 2.0)
+GRASP_S, LIFT_M, LIFT_S = 5.0, 0.03, 1.0
+#: Push magnitude range [N]: from a third of the grip's friction capacity to 1.25 times it
+#: (2 mu F_n = 0.96 N at mu 0.6, F_n 0.8 N; the 60 mm ball's weight takes 0.57 N of it). The
+#: rule of the earlier 0.5-2 N at mu 1.0, rescaled with the friction.
+PUSH_N = (0.3, 1.2)
 PUSH_S = 0.02
 OBSERVE_S = 1.0
 DETECT_WINDOW_S = 0.3
@@ -174,8 +181,8 @@ class _Rig:
         self.ctl.set_mode("force_slip")
         rows: list[tuple] = []
         self.run(int(GRASP_S * ms), rows)
-        p.move_to(self.goal + [0.0, 0.0, LIFT_M], self.R, 1.0)
-        self.run(int(1.0 * ms), rows)
+        p.move_to(self.goal + [0.0, 0.0, LIFT_M], self.R, LIFT_S)
+        self.run(int(LIFT_S * ms), rows)
         self.run(int(1.0 * ms), rows)
         return rows
 
@@ -240,11 +247,23 @@ def _trial(rig: _Rig, rng: np.random.Generator) -> dict[str, Any]:
     }
 
 
+def grasped(obj: str, variant: str, seed: int, **params: float) -> tuple[_Rig, list[tuple]]:
+    """`obj`'s rig grasped, lifted and settled with K_p3 = 0 (the grasp is the same for both
+    variants), then set to `variant`'s K_p3 with the slip integral cleared, `params`
+    (:class:`ForceSlipParams` names) applied from the start; the grasp's rows."""
+    rig = _Rig(obj, 0.0, seed)
+    if params:
+        rig.ctl.set_params(None, **{k: v for k, v in params.items() if k != "kp3"})
+    rows = rig.grasp()
+    rig.ctl.set_params(None, kp3=params.get("kp3", VARIANTS[variant]))
+    rig.ctl.reset_slip_term()
+    return rig, rows
+
+
 def _job(args: tuple[str, str, int, int]) -> dict[str, Any]:
     """Grasp `obj` with `variant`, then `n` pushes (seeds base_seed + i)."""
     obj, variant, n, base_seed = args
-    rig = _Rig(obj, VARIANTS[variant], base_seed)
-    rows = rig.grasp()
+    rig, rows = grasped(obj, variant, base_seed)
     a = np.array(rows)
     steady = a[a[:, 0] >= a[-1, 0] - 0.5]
     f_i, f_t = TABLE_II[obj]
@@ -252,9 +271,11 @@ def _job(args: tuple[str, str, int, int]) -> dict[str, Any]:
     trials = []
     trace: list = []
     lost: list = []
+    traces: list[np.ndarray] = []
     for i in range(n if held0 else 0):
         t = _trial(copy.deepcopy(rig), np.random.default_rng(base_seed * 1000 + i))
         tr = t.pop("trace")
+        traces.append(np.asarray(tr, dtype=np.float32))
         if i == 0 and variant == "slip_term":
             trace = tr
         if not lost and not t["compensated"] and variant == "slip_term":
@@ -264,6 +285,7 @@ def _job(args: tuple[str, str, int, int]) -> dict[str, Any]:
         "object": obj,
         "variant": variant,
         "grasp_held": held0,
+        "alpha_before_push": int(np.count_nonzero(a[:, 4] > 0)),
         "steady_force_n": {
             "thumb": round(float(steady[:, 1].mean()), 3),
             "index": round(float(steady[:, 2].mean()), 3),
@@ -275,6 +297,7 @@ def _job(args: tuple[str, str, int, int]) -> dict[str, Any]:
         "trials": trials,
         "trace": trace,
         "lost_trace": lost,
+        "traces": traces,
     }
 
 
@@ -291,11 +314,13 @@ TRACE_COLUMNS = (
 class SlipResult:
     """The summary; per object the first trial's trace with the slip term (rows of
     :data:`TRACE_COLUMNS`); per object the first push lost with the slip term, as (trial,
-    trace) (absent if none was lost)."""
+    trace) (absent if none was lost); per object the first push compensated with the slip
+    term and lost without it, as (trial, trace with, trace without) (absent if none)."""
 
     summary: dict[str, Any]
     trace: dict[str, list]
     lost: dict[str, tuple[int, list]] = field(default_factory=dict)
+    won: dict[str, tuple[int, np.ndarray, np.ndarray]] = field(default_factory=dict)
 
 
 def run(
@@ -321,6 +346,7 @@ def run(
     per: dict[str, dict[str, Any]] = {}
     trace = {}
     lost: dict[str, tuple[int, list]] = {}
+    traces = {(r["object"], r["variant"]): r.pop("traces") for r in out}
     for r in out:
         tr = r.pop("trials")
         if r["trace"]:
@@ -400,7 +426,14 @@ def run(
             ),
         },
     }
-    return SlipResult(summary, trace, lost)
+    won: dict[str, tuple[int, np.ndarray, np.ndarray]] = {}
+    for o in OBJECTS:
+        a, b = (per[o][v]["details"] for v in VARIANTS)
+        for i, (x, y) in enumerate(zip(a, b, strict=False)):
+            if x["compensated"] and not y["compensated"]:
+                won[o] = (i, traces[(o, "slip_term")][i], traces[(o, "no_slip_term")][i])
+                break
+    return SlipResult(summary, trace, lost, won)
 
 
 def _paired(rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
@@ -467,9 +500,54 @@ def _lost_figure(res: SlipResult, path: Path) -> None:
     plt.close(fig)
 
 
+#: Time span [s] after the push onset of the paired figure.
+PAIRED_FIGURE_S = 0.4
+
+
+def _paired_figure(res: SlipResult, path: Path) -> None:
+    """``ih2-slip-paired.png``: the first push compensated with the slip term and lost
+    without it (the first object that has one), both variants over PAIRED_FIGURE_S: the true
+    tip forces, alpha and e_s (with), the index slider's reference and position, and the
+    object's displacement relative to the pads."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    obj = next(iter(res.won), None)
+    if obj is None:
+        axes[0].set_title("no push was compensated with the slip term and lost without it")
+    else:
+        trial, w, wo = res.won[obj]
+        for a, v, ls in ((w, "with", "-"), (wo, "without", "--")):
+            a = a[a[:, 0] <= PAIRED_FIGURE_S]
+            t = a[:, 0] * 1e3
+            axes[0].plot(t, a[:, 12] + a[:, 13], ls=ls, label=f"tip forces, thumb + index ({v})")
+            axes[2].plot(t, a[:, 9], ls=ls, label=f"index slider ref ({v})")
+            axes[2].plot(t, a[:, 10], ls=ls, label=f"index slider ({v})")
+            axes[3].plot(t, a[:, 5], ls=ls, label=f"{v} the slip term")
+            if v == "with":
+                axes[1].step(t, a[:, 4], color="k", where="post", label="alpha")
+                ax = axes[1].twinx()
+                ax.plot(t, a[:, 8], color="tab:red")
+                ax.set_ylabel("e_s [count]", color="tab:red")
+        axes[0].set_ylabel("F [N]")
+        axes[0].legend(loc="upper right", fontsize=7)
+        axes[1].set_ylabel("alpha (with)")
+        axes[2].set_ylabel("count")
+        axes[2].legend(loc="upper left", fontsize=7)
+        axes[3].axhline(BOUND_MM, color="k", lw=0.8)
+        axes[3].set_ylabel("object rel. to the pads [mm]")
+        axes[3].legend(loc="upper left", fontsize=7)
+        axes[3].set_xlabel("t after the push onset [ms]")
+        axes[0].set_title(f"{obj}, trial {trial}: the same push with and without the slip term")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
     """``ih2-slip.png`` (a Fig. 2-like trial: F, d sqrt(F)/dt, threshold, alpha),
-    ``ih2-slip-lost.png`` (the first push lost with the slip term, :func:`_lost_figure`) and
+    ``ih2-slip-lost.png`` (the first push lost with the slip term, :func:`_lost_figure`),
+    ``ih2-slip-paired.png`` (a push won by the slip term, both variants, :func:`_paired_figure`) and
     ``README.md`` (the per-object table and the claims)."""
     import matplotlib
 
@@ -506,6 +584,8 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
     plt.close(fig)
     lost_path = out_dir / "ih2-slip-lost.png"
     _lost_figure(res, lost_path)
+    paired_path = out_dir / "ih2-slip-paired.png"
+    _paired_figure(res, paired_path)
     lines = [
         "# ih2-slip: 002 §IV pinch, impulsive pushes, slip term on vs off\n",
         "Generated by `teleimpedance experiment ih2-slip` (set-up: "
@@ -513,9 +593,9 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
         f"Pushes: {s['push_n'][0]}-{s['push_n'][1]} N for {s['push_s'] * 1e3:.0f} ms, "
         f"random direction tangential to the pads; {s['trials_per_object']} trials per object and "
         f"variant; compensated = held and stopped within {s['bound_mm']:.0f} mm.\n",
-        "| object | variant | F thumb / index [N] (ref) | track err [N] | compensated | "
-        "slip detected | latency [ms] | peak F [N] | dropped |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| object | variant | F thumb / index [N] (ref) | track err [N] | alpha before the "
+        "pushes | compensated | slip detected | latency [ms] | peak F [N] | dropped |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for o in OBJECTS:
         f_i, f_t = TABLE_II[o]
@@ -524,7 +604,8 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
             sf, te = r["steady_force_n"], r["tracking_error_n"]
             lines.append(
                 f"| {o} | {v} | {sf['thumb']:.2f} / {sf['index']:.2f} ({f_t} / {f_i}) | "
-                f"{te['thumb']:.2f} / {te['index']:.2f} | {r['compensated']}/{r['trials']} "
+                f"{te['thumb']:.2f} / {te['index']:.2f} | {r['alpha_before_push']} | "
+                f"{r['compensated']}/{r['trials']} "
                 f"({r['compensated_pct']} %) | {r['slip_detected']}/{r['trials']} | "
                 f"{r['latency_ms_median']} | {r['peak_force_n_max']:.2f} | {r['dropped']} |"
             )
@@ -550,7 +631,12 @@ def write_outputs(res: SlipResult, out_dir: Path) -> list[Path]:
         "fingertip*):\n"
     )
     lines.append("![lost push](ih2-slip-lost.png)\n")
+    lines.append(
+        "The first push compensated with the slip term and lost without it (docs/ih2.md, "
+        "*Why the slip term changed no outcome, and the friction*):\n"
+    )
+    lines.append("![paired push](ih2-slip-paired.png)\n")
     lines.append(claims_line(s["claims"]))
     md = out_dir / "README.md"
     md.write_text("\n".join(lines), encoding="utf-8")
-    return [fig_path, lost_path, md]
+    return [fig_path, lost_path, paired_path, md]

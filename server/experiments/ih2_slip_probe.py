@@ -18,6 +18,10 @@ term's path to the fingertip*).
     force (thumb + index) with minus without [N] at the same times, the first time a tip
     reads 0 [ms], the times the object is 5 and 20 mm off [ms] and how long it slides [ms]
     (:func:`pair_metrics`).
+``python -m server.experiments.ih2_slip_probe margin OBJECTS [NAME=VALUE ...]``
+    The grip's safety margin after the experiment's grasp without the slip term: a downward
+    force on the object ramped at MARGIN_RATE until it has moved SLIP_MM on the pads; the
+    extra load it held, as a fraction of its weight (:func:`margin`).
 ``python -m server.experiments.ih2_slip_probe oppose [DX DZ]``
     The thumb-index pad gaps [mm, 5 mm bins] at which both pads face the line joining them
     within OPPOSE_DEG, from the controller's kinematics (thumb A/A 40-80 deg, both cable
@@ -53,15 +57,12 @@ def _rig(obj: str, variant: str, params: dict[str, float]) -> tuple[X._Rig, int]
     seed = 1 + X.OBJECTS.index(obj)
     if "object_friction" in params:  # the set-up's, not a controller parameter
         X.OBJECT_FRICTION = params["object_friction"]
-    rig = X._Rig(obj, X.VARIANTS[variant], seed)
     own = {
         k: v
         for k, v in params.items()
         if k != "object_friction" and not (k == "kp3" and variant == "no_slip_term")
     }
-    if own:
-        rig.ctl.set_params(None, **own)
-    rig.grasp()
+    rig, _ = X.grasped(obj, variant, seed, **own)
     return rig, seed
 
 
@@ -149,6 +150,44 @@ def pair(obj: str, trials: list[int], params: dict[str, float]) -> list[dict[str
             row[v] = {**t, **m}
         out.append(row)
     return out
+
+
+#: Ramp rate of the margin probe's downward load [N/s] and its end [N].
+MARGIN_RATE, MARGIN_MAX = 1.0, 3.0
+#: Displacement on the pads [mm] that counts as the grip's slip in the margin probe.
+SLIP_MM = 1.0
+
+
+def margin(obj: str, params: dict[str, float]) -> dict[str, float | None]:
+    """The settled grasp of `obj` (no slip term) under a downward load ramped at MARGIN_RATE:
+    the weight W [N], the steady FSR readings [N], the extra load [N] at which the object has
+    moved SLIP_MM on the pads and the margin (extra load / W) (None: held to MARGIN_MAX)."""
+    rig, _ = _rig(obj, "no_slip_term", params)
+    m, p = rig.plant.model, rig.plant
+    weight = float(m.body_subtreemass[rig.body]) * 9.81
+    tm = rig.ctl.telemetry()
+    before = rig.relative()
+    extra: float | None = None
+    n = int(MARGIN_MAX / MARGIN_RATE * 1000)
+    for k in range(n):
+        load = MARGIN_RATE * k / 1000.0
+        p.data.xfrc_applied[rig.body][:3] = (0.0, 0.0, -load)
+        X.control_step(p, rig.ctl)
+        p.step(p.substeps)
+        if np.linalg.norm(rig.relative() - before) * 1e3 > SLIP_MM:
+            extra = load
+            break
+    return {
+        "weight_n": round(weight, 3),
+        "fsr_thumb": float(cast(float, tm["fsr_thumb"])),
+        "fsr_index": float(cast(float, tm["fsr_index"])),
+        "extra_n": extra,
+        "margin": round(extra / weight, 3) if extra is not None else None,
+    }
+
+
+def _margin(args: tuple[str, dict[str, float]]) -> dict[str, Any]:
+    return {"object": args[0], **margin(*args)}
 
 
 def _counts(args: tuple[str, str, int, dict[str, float]]) -> dict[str, Any]:
@@ -255,6 +294,12 @@ def main(argv: list[str]) -> int:
                     f"{m['tip']} d {dtip} | off@{m['off_ms']} 5mm@{m['t5_ms']} "
                     f"20mm@{m['t20_ms']} slide {m['slide_ms']} ms"
                 )
+        return 0
+    if len(argv) >= 2 and argv[0] == "margin":
+        with ProcessPoolExecutor(2) as ex:
+            jobs = [(o, _params(argv[2:])) for o in argv[1].split(",")]
+            for r in ex.map(_margin, jobs):
+                print(r)
         return 0
     if argv and argv[0] == "oppose":
         dx, dz = (float(v) for v in argv[1:3]) if len(argv) >= 3 else (0.0, 0.0)

@@ -74,6 +74,8 @@ def test_defaults_are_the_papers_gains_with_units() -> None:
     assert d["kd"] == (0.004, "N s/count") and d["kp9"] == (1.0, "-")
     assert d["ki"] == (10.0, "1/s") and d["slip_threshold"] == (0.15, "sqrt(N)/ms")
     assert d["aa_preset"] == (86.0, "deg")
+    # ours, not 002's (docs/ih2.md, *Why the slip term changed no outcome*): the pinch latch
+    assert d["pinch_latch"] == (50.0, "ms") and d["slip_min_force"] == (0.3, "N")
     assert (d["f_ref_index"][0], d["f_ref_thumb"][0]) == TABLE_II["ball_60"] == (0.70, 0.71)
     assert TABLE_II["ball_35"] == (0.63, 0.62) and TABLE_II["glass"] == (0.59, 0.57)
 
@@ -82,24 +84,24 @@ def test_slip_detector_on_synthetic_force() -> None:
     """Constant force: no slip. A ramp whose d sqrt(F)/dt is analytically below / above the
     threshold: no slip / slip on every sample of it, from its first sample (latency 1 tick).
     A step drop of a loaded digit: one slip sample."""
-    c = grasping(kp3=0.0)
+    c = grasping(kp3=0.0, pinch_latch=0.0)
     assert not any(r["alpha"] for r in run(c, [(2.0, 2.0)] * 50))
     # sqrt(F) falling linearly at 0.10 and at 0.20 sqrt(N)/ms from sqrt(4 N)
     for rate, expect in ((0.10, 0.0), (0.20, 1.0)):
-        c = grasping(kp3=0.0)
+        c = grasping(kp3=0.0, pinch_latch=0.0)
         run(c, [(4.0, 4.0)] * 5)
         ramp = [((2.0 - rate * k) ** 2, 4.0) for k in range(1, 6)]
         rows = run(c, ramp)
         assert [r["alpha"] for r in rows] == [expect] * 5
         assert rows[0]["slip_rate"] == pytest.approx(rate, rel=1e-9)
-    c = grasping(kp3=0.0)
+    c = grasping(kp3=0.0, pinch_latch=0.0)
     rows = run(c, [(2.0, 2.0)] * 5 + [(1.0, 2.0)] + [(1.0, 2.0)] * 5)
     assert [r["alpha"] for r in rows] == [0.0] * 5 + [1.0] + [0.0] * 5
     assert rows[5]["slip_rate"] == pytest.approx(math.sqrt(2.0) - 1.0)
 
 
 def test_contact_onset_below_slip_min_force_is_no_slip() -> None:
-    c = grasping(kp3=0.0)
+    c = grasping(kp3=0.0, pinch_latch=0.0)
     rows = run(c, [(0.0, 0.0), (0.2, 0.2), (0.4, 0.4), (0.6, 0.6), (0.8, 0.8)])
     assert not any(r["alpha"] for r in rows)  # 0.2 -> 0.4: 0.185 sqrt(N) but unloaded
     # the FSR's 0.2 N step at the references (0.6 <-> 0.8 N) stays under the threshold
@@ -116,15 +118,15 @@ def test_grasp_chatter_is_no_slip_a_pinched_slip_is() -> None:
     toggling = [(0.4, 0.4)] * 3 + [(0.2, 0.4), (0.4, 0.4)] * 10
     bounce = [(0.0, 0.0), (0.0, 0.4), (0.0, 0.8), (0.0, 0.4)] * 5
     for forces, rate in ((toggling, math.sqrt(0.4) - math.sqrt(0.2)), (bounce, math.sqrt(0.4))):
-        c = grasping(kp3=4.0)
+        c = grasping(kp3=4.0, pinch_latch=0.0)
         rows = run(c, forces)
         assert max(r["slip_rate"] for r in rows) == pytest.approx(rate)
         assert rate > 0.15 and not any(r["alpha"] for r in rows)
         assert rows[-1]["slip_term"] == 0.0
-    c = grasping(kp3=4.0)
+    c = grasping(kp3=4.0, pinch_latch=0.0)
     rows = run(c, [(0.8, 0.8)] * 3 + [(0.4, 0.8)])
     assert rows[-1]["alpha"] == 1.0 and rows[-1]["slip_term"] == 4.0
-    c = grasping(kp3=4.0, slip_min_force=0.0)
+    c = grasping(kp3=4.0, slip_min_force=0.0, pinch_latch=0.0)
     rows = run(c, bounce)
     assert sum(r["alpha"] for r in rows) == 19  # every step between 0, 0.4 and 0.8 N
 
@@ -141,12 +143,32 @@ def test_pinch_latch_counts_a_pad_bouncing_off_once_the_pinch_is_established() -
     rows = run(grasping(kp3=4.0, pinch_latch=50.0), bounce)
     assert [r["alpha"] for r in rows[-3:]] == [0.0, 1.0, 1.0]
     assert rows[-1]["slip_term"] == 8.0 and rows[-1]["slip_rate"] == pytest.approx(0.8**0.5)
-    assert not any(r["alpha"] for r in run(grasping(kp3=4.0), bounce))
+    assert not any(r["alpha"] for r in run(grasping(kp3=4.0, pinch_latch=0.0), bounce))
     c = grasping(kp3=4.0, pinch_latch=50.0)
     run(c, [(0.8, 0.8)] * 60 + [(0.0, 0.0)] * 49)
     assert run(c, [(0.8, 0.8)])[-1]["alpha"] == 1.0  # still latched after 49 loose samples
     run(c, [(0.0, 0.0)] * 50)
     assert run(c, [(0.8, 0.8)])[-1]["alpha"] == 0.0  # released
+
+
+def test_default_detector_counts_a_slide_with_a_pad_bouncing_and_reset_clears_e_s() -> None:
+    """The default (``pinch_latch`` 50 ms): a pinch held 60 ms, then a slide whose pad
+    readings drop to 0 in some samples (0.8 -> 0 -> 0.8 -> 0.4 N): every sample over the
+    threshold is a slip (3 of 3, e_s = 3 K_p3); the per-sample rule (``pinch_latch`` 0)
+    counts only the one between two loaded samples. ``reset_slip_term`` clears e_s and keeps
+    the latch (the next drop is a slip again)."""
+    slide = [(0.8, 0.8)] * 60 + [(0.0, 0.8), (0.8, 0.8), (0.4, 0.8)]
+    c = grasping(kp3=4.0)
+    rows = run(c, slide)
+    assert [r["alpha"] for r in rows[-3:]] == [1.0, 1.0, 1.0]
+    assert rows[-1]["slip_term"] == pytest.approx(12.0)
+    per_sample = run(grasping(kp3=4.0, pinch_latch=0.0), slide)
+    assert [r["alpha"] for r in per_sample[-3:]] == [0.0, 0.0, 1.0]
+    c.reset_slip_term()
+    assert c.telemetry()["slip_term"] == 0.0
+    rows = run(c, [(0.4, 0.8), (0.8, 0.8)])  # still, then one step back up: one slip
+    assert [r["alpha"] for r in rows] == [0.0, 1.0]
+    assert rows[-1]["slip_term"] == pytest.approx(4.0)
 
 
 def test_pi_force_loop_response_is_the_analytic_ramp() -> None:
@@ -167,8 +189,8 @@ def test_pi_force_loop_response_is_the_analytic_ramp() -> None:
 
 def test_slip_term_adds_kp3_per_slip_sample_and_closes() -> None:
     forces = [(2.0, 2.0)] * 3 + [(1.0, 2.0)] + [(1.0, 2.0)] * 3
-    with_slip = run(grasping(kp3=4.0), forces)
-    without = run(grasping(kp3=0.0), forces)
+    with_slip = run(grasping(kp3=4.0, pinch_latch=0.0), forces)
+    without = run(grasping(kp3=0.0, pinch_latch=0.0), forces)
     assert with_slip[-1]["slip_term"] == pytest.approx(4.0)  # one slip sample of 1 ms
     assert without[-1]["slip_term"] == 0.0
     d = np.subtract(with_slip[-1]["slider_ref"], without[-1]["slider_ref"])
