@@ -10,7 +10,7 @@ term's path to the fingertip*).
 ``python -m server.experiments.ih2_slip_probe counts OBJECTS TRIALS [NAME=VALUE ...]``
     The experiment's outcomes (both variants, `TRIALS` pushes per object, comma-separated
     `OBJECTS`) with controller parameters overridden (``kp3`` only in the slip-term variant):
-    compensated, dropped and detected counts and the slip term before the pushes.
+    compensated, dropped and detected counts.
 ``python -m server.experiments.ih2_slip_probe pair OBJECT TRIALS [NAME=VALUE ...]``
     The same pushes (comma-separated trial numbers) with and without the slip term, side by
     side: outcome, first alpha [ms], alpha samples and samples over the threshold the pinch
@@ -53,7 +53,8 @@ PRINTED_MS = (*range(0, 30, 3), *range(30, 150, 10), 200, 400, 999)
 
 def _rig(obj: str, variant: str, params: dict[str, float]) -> tuple[X._Rig, int]:
     """The experiment's rig of `obj` in `variant` with `params` ([kp3] only with the slip
-    term), grasped and settled; its seed."""
+    term), grasped and settled as the experiment does (:func:`ih2_slip.grasped`: K_p3 = 0 in
+    the grasp, the variant's from the push); its seed."""
     seed = 1 + X.OBJECTS.index(obj)
     if "object_friction" in params:  # the set-up's, not a controller parameter
         X.OBJECT_FRICTION = params["object_friction"]
@@ -194,7 +195,6 @@ def _counts(args: tuple[str, str, int, dict[str, float]]) -> dict[str, Any]:
     obj, variant, n, params = args
     rig, seed = _rig(obj, variant, params)
     tm = rig.ctl.telemetry()
-    e_s = float(cast(float, tm["slip_term"]))
     held0 = float(cast(float, tm["fsr_thumb"])) > 0.0 and float(cast(float, tm["fsr_index"])) > 0.0
     out = []
     for i in range(n if held0 else 0):
@@ -205,7 +205,6 @@ def _counts(args: tuple[str, str, int, dict[str, float]]) -> dict[str, Any]:
         "object": obj,
         "variant": variant,
         "held_before": held0,
-        "slip_term_before": e_s,
         "compensated": [i for i, t in enumerate(out) if t["compensated"]],
         "lost": [i for i, t in enumerate(out) if not t["compensated"]],
         "dropped": [i for i, t in enumerate(out) if not t["held"]],
@@ -270,7 +269,7 @@ def main(argv: list[str]) -> int:
     if len(argv) >= 3 and argv[0] == "counts":
         for r in counts(argv[1].split(","), int(argv[2]), _params(argv[3:])):
             print(
-                f"{r['object']:8s} {r['variant']:13s} e_s before {r['slip_term_before']:.0f} "
+                f"{r['object']:8s} {r['variant']:13s} "
                 f"compensated {len(r['compensated'])}/{r['trials']} detected {r['detected']} "
                 f"lost {r['lost']} dropped {r['dropped']}"
             )
