@@ -16,7 +16,8 @@ from server.experiments.ih2_slip import (
 )
 
 SUMMARY_KEYS = {
-    "experiment", "quick", "seed", "trials_per_object", "push_n", "push_s", "bound_mm",
+    "experiment", "quick", "seed", "trials_per_object", "push_n", "push_s", "object_friction",
+    "bound_mm",
     "objects", "compensated_pct", "paper_compensated_pct", "tracking_error_n_max", "paired",
     "claims", "outputs",
 }  # fmt: skip
