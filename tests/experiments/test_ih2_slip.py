@@ -143,3 +143,16 @@ def test_the_thumb_opposes_the_index_at_35_mm_only_from_its_moved_base() -> None
     assert 35 in now and now[35][0] <= OPPOSE_DEG
     softhand = opposed_gaps(-0.03, 0.01)
     assert min(softhand) >= 60
+
+
+def test_the_set_up_friction_gives_the_table_ii_grips_the_humans_safety_margin() -> None:
+    """docs/ih2.md, *Why the slip term changed no outcome, and the friction*: at the set-up's
+    object-pad friction the settled Table II pinch (no slip term) of the 60 mm ball and of
+    the glass holds a downward load of 16-42 % of the object's weight on top of it before the
+    object moves 1 mm on the pads (000: the humans' safety margin, from whom 002 took the
+    forces); at mu 1.0 it held more than the weight again (124 %, 113 %)."""
+    from server.experiments.ih2_slip_probe import margin
+
+    for obj in ("ball_60", "glass"):
+        m = margin(obj, {})
+        assert m["margin"] is not None and 0.16 <= m["margin"] <= 0.42, (obj, m)
