@@ -10,14 +10,26 @@ term's path to the fingertip*).
 ``python -m server.experiments.ih2_slip_probe counts OBJECTS TRIALS [NAME=VALUE ...]``
     The experiment's outcomes (both variants, `TRIALS` pushes per object, comma-separated
     `OBJECTS`) with controller parameters overridden (``kp3`` only in the slip-term variant):
-    compensated, dropped and detected counts and the slip term before the pushes.
+    compensated, dropped and detected counts.
+``python -m server.experiments.ih2_slip_probe pair OBJECT TRIALS [NAME=VALUE ...]``
+    The same pushes (comma-separated trial numbers) with and without the slip term, side by
+    side: outcome, first alpha [ms], alpha samples and samples over the threshold the pinch
+    rule rejects in the first 100 ms, e_s [count] at 20 / 50 / 100 / 300 ms, the true tip
+    force (thumb + index) with minus without [N] at the same times, the first time a tip
+    reads 0 [ms], the times the object is 5 and 20 mm off [ms] and how long it slides [ms]
+    (:func:`pair_metrics`).
+``python -m server.experiments.ih2_slip_probe margin OBJECTS [NAME=VALUE ...]``
+    The grip's safety margin after the experiment's grasp without the slip term: a downward
+    force on the object ramped at MARGIN_RATE until it has moved SLIP_MM on the pads; the
+    extra load it held, as a fraction of its weight (:func:`margin`).
 ``python -m server.experiments.ih2_slip_probe oppose [DX DZ]``
     The thumb-index pad gaps [mm, 5 mm bins] at which both pads face the line joining them
     within OPPOSE_DEG, from the controller's kinematics (thumb A/A 40-80 deg, both cable
     tensions 0-14 N), with the thumb's base moved by DX along the palm (towards the fingers)
     and DZ along its normal [m] (docs/ih2.md, *35 mm ball*).
 
-Parameters are :class:`~controllers.ih2_force_slip.ForceSlipParams` names.
+Parameters are :class:`~controllers.ih2_force_slip.ForceSlipParams` names, and
+``object_friction`` (the set-up's object-pad friction coefficient, ``ih2_slip.OBJECT_FRICTION``).
 """
 
 from __future__ import annotations
@@ -41,13 +53,17 @@ PRINTED_MS = (*range(0, 30, 3), *range(30, 150, 10), 200, 400, 999)
 
 def _rig(obj: str, variant: str, params: dict[str, float]) -> tuple[X._Rig, int]:
     """The experiment's rig of `obj` in `variant` with `params` ([kp3] only with the slip
-    term), grasped and settled; its seed."""
+    term), grasped and settled as the experiment does (:func:`ih2_slip.grasped`: K_p3 = 0 in
+    the grasp, the variant's from the push); its seed."""
     seed = 1 + X.OBJECTS.index(obj)
-    rig = X._Rig(obj, X.VARIANTS[variant], seed)
-    own = {k: v for k, v in params.items() if not (k == "kp3" and variant == "no_slip_term")}
-    if own:
-        rig.ctl.set_params(None, **own)
-    rig.grasp()
+    if "object_friction" in params:  # the set-up's, not a controller parameter
+        X.OBJECT_FRICTION = params["object_friction"]
+    own = {
+        k: v
+        for k, v in params.items()
+        if k != "object_friction" and not (k == "kp3" and variant == "no_slip_term")
+    }
+    rig, _ = X.grasped(obj, variant, seed, **own)
     return rig, seed
 
 
@@ -84,11 +100,101 @@ def trace(obj: str, trial: int, params: dict[str, float]) -> list[tuple[float, .
     return rows
 
 
+#: Times after the push onset [ms] at which :func:`pair_metrics` samples e_s and the tip force.
+PAIR_MS = (20, 50, 100, 300)
+
+
+def pair_metrics(rows: list[tuple]) -> dict[str, Any]:
+    """Per-trial numbers of one trial's trace (rows of :data:`ih2_slip.TRACE_COLUMNS` at 1 ms):
+    first alpha [ms]; alpha samples and rejected samples (over the threshold, alpha 0: the pinch
+    rule, e.g. a pad bouncing to 0) in the first 100 ms; e_s [count] and the true tip forces'
+    sum [N] at PAIR_MS; the first sample a true tip force is 0 [ms]; the first time the object
+    is 5 / 20 mm off its pre-push place on the pads [ms]; sliding time (either pad faster than
+    the stick speed, 2 mm/s) [ms]."""
+    a = np.array(rows)
+    t = np.rint(a[:, 0] * 1e3)
+    alpha, rate, disp = a[:, 4], a[:, 3], a[:, 5]
+    first = np.flatnonzero(alpha > 0)
+    early = t <= 100
+    off = np.flatnonzero(np.minimum(a[:, 12], a[:, 13]) <= 0.0)
+
+    def at(col: int, ms: int) -> float:
+        return float(a[min(ms, len(a) - 1), col])
+
+    def cross(mm: float) -> float | None:
+        k = np.flatnonzero(disp > mm)
+        return float(t[k[0]]) if k.size else None
+
+    return {
+        "alpha_ms": float(t[first[0]]) if first.size else None,
+        "alpha_100": int(np.count_nonzero(alpha[early] > 0)),
+        "rejected_100": int(np.count_nonzero((rate[early] > 0.15) & (alpha[early] == 0))),
+        "e_s": [round(at(8, ms), 1) for ms in PAIR_MS],
+        "tip": [round(at(12, ms) + at(13, ms), 3) for ms in PAIR_MS],
+        "off_ms": float(t[off[0]]) if off.size else None,
+        "t5_ms": cross(5.0),
+        "t20_ms": cross(20.0),
+        "slide_ms": int(np.count_nonzero(np.maximum(a[:, 6], a[:, 7]) > 2.0)),
+    }
+
+
+def pair(obj: str, trials: list[int], params: dict[str, float]) -> list[dict[str, Any]]:
+    """Trials `trials` of `obj` with and without the slip term: per trial and variant the
+    push, the outcome and :func:`pair_metrics`."""
+    out: list[dict[str, Any]] = []
+    rigs = {v: _rig(obj, v, params) for v in X.VARIANTS}
+    for i in trials:
+        row: dict[str, Any] = {"trial": i}
+        for v, (rig, seed) in rigs.items():
+            t = X._trial(copy.deepcopy(rig), np.random.default_rng(seed * 1000 + i))
+            m = pair_metrics(t.pop("trace"))
+            row[v] = {**t, **m}
+        out.append(row)
+    return out
+
+
+#: Ramp rate of the margin probe's downward load [N/s] and its end [N].
+MARGIN_RATE, MARGIN_MAX = 1.0, 3.0
+#: Displacement on the pads [mm] that counts as the grip's slip in the margin probe.
+SLIP_MM = 1.0
+
+
+def margin(obj: str, params: dict[str, float]) -> dict[str, float | None]:
+    """The settled grasp of `obj` (no slip term) under a downward load ramped at MARGIN_RATE:
+    the weight W [N], the steady FSR readings [N], the extra load [N] at which the object has
+    moved SLIP_MM on the pads and the margin (extra load / W) (None: held to MARGIN_MAX)."""
+    rig, _ = _rig(obj, "no_slip_term", params)
+    m, p = rig.plant.model, rig.plant
+    weight = float(m.body_subtreemass[rig.body]) * 9.81
+    tm = rig.ctl.telemetry()
+    before = rig.relative()
+    extra: float | None = None
+    n = int(MARGIN_MAX / MARGIN_RATE * 1000)
+    for k in range(n):
+        load = MARGIN_RATE * k / 1000.0
+        p.data.xfrc_applied[rig.body][:3] = (0.0, 0.0, -load)
+        X.control_step(p, rig.ctl)
+        p.step(p.substeps)
+        if np.linalg.norm(rig.relative() - before) * 1e3 > SLIP_MM:
+            extra = load
+            break
+    return {
+        "weight_n": round(weight, 3),
+        "fsr_thumb": float(cast(float, tm["fsr_thumb"])),
+        "fsr_index": float(cast(float, tm["fsr_index"])),
+        "extra_n": extra,
+        "margin": round(extra / weight, 3) if extra is not None else None,
+    }
+
+
+def _margin(args: tuple[str, dict[str, float]]) -> dict[str, Any]:
+    return {"object": args[0], **margin(*args)}
+
+
 def _counts(args: tuple[str, str, int, dict[str, float]]) -> dict[str, Any]:
     obj, variant, n, params = args
     rig, seed = _rig(obj, variant, params)
     tm = rig.ctl.telemetry()
-    e_s = float(cast(float, tm["slip_term"]))
     held0 = float(cast(float, tm["fsr_thumb"])) > 0.0 and float(cast(float, tm["fsr_index"])) > 0.0
     out = []
     for i in range(n if held0 else 0):
@@ -99,7 +205,6 @@ def _counts(args: tuple[str, str, int, dict[str, float]]) -> dict[str, Any]:
         "object": obj,
         "variant": variant,
         "held_before": held0,
-        "slip_term_before": e_s,
         "compensated": [i for i, t in enumerate(out) if t["compensated"]],
         "lost": [i for i, t in enumerate(out) if not t["compensated"]],
         "dropped": [i for i, t in enumerate(out) if not t["held"]],
@@ -164,10 +269,36 @@ def main(argv: list[str]) -> int:
     if len(argv) >= 3 and argv[0] == "counts":
         for r in counts(argv[1].split(","), int(argv[2]), _params(argv[3:])):
             print(
-                f"{r['object']:8s} {r['variant']:13s} e_s before {r['slip_term_before']:.0f} "
+                f"{r['object']:8s} {r['variant']:13s} "
                 f"compensated {len(r['compensated'])}/{r['trials']} detected {r['detected']} "
                 f"lost {r['lost']} dropped {r['dropped']}"
             )
+        return 0
+    if len(argv) >= 3 and argv[0] == "pair":
+        trials = [int(v) for v in argv[2].split(",")]
+        for r in pair(argv[1], trials, _params(argv[3:])):
+            w = r["slip_term"]
+            print(
+                f"{argv[1]} trial {r['trial']}: push {w['push_n']:.2f} N at "
+                f"{w['push_dir_deg']:.0f} deg"
+            )
+            tip0 = r["no_slip_term"]["tip"]
+            for v in X.VARIANTS:
+                m = r[v]
+                dtip = [round(a - b, 2) for a, b in zip(m["tip"], tip0, strict=True)]
+                print(
+                    f"  {v:13s} comp {int(m['compensated'])} held {int(m['held'])} "
+                    f"final {m['final_disp_mm']:5.1f} mm | alpha@{m['alpha_ms']} n100 "
+                    f"{m['alpha_100']} rej100 {m['rejected_100']} | e_s {m['e_s']} | tip "
+                    f"{m['tip']} d {dtip} | off@{m['off_ms']} 5mm@{m['t5_ms']} "
+                    f"20mm@{m['t20_ms']} slide {m['slide_ms']} ms"
+                )
+        return 0
+    if len(argv) >= 2 and argv[0] == "margin":
+        with ProcessPoolExecutor(2) as ex:
+            jobs = [(o, _params(argv[2:])) for o in argv[1].split(",")]
+            for r in ex.map(_margin, jobs):
+                print(r)
         return 0
     if argv and argv[0] == "oppose":
         dx, dz = (float(v) for v in argv[1:3]) if len(argv) >= 3 else (0.0, 0.0)
