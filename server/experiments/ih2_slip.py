@@ -100,6 +100,21 @@ TCP_IN_HAND = np.array([0.0575, 0.0, 0.02])
 VARIANTS = {"slip_term": 4.0, "no_slip_term": 0.0}
 
 
+def set_object_friction(m: mujoco.MjModel, body: int, mu: float) -> None:
+    """The rig's object-pad sliding friction `mu` [-] on every contact with `body`'s geoms:
+    the geoms' own (the priority rule) and, as the IH2 has a skin
+    (``HandSpec.skin_friction``: the hand-object contacts are explicit pairs that took the
+    glove's 1.0 at compile time), every pair with one of them. The rig's objects (balls,
+    glass) take the set-up's 0.6, not the glove's 1.0 of the console's mug grasp (docs/ih2.md,
+    *Why the slip term changed no outcome, and the friction*)."""
+    geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == body}
+    for g in geoms:
+        m.geom_friction[g, 0] = mu
+    for k in range(m.npair):
+        if m.pair_geom1[k] in geoms or m.pair_geom2[k] in geoms:
+            m.pair_friction[k, 0:2] = mu
+
+
 def _rotation() -> np.ndarray:
     t = math.radians(PITCH_DEG)
     c, s = math.cos(t), math.sin(t)
@@ -123,9 +138,7 @@ class _Rig:
         adr = m.jnt_qposadr[m.body_jntadr[self.body]]
         d.qpos[adr + 2] += PEDESTAL_M
         mujoco.mj_forward(m, d)
-        for g in range(m.ngeom):
-            if m.geom_bodyid[g] == self.body:
-                m.geom_friction[g, 0] = OBJECT_FRICTION
+        set_object_friction(m, self.body, OBJECT_FRICTION)
         f_i, f_t = TABLE_II[obj]
         params = ForceSlipParams(
             f_ref_index=f_i, f_ref_thumb=f_t, kp3=kp3, aa_preset=AA_PRESET[obj]

@@ -156,3 +156,18 @@ def test_the_set_up_friction_gives_the_table_ii_grips_the_humans_safety_margin()
     for obj in ("ball_60", "glass"):
         m = margin(obj, {})
         assert m["margin"] is not None and 0.16 <= m["margin"] <= 0.42, (obj, m)
+
+
+def test_the_rigs_friction_reaches_the_skin_pairs() -> None:
+    """The IH2's glove (``HandSpec.skin_friction`` 1.0) makes its hand-object contacts explicit
+    pairs compiled at max(1.0, surface): the rig's object-pad friction (``OBJECT_FRICTION``)
+    must be on those pairs, not only on the object's geoms, or the pinch runs at 1.0."""
+    from server.experiments.ih2_slip import OBJECT_FRICTION, _Rig
+
+    rig = _Rig("ball_60", VARIANTS["slip_term"], 0)
+    m = rig.plant.model
+    geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == rig.body}
+    pairs = [k for k in range(m.npair) if {m.pair_geom1[k], m.pair_geom2[k]} & geoms]
+    assert pairs  # the IH2 has a skin: its contacts with the ball are pairs
+    assert all(m.pair_friction[k][0] == pytest.approx(OBJECT_FRICTION) for k in pairs)
+    assert all(m.geom_friction[g][0] == pytest.approx(OBJECT_FRICTION) for g in geoms)
