@@ -90,13 +90,14 @@ _TOP = Grasp("top", dx=-0.05)
 #: and census, docs/kit_hand.md "Top grasps").
 _TOP_ROLLED = Grasp("top", dx=-0.02, dz=0.02, roll=math.pi / 2)
 #: The bananas' top grasp (4 cm tall: the palm-down thumb, 10.5 cm out of the palm, props the
-#: hand on the table beside them, docs/kit_hand.md "Top grasps"): the hand pitched 0.5 rad
-#: (29°) fingertips down (``Grasp.pitch``), so the thumb comes in obliquely from behind and
-#: its distal pad meets the bunch (probe: thumb f_Bar 92 mbar, Hall normal 2.7 N on the
-#: distal pad; palm down: no thumb contact), the TCP 2 cm further along the fingers
-#: than ``_TOP``'s (docs/kit_hand.md "The bananas: a pitched top grasp"; the max-force
-#: baseline now lifts them, the grasp-phases controller's finger targets do not).
-_TOP_PITCHED = Grasp("top", dx=-0.03, pitch=0.5)
+#: hand on the table beside them, docs/kit_hand.md "Top grasps"): the hand pitched 0.55 rad
+#: (32°) fingertips down (``Grasp.pitch``), so the thumb comes in obliquely from behind and
+#: its distal pad meets the bunch (thumb f_Bar 380-450 mbar; palm down: no thumb contact),
+#: the TCP 2 cm further along the fingers than ``_TOP``'s and 2 cm higher, so the pitched
+#: fingertips press the bunch less in the approach (docs/kit_hand.md "The bananas: a pitched
+#: top grasp": the max-force baseline now holds them, damaged as in 004; the grasp-phases
+#: controller's finger targets do not lift them).
+_TOP_PITCHED = Grasp("top", dx=-0.03, dz=0.02, pitch=0.55)
 
 #: 004 Fig. 4 objects not already in ``sim.objects`` (name -> spec).
 NEW_OBJECTS: tuple[ObjectSpec, ...] = (
