@@ -92,7 +92,7 @@ _TOP_ROLLED = Grasp("top", dx=-0.02, dz=0.02, roll=math.pi / 2)
 #: The bananas' top grasp (4 cm tall: the palm-down thumb, 10.5 cm out of the palm, props the
 #: hand on the table beside them, docs/kit_hand.md "Top grasps"): the hand pitched 0.55 rad
 #: (32°) fingertips down (``Grasp.pitch``), so the thumb comes in obliquely from behind and
-#: its distal pad meets the bunch (thumb f_Bar 380-450 mbar; palm down: no thumb contact),
+#: its distal pad meets the bunch (thumb f_Bar 177 mbar, Hall 0.63 N; palm down: none),
 #: the TCP 2 cm further along the fingers than ``_TOP``'s and 2 cm higher, so the pitched
 #: fingertips press the bunch less in the approach (docs/kit_hand.md "The bananas: a pitched
 #: top grasp": the max-force baseline now holds them, damaged as in 004; the grasp-phases
