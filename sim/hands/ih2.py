@@ -106,9 +106,10 @@ FE_CLOSE_DELAY = 0.4
 #: contact takes the larger of this and the object surface's): the IH2 is worn under a
 #: silicone cosmetic glove, which 002 simulates on the thumb and index with a silicone cover
 #: (§III-A, Fig. 5); 1.0 lies within dry silicone's ~0.6-2 on smooth glass, metal or ceramic
-#: (docs/kit_hand.md). The ih2-slip rig sets its own objects' pad friction (0.6, from the
-#: Table II grips' human safety margin: ``server.experiments.ih2_slip.set_object_friction``). Without it the mug's ceramic (0.6) governs and the ih2_force_slip grip
-#: loses the mug after the lift (docs/ih2.md, *The mug after the lift*).
+#: (docs/kit_hand.md). Without it the mug's ceramic (0.6) governs and the ih2_force_slip grip
+#: loses the mug after the lift (docs/ih2.md, *The mug after the lift*). The ih2-slip rig
+#: sets its own objects' pad friction (0.6, from the Table II grips' human safety margin:
+#: ``server.experiments.ih2_slip.set_object_friction``).
 SKIN_FRICTION = 1.0
 
 
