@@ -2,8 +2,9 @@
 pads, burst by burst (docs/slip_reflex.md "What the remaining slip is").
 
 ``python -m server.experiments.slip_reflexes_bursts [mode ...] [--object block_tape]
-[--i-ff 0.45] [--gains k=v,...] [--lift-time 2.0]`` runs the quick Fig. 8 trial (pinch, its
-gain set, no place; :func:`server.experiments.slip_trial.run_trial`) with a per-tick hook that
+[--i-ff 0.45] [--gains k=v,...] [--lift-time 2.0] [--pose dx,dy,dz]`` runs the quick Fig. 8
+trial (pinch, its gain set, no place; ``--pose`` the object's pinch pose in place of
+``PINCH_GRASPS[object]``; :func:`server.experiments.slip_trial.run_trial`) with a per-tick hook that
 keeps the poses of the palm, the object and the two sensed tip bodies and the contact
 centroids of the thumb tip and of the opposed finger tips (index, middle, ring, little), and
 prints, per slip event (the experiment's own: palm-frame speed above ``SLIP_SPEED`` for
@@ -37,6 +38,7 @@ import numpy as np
 
 from controllers.rotations import axis_angle
 from controllers.slip_reflex import SlipReflexController
+from controllers.slip_reflex_params import SlipReflexParams
 from server.experiments.slip_reflexes import I_FF_FIG8, PUSH, QUICK
 from server.experiments.slip_trial import (
     TRACE_DT,
@@ -45,6 +47,8 @@ from server.experiments.slip_trial import (
     slip_intervals,
 )
 from sim.control_loop import StepResult
+from sim.hands.softhand import PINCH_GRASPS
+from sim.objects import Grasp
 from sim.plant import Plant
 
 #: Phases of a probed trial, in order.
@@ -128,7 +132,9 @@ def pad_slip(
 
 # ------------------------------------------------------------------ recording
 #: Signals of a recording (each (n,) unless noted; every control tick from the grasp on).
-SCALARS = "t phase s_w delta_q stiffness current_cmd grip fn_thumb fn_middle height".split()
+SCALARS = (
+    "t phase s_w delta_q stiffness current_cmd grip fn_thumb fn_middle height table_hand".split()
+)
 #: Bodies whose world pose is kept (``<name>_pos`` (n, 3), ``<name>_rot`` (n, 3, 3)).
 BODIES = ("palm", "object", "thumb_tip", "middle_tip")
 #: Contact centroids kept (``<name>_c`` (n, 3) world [m], NaN without contact;
@@ -163,6 +169,7 @@ def record(cfg: TrialConfig) -> dict[str, np.ndarray]:
         ids["group"] = geom_group
         ids["middle"] = tips["middle"]
         ids["object"] = plant.monitor.is_object_geom
+        ids["table"] = m.geom("table").id
 
     def hook(phase: str, plant: Plant, ctl: SlipReflexController, step: StepResult) -> None:
         if phase == "approach":
@@ -183,6 +190,7 @@ def record(cfg: TrialConfig) -> dict[str, np.ndarray]:
             ("fn_thumb", c["thumb"].fn if "thumb" in c else 0.0),
             ("fn_middle", c["middle"].fn if "middle" in c else 0.0),
             ("height", plant.monitor.height()),
+            ("table_hand", float(_table_hand_contacts(d, ids["table"], ids["object"]))),
         ):
             rows[k].append(v)
         for name, bid in ids["body"].items():
@@ -217,6 +225,16 @@ def record(cfg: TrialConfig) -> dict[str, np.ndarray]:
 
     run_trial(cfg, hook)
     return {k: np.array(v) for k, v in rows.items()}
+
+
+def _table_hand_contacts(d: Any, table: int, is_object: np.ndarray) -> int:
+    """Contacts of the table geom with anything but the object (the hand or the arm)."""
+    n = 0
+    for j in range(d.ncon):
+        g1, g2 = int(d.contact[j].geom[0]), int(d.contact[j].geom[1])
+        if table in (g1, g2) and not (is_object[g1] or is_object[g2]):
+            n += 1
+    return n
 
 
 def _pose(rec: dict[str, np.ndarray], name: str, idx: Any = slice(None)) -> Pose:
@@ -355,6 +373,47 @@ def windows(rec: dict[str, np.ndarray], every: float = 0.01) -> dict[str, dict[s
     return out
 
 
+def lift_off(rec: dict[str, np.ndarray], k0: float) -> dict[str, Any]:
+    """The swing of the lift-off and what the reflex did: the pinch point's height over the
+    centre of mass [mm] (world z; at the first sample of the grasp, lift or hold with both the
+    thumb and the fingers on the object), the object's largest rotation from its pose at the
+    lift's start over lift and hold [deg], its tilt (body z from world z) at the lift's start
+    and at most [deg], the largest displacement in the palm [mm], the mean ΔK over lift to
+    the end (the experiment's ``delta_k_mean``, K - `k0`) and the ticks with the hand or arm
+    on the table over the grasp and over the whole recording."""
+    ph = rec["phase"]
+    lift = PHASES.index("lift")
+    i0 = int(np.flatnonzero(ph == lift)[0])
+    lh = np.flatnonzero(np.isin(ph, [lift, PHASES.index("hold")]))
+    held = np.flatnonzero(ph >= lift)
+    palm, obj = _pose(rec, "palm"), _pose(rec, "object")
+    both = np.flatnonzero(
+        np.all(np.isfinite(rec["thumb_c"]), axis=1) & np.all(np.isfinite(rec["fingers_c"]), axis=1)
+    )
+    out: dict[str, Any] = {}
+    if both.size:
+        j = int(both[0])
+        pinch = 0.5 * (rec["thumb_c"][j] + rec["fingers_c"][j])
+        out["pinch_first_t_s"] = round(float(rec["t"][j] - rec["t"][i0]), 3)
+        out["pinch_above_com_mm"] = round(1e3 * float(pinch[2] - obj.pos[j][2]), 1)
+        b = obj.rot[j].T @ (pinch - obj.pos[j])  # object frame
+        out["pinch_in_object_mm"] = [round(1e3 * float(x), 1) for x in b]
+    rot = [np.linalg.norm(axis_angle(obj.rot[i] @ obj.rot[i0].T)) for i in lh]
+    tilt = np.degrees(np.arccos(np.clip(obj.rot[lh][:, 2, 2], -1.0, 1.0)))
+    rel = relative(palm, obj)
+    grasp = ph == PHASES.index("grasp")
+    out.update(
+        rotation_max_deg=round(float(np.degrees(np.max(rot))), 1),
+        tilt_start_deg=round(float(tilt[0]), 1),
+        tilt_max_deg=round(float(np.max(tilt)), 1),
+        palm_mm=round(1e3 * float(np.max(np.linalg.norm(rel.pos[lh] - rel.pos[i0], axis=1))), 1),
+        delta_k_mean=round(max(float(np.mean(rec["stiffness"][held])) - k0, 0.0), 3),
+        table_ticks_grasp=int(np.count_nonzero(rec["table_hand"][grasp])),
+        table_ticks=int(np.count_nonzero(rec["table_hand"])),
+    )
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("modes", nargs="*", default=["pose", "impedance"])
@@ -362,8 +421,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--i-ff", type=float, default=I_FF_FIG8)
     ap.add_argument("--gains", default="", help="flat overrides, e.g. c_p=0.2,dq_max=0.2")
     ap.add_argument("--lift-time", type=float, default=TrialConfig.lift_time)
+    ap.add_argument("--pose", default="", help="pinch pose dx,dy,dz [m] for --object")
     a = ap.parse_args(argv)
     gains = {k: float(v) for k, v in (kv.split("=") for kv in a.gains.split(",") if kv)}
+    if a.pose:
+        dx, dy, dz = (float(v) for v in a.pose.split(","))
+        PINCH_GRASPS[a.object] = Grasp("top", dx=dx, dy=dy, dz=dz)  # this process only
     for mode in a.modes:
         cfg = TrialConfig(
             object_name=a.object,
@@ -381,6 +444,8 @@ def main(argv: list[str] | None = None) -> int:
         print(mode, "to_max", res["to_max"])
         print(mode, "to_end", res["to_end"])
         print(mode, "windows", windows(rec))
+        k0 = cfg.reflex_gains.get("k_impedance", SlipReflexParams().k_impedance)
+        print(mode, "lift_off", lift_off(rec, k0))
     return 0
 
 

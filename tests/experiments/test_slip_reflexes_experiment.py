@@ -29,7 +29,13 @@ from server.experiments.slip_reflexes import (
     run,
     trial_plan,
 )
-from server.experiments.slip_reflexes_bursts import Pose, bursts, pad_slip, split_motion
+from server.experiments.slip_reflexes_bursts import (
+    Pose,
+    bursts,
+    lift_off,
+    pad_slip,
+    split_motion,
+)
 from server.experiments.slip_reflexes_probe import (
     PHASES,
     SIGNALS,
@@ -307,6 +313,45 @@ def test_the_burst_split_of_a_known_swing() -> None:
     assert b["middle_pad_spin_deg"] == pytest.approx(10.0, abs=0.1)
     assert b["s_w_peak"] == 1.0
     assert out["to_end"]["swing_mm"] == pytest.approx(5.23, abs=0.02)
+
+
+def test_the_lift_off_summary_of_a_known_swing() -> None:
+    """A 1 ms record: 0.3 s of grasp (the hand on the table for 5 ticks), then a lift in which
+    the block, its centre 20 mm below the pinch point, turns 12 deg about the pinch axis
+    (x) at a constant rate within 0.4-0.6 s, while the impedance reflex holds K at k0 + 2.
+    The summary finds the pinch 20 mm over the centre of mass from the first sample, the
+    rotation and the tilt of 12 deg, the centre's chord 2 * 20 sin(6 deg) ~ 4.2 mm in the
+    palm, the mean ΔK 2 and the 5 ticks on the table in the grasp."""
+    n = 1000
+    t = np.arange(n) * 0.001
+    theta = np.radians(12.0) * np.clip((t - 0.4) / 0.2, 0.0, 1.0)
+    pivot = np.array([0.09, 0.01, 0.06])
+    c0 = pivot - np.array([0.0, 0.0, 0.02])
+    rot = np.array([_rot((1, 0, 0), math.degrees(a)) for a in theta])
+    eye = np.repeat(np.eye(3)[None], n, axis=0)
+    phase = np.where(t < 0.3, 1.0, 2.0)  # grasp, then lift
+    rec = {
+        "t": t,
+        "phase": phase,
+        "stiffness": np.where(phase == 2.0, 12.0, 10.0),
+        "table_hand": np.where(np.arange(n) < 5, 1.0, 0.0),
+        "palm_pos": np.zeros((n, 3)),
+        "palm_rot": eye,
+        "object_pos": pivot + np.einsum("nij,j->ni", rot, c0 - pivot),
+        "object_rot": rot,
+        "thumb_c": np.tile(pivot - [0.02, 0.0, 0.0], (n, 1)),
+        "fingers_c": np.tile(pivot + [0.02, 0.0, 0.0], (n, 1)),
+    }
+    out = lift_off(rec, k0=10.0)
+    assert out["pinch_first_t_s"] == pytest.approx(-0.3, abs=0.002)
+    assert out["pinch_above_com_mm"] == pytest.approx(20.0, abs=0.1)
+    assert out["pinch_in_object_mm"] == pytest.approx([0.0, 0.0, 20.0], abs=0.1)
+    assert out["rotation_max_deg"] == pytest.approx(12.0, abs=0.1)
+    assert out["tilt_start_deg"] == pytest.approx(0.0, abs=0.1)
+    assert out["tilt_max_deg"] == pytest.approx(12.0, abs=0.1)
+    assert out["palm_mm"] == pytest.approx(2e1 * 2 * math.sin(math.radians(6.0)), abs=0.1)
+    assert out["delta_k_mean"] == pytest.approx(2.0, abs=1e-6)
+    assert out["table_ticks_grasp"] == 5 and out["table_ticks"] == 5
 
 
 # ---------------------------------------------------------------- slip-reflexes
