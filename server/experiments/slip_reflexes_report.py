@@ -185,7 +185,11 @@ PINCH_READING: dict[str, tuple[str, str]] = {
         "at lift-off: on the table the fingers tilt it (9 deg) before the thumb tip meets it, "
         "0.2 s into the lift, and it pivots on its bottom edge to 26 deg before it leaves the "
         "table (4 cm in the palm in the baseline's lift too; docs/slip_reflex.md \"The thumb "
-        'at the grasp"), and S_w > 0 meanwhile, so the reflex acts on it.',
+        'at the grasp"), and S_w > 0 meanwhile, so the reflex acts on it. A pinch through '
+        "its centre of mass does not stop the swing (it turns 30 deg in lift and hold with "
+        "the pinch 13.5 mm above the centre, 33-34 deg with it 1-4 mm from it: the table holds "
+        'the bottom edge) and lets the baseline keep it at 0.40 A (docs/slip_reflex.md "A '
+        'pinch through the centre of mass").',
     ),
     "fig10_normal_force_tape_wood_sandpaper": (
         "as 000 §II and Fig. 10: the lower the friction, the higher the grip.",

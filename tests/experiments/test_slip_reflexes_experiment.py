@@ -479,7 +479,10 @@ def test_fig10_what_does_not_reproduce_and_why(slip) -> None:
     """Not as in 000 (README): the sandpaper block swings in the pinch at lift-off (the
     fingers tilt it on the table before the thumb tip meets it, 0.2 s into the lift; it then
     pivots on the table before it leaves it: > 2 cm in the palm in the baseline's lift too;
-    docs/slip_reflex.md "The thumb at the grasp"), so Impedance acts on it as well. Its
+    docs/slip_reflex.md "The thumb at the grasp"), so Impedance acts on it as well; a pinch
+    through its centre of mass does not stop the swing (it pivots on the table's hold on its
+    bottom edge) and lets the baseline keep it at 0.40 A (docs/slip_reflex.md "A pinch
+    through the centre of mass"), so the pinch stays PINCH. Its
     increments for tape and wood are alike (within 5 %), sandpaper's lower but its mean dK
     above a tenth of K_0; sandpaper gets the least hold grip, but the bounded push gives
     tape and wood about the same (within 10 %). The tips' safety margins: only tape's (the
