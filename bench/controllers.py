@@ -6,6 +6,9 @@ impedance loop + disturbance feed-forward + observer (issue 3, 001).
 on a noisy slippage input (issue 15).
 ``bench_ih2_force_slip_tick()``: the 002 force/slip controller on the IH2's five motors
 (controllers/ih2_force_slip.py, issue 16), grasping with quantised FSR forces and sliders.
+``bench_grasp_phases_tick()``: the 004 grasp-phases controller of the KIT hand
+(controllers/grasp_phases.py, issue 17) in its load-lift-hold phase, on KIT sensor frames
+shaped like the held mug's (:func:`kit_hold_frames`).
 """
 
 from __future__ import annotations
@@ -136,8 +139,93 @@ def bench_ih2_force_slip_tick(n: int = 20000, warmup: int = 2000) -> dict[str, f
     }
 
 
+#: The KIT hand holding the mug (bench/hands.py's hold, 3000 ticks after the lift): mean
+#: barometers (5, 4) [mbar] and their spread, Hall forces (5, 3) [N], motor angles (3,) [rad].
+_KIT_BARO = np.array(
+    [[0.1, 0.1, 0.3, 99.0], [0.1, 0.1, 53.0, 225.0], [0.1, 0.1, 155.0, 53.0],
+     [0.1, 0.1, 69.0, 133.0], [0.1, 0.1, 37.0, 142.0]]
+)  # fmt: skip
+_KIT_BARO_SPREAD = np.array([[0.2, 0.2, 0.3, 4.0], [0.2, 0.2, 13.0, 55.0],
+     [0.2, 0.2, 28.0, 10.0], [0.2, 0.2, 11.0, 21.0], [0.2, 0.2, 5.0, 21.0]])  # fmt: skip
+_KIT_HALL = np.array(
+    [[0.04, 0.07, 0.36], [0.17, -0.06, 0.83], [0.13, -0.13, 0.73], [0.07, -0.27, 0.65],
+     [0.0, -0.2, 0.51]]
+)  # fmt: skip
+_KIT_Q = np.array([2.108, 1.807, 2.007])
+_KIT_PROX = np.array([0.996, 0.518, 0.178, 0.514, 0.005])
+
+
+def kit_hold_frames(n: int, seed: int = 0) -> list[ControlFrame]:
+    """`n` KIT-hand control frames of a held object, 1 ms apart, as sim/kit_sensors.py
+    produces them: barometers (5, 4) [mbar] drifting slowly (0.5 Hz) around the held mug's
+    readings plus 0.3 mbar noise, quantised to 0.1 mbar and clipped at 0 (so -0.0 appears);
+    Hall forces (5, 3) [N] with 0.03 N noise on a 0.01 N grid; proximity (5,) on a 1/4096
+    grid; a fingertip accelerometer window (5, 32, 3) [LSB] of gravity plus noise, rounded;
+    12-bit motor encoders (3,) [rad] dithering by a few steps. The first frame carries the
+    ``close`` intent (the start signal); the barometers are in contact from the start, so
+    the controller enters ``load`` on the first tick."""
+    from controllers.interfaces import Intent
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 1e-3
+    slow = np.sin(2 * np.pi * 0.5 * t)[:, None, None]
+    baro = _KIT_BARO + _KIT_BARO_SPREAD * slow + 0.3 * rng.standard_normal((n, 5, 4))
+    baro = np.clip(np.round(baro / 0.1) * 0.1, 0.0, 4000.0)
+    hall = np.round((_KIT_HALL + 0.03 * rng.standard_normal((n, 5, 3))) / 0.01) * 0.01
+    prox = np.clip(_KIT_PROX + 0.005 * rng.standard_normal((n, 5)), 0.0, 1.0)
+    prox = np.round(prox * 4096.0) / 4096.0
+    step = 2.0 * np.pi / 4096
+    q = np.round((_KIT_Q + 0.005 * rng.standard_normal((n, 3))) / step) * step
+    g = np.array([0.0, 1000.0, 50.0])
+    acc = np.round(g + 15.0 * rng.standard_normal((n, 5, 3, 3)))  # 3 new samples per tick
+    window = np.tile(g, (5, 32, 1))
+    current = np.zeros(3)
+    close = Intent("close", None, 0.0)
+    frames = []
+    for i in range(n):
+        window = np.concatenate((window[:, 3:], acc[i]), axis=1)  # a new array each tick
+        extra = {
+            "barometer": baro[i],
+            "hall": hall[i],
+            "proximity": prox[i],
+            "accel_window": window,
+            "joint_angle": np.zeros(15),
+        }
+        frames.append(ControlFrame(t[i], 1e-3, q[i], current, intent=close, extra=extra))
+    return frames
+
+
+def bench_grasp_phases_tick(n: int = 20000, warmup: int = 2000) -> dict[str, float]:
+    """Per-tick cost of GraspPhasesController.tick (004, the KIT hand's three motors) in its
+    load-lift-hold phase, in [us]: frames of :func:`kit_hold_frames` (what the KIT sensors
+    report on the held mug), the ``TactileFrame`` read from ``frame.extra`` included."""
+    from controllers.grasp_phases import GraspPhasesController
+
+    frames = kit_hold_frames(n + warmup)
+    ctl = GraspPhasesController(
+        angle_range=np.array([[0.0, 4.0]] * 3), stall_current=np.full(3, 1.38)
+    )
+    times = np.empty(n)
+    clock = time.perf_counter_ns
+    for i, frame in enumerate(frames):
+        t0 = clock()
+        ctl.tick(frame)
+        t1 = clock()
+        if i >= warmup:
+            times[i - warmup] = (t1 - t0) * 1e-3
+    if ctl.phase != "load":
+        raise RuntimeError(f"grasp_phases bench left the load phase: {ctl.phase}")
+    return {
+        "grasp_phases_tick_median_us": float(np.median(times)),
+        "grasp_phases_tick_p99_us": float(np.percentile(times, 99)),
+        "grasp_phases_tick_goal_us": 30.0,
+        "n": n,
+    }
+
+
 if __name__ == "__main__":
     print(bench_controller_tick())
     for m in SLIP_REFLEX_MODES:
         print(m, bench_slip_reflex_tick(m))
     print(bench_ih2_force_slip_tick())
+    print(bench_grasp_phases_tick())

@@ -136,6 +136,7 @@ def engine_sections(engine_seconds: float, rt_priority: str = "auto") -> list[st
     from bench.controllers import (
         SLIP_REFLEX_MODES,
         bench_controller_tick,
+        bench_grasp_phases_tick,
         bench_ih2_force_slip_tick,
         bench_slip_reflex_tick,
     )
@@ -152,6 +153,7 @@ def engine_sections(engine_seconds: float, rt_priority: str = "auto") -> list[st
     ctl = bench_controller_tick()
     slip = {m: bench_slip_reflex_tick(m) for m in SLIP_REFLEX_MODES}
     ih2 = bench_ih2_force_slip_tick()
+    gp = bench_grasp_phases_tick()
     hap = bench_haptics_update()
     extra: dict[str, object] = {
         "controller tick (EMG 2 samples + synergy + impedance + observer) median / p99 "
@@ -169,6 +171,10 @@ def engine_sections(engine_seconds: float, rt_priority: str = "auto") -> list[st
         f"[<= {ih2['ih2_force_slip_tick_goal_us']} us]": (
             f"{ih2['ih2_force_slip_tick_median_us']:.1f} / "
             f"{ih2['ih2_force_slip_tick_p99_us']:.1f} us"
+        ),
+        "KIT grasp-phases tick (004; load-lift-hold on the held mug's sensor frames) median / "
+        f"p99 [<= {gp['grasp_phases_tick_goal_us']} us]": (
+            f"{gp['grasp_phases_tick_median_us']:.1f} / {gp['grasp_phases_tick_p99_us']:.1f} us"
         ),
         f"haptics update per physics step median / p99 [<= {hap['haptics_goal_us']} us]": (
             f"{hap['haptics_update_median_us']:.1f} / {hap['haptics_update_p99_us']:.1f} us"
