@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -49,7 +50,13 @@ from controllers.errors import ParameterError
 from controllers.grasp_phases_params import PARAM_NAMES, PARAMS, GraspPhasesParams
 from controllers.grip_spec import GripSpec
 from controllers.interfaces import ActuatorCommand, ActuatorLimits, ControlFrame, Telemetry
-from controllers.kit_tactile import ACCEL_RATE, ACCEL_WINDOW, MOTOR_FINGERS, TactileFrame
+from controllers.kit_tactile import (
+    ACCEL_RATE,
+    ACCEL_WINDOW,
+    BAROMETERS,
+    MOTOR_FINGERS,
+    TactileFrame,
+)
 
 PHASES: tuple[str, ...] = ("idle", "reach_close", "load", "unload", "retreat", "open")
 MODES: tuple[str, ...] = ("grasp_phases",)
@@ -59,6 +66,8 @@ C_FS = (1.0, 1.0 / 3.0, 1.0 / 3.0)
 _BAND = slice(int(400 * ACCEL_WINDOW / ACCEL_RATE), int(800 * ACCEL_WINDOW / ACCEL_RATE) + 1)
 #: Grace period after the start before a stall may be declared [s] (the motor spins up).
 _STALL_GRACE = 0.1
+#: The ``frame.extra`` channels the controller reads (TactileFrame fields).
+_CHANNELS = ("barometer", "hall", "proximity", "accel_window")
 #: Smallest stall band [rad]: a few encoder steps (12 bits: 1.5 mrad), so quantisation and
 #: noise never hide a stall.
 _STALL_BAND = 0.01
@@ -74,6 +83,55 @@ def _interp(x: float, table: tuple[list[float], list[float]]) -> float:
     k = bisect.bisect_right(xs, x)
     x0, x1 = xs[k - 1], xs[k]
     return ys[k - 1] + (ys[k] - ys[k - 1]) * (x - x0) / (x1 - x0)
+
+
+class _Table:
+    """A piece-wise linear table (:func:`_interp`, the same bits) that keeps the segment of
+    its last lookup: the next x inside it skips the search (the motors and targets move a
+    little per tick)."""
+
+    __slots__ = ("table", "x0", "x1", "y0", "dy", "dx")
+
+    def __init__(self, table: tuple[list[float], list[float]]) -> None:
+        self.table = table
+        self.x0 = self.x1 = math.nan  # no segment yet
+        self.y0 = self.dy = self.dx = 0.0
+
+    def at(self, x: float) -> float:
+        """The table at `x` (clamped at the ends)."""
+        if self.x0 < x < self.x1:  # inside the last segment (its ends: the full search)
+            return self.y0 + self.dy * (x - self.x0) / self.dx
+        xs, ys = self.table
+        if x <= xs[0]:
+            return ys[0]
+        if x >= xs[-1]:
+            return ys[-1]
+        k = bisect.bisect_right(xs, x)
+        if k == len(xs):  # NaN
+            return _interp(x, self.table)
+        x0, x1 = xs[k - 1], xs[k]
+        self.x0, self.x1, self.y0 = x0, x1, ys[k - 1]
+        self.dy, self.dx = ys[k] - ys[k - 1], x1 - x0
+        return self.y0 + self.dy * (x - x0) / self.dx
+
+
+_F64 = np.dtype(np.float64)
+
+
+def _finger_maxima(baro: np.ndarray) -> tuple[list[float], list[float]]:
+    """Each finger's largest barometer and largest distal one (B_DistJ, B_DistT) (5,) [mbar]
+    of `baro` (5, 4) [mbar]: numpy's ``max(axis=1)`` bit for bit (a NaN propagates; of equal
+    values the last, which decides the sign of a zero), in plain floats for a float64 (5, 4)
+    array (cheaper than two numpy reductions on 20 numbers), else by numpy."""
+    if type(baro) is not np.ndarray or baro.shape != (5, 4) or baro.dtype is not _F64:
+        return baro.max(axis=1).tolist(), baro[:, 2:].max(axis=1).tolist()
+    full, dist = [], []
+    for a, b, c, d in baro.tolist():
+        m = b if (b >= a or b != b) else a
+        m = c if (c >= m or c != c) else m
+        full.append(d if (d >= m or d != d) else m)
+        dist.append(d if (d >= c or d != d) else c)
+    return full, dist
 
 
 #: Real DFT rows of the band's bins: cos and sin (2 n_bins, 32); DC is not in the band, so the
@@ -95,6 +153,28 @@ def band_energy(window: np.ndarray) -> np.ndarray:
     n = window.shape[0]
     y = _DFT @ window.transpose(1, 0, 2).reshape(ACCEL_WINDOW, -1)
     return np.square(y).reshape(-1, n, 3).sum(axis=(0, 2)) / ACCEL_WINDOW
+
+
+def _kit_arrays(
+    extra: Mapping[str, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """The barometer, Hall, proximity and accelerometer-window arrays of `extra` as they are,
+    when each is an ndarray of its :class:`TactileFrame` shape; else None (the caller reads
+    `extra` through ``TactileFrame.from_extra``, whose errors name the channel). What
+    ``from_extra`` returns for them, without building the frame each tick."""
+    b, h, pr, w = (extra.get(k) for k in _CHANNELS)
+    if (
+        type(b) is np.ndarray
+        and type(h) is np.ndarray
+        and type(pr) is np.ndarray
+        and type(w) is np.ndarray
+        and b.shape == (5, len(BAROMETERS))
+        and h.shape == (5, 3)
+        and pr.shape == (5,)
+        and w.shape == (5, ACCEL_WINDOW, 3)
+    ):
+        return b, h, pr, w
+    return None
 
 
 class GraspPhasesController:
@@ -120,6 +200,7 @@ class GraspPhasesController:
         if not (math.isfinite(dt) and 1e-5 <= dt <= 0.1):
             raise ParameterError(f"dt: must be in [1e-05, 0.1] s, got {dt}")
         self.dt = float(dt)
+        self._ms = self.dt * 1000.0  # the period [ms] (rates in mbar/ms)
         rng = np.asarray(angle_range if angle_range is not None else [[0.0, 6.0]] * 3, float)
         if rng.shape != (3, 2):
             raise ParameterError(f"angle_range: need (3, 2) [rad] for 3 motors, got {rng.shape}")
@@ -140,6 +221,8 @@ class GraspPhasesController:
         self.params = new
         self._fp = [([float(v) for v in x], [float(v) for v in y]) for x, y in new.f_p]
         self._ff = [([float(v) for v in x], [float(v) for v in y]) for x, y in new.f_f]
+        self._fp_t = [_Table(t) for t in self._fp]
+        self._ff_t = [_Table(t) for t in self._ff]
         self._a_target = math.exp(-2.0 * math.pi * new.target_cutoff * self.dt)
 
     def set_mode(self, name: str) -> None:
@@ -170,7 +253,7 @@ class GraspPhasesController:
         self._e_prev = [0.0] * 3
         self._f_prev = [0.0] * 3
         self._unload_f0 = [0.0] * 3
-        self._pwm = np.zeros(3)
+        self._pwm = [0.0] * 3
         self._fbar = [0.0] * 3
         self._energy = np.zeros(5)
         self._intent_t: float | None = None
@@ -208,21 +291,44 @@ class GraspPhasesController:
     # ------------------------------------------------------------------ control
     def step(self, t: float, motor_angle: np.ndarray, tactile: TactileFrame) -> np.ndarray:
         """One control period at time `t` [s]: PWM duty per motor (3,) [%]."""
+        return np.array(
+            self._step(
+                t,
+                motor_angle,
+                tactile.barometer,
+                tactile.hall,
+                tactile.proximity,
+                tactile.accel_window,
+            )
+        )
+
+    def _step(
+        self,
+        t: float,
+        motor_angle: np.ndarray,
+        baro: np.ndarray,
+        hall: np.ndarray,
+        proximity: np.ndarray,
+        accel_window: np.ndarray,
+    ) -> list[float]:
+        """:meth:`step` on the TactileFrame's arrays; the PWM [%] as a list (3,)."""
         p = self.params
         self._t = t
-        q = [float(v) for v in motor_angle]
-        baro = tactile.barometer
-        fmax = baro.max(axis=1).tolist()
+        if type(motor_angle) is np.ndarray and motor_angle.dtype is _F64 and motor_angle.ndim == 1:
+            q = motor_angle.tolist()
+        else:
+            q = [float(v) for v in motor_angle]
+        fmax, dist = _finger_maxima(baro)
         fbar = [fmax[0], fmax[1], max(fmax[2], fmax[3], fmax[4])]  # MOTOR_FINGERS
         self._fbar = fbar
-        pwm = self._pwm
+        pwm = [0.0] * 3
         phase = self.phase
         if phase == "reach_close":
-            self._reach(t, q, fbar, tactile.proximity.tolist(), pwm)
+            self._reach(t, q, fbar, proximity.tolist(), pwm)
         elif phase == "load":
-            self._load(q, fbar, tactile, pwm)
+            self._load(q, fbar, self._friction(dist, hall.tolist()), pwm)
             if self._place:
-                self._energy = band_energy(tactile.accel_window)
+                self._energy = band_energy(accel_window)
                 if int(np.count_nonzero(self._energy > p.theta_re)) >= 3:
                     self._enter("unload")
                     self._unload_f0 = fbar[:]
@@ -242,15 +348,22 @@ class GraspPhasesController:
                     pwm[m] = 0.0
             if done:
                 self._enter("open")
-        else:  # idle, open
-            pwm[:] = 0.0
-        np.clip(pwm, -p.c_max, p.c_max, out=pwm)
-        return pwm.copy()
+        # idle, open: 0
+        # np.clip's float rule, bit for bit (a NaN stays; the bound unless strictly inside)
+        lo, hi = -p.c_max, p.c_max
+        for m in range(3):
+            v = pwm[m]
+            v = v if (v != v or v > lo) else lo
+            pwm[m] = v if (v != v or v < hi) else hi
+        self._pwm = pwm
+        return pwm
 
     def _hold_pwm(self, m: int, q: float) -> float:
-        return _interp(self._hold[m], self._fp[m]) + self.params.kp_hold * (self._hold[m] - q)
+        return self._fp_t[m].at(self._hold[m]) + self.params.kp_hold * (self._hold[m] - q)
 
-    def _reach(self, t: float, q: list[float], fbar: list[float], prox, pwm) -> None:
+    def _reach(
+        self, t: float, q: list[float], fbar: list[float], prox: list[float], pwm: list[float]
+    ) -> None:
         p = self.params
         for m, fingers in enumerate(MOTOR_FINGERS):
             if self.motor_state[m] == "closing":
@@ -277,13 +390,17 @@ class GraspPhasesController:
 
     def friction_target(self, tactile: TactileFrame) -> float:
         """f_mu of eq 3 [mbar] from the active Hall sensors (floored at 0)."""
+        return self._friction(_finger_maxima(tactile.barometer)[1], tactile.hall.tolist())
+
+    def _friction(self, dist: list[float], hall: list[list[float]]) -> float:
+        """:meth:`friction_target` on each finger's largest distal barometer (5,) [mbar] and
+        the Hall forces (5, 3) [N]."""
         p = self.params
-        dist = tactile.barometer[:, 2:].max(axis=1).tolist()
-        hall = tactile.hall.tolist()
+        theta = p.theta_contact
         n_sum = s_sum = 0.0
         k = 0
         for i in range(5):
-            if dist[i] >= p.theta_contact:
+            if dist[i] >= theta:
                 h = hall[i]
                 n_sum += max(h[2], 0.0)
                 s_sum += math.hypot(h[0], h[1])
@@ -292,24 +409,27 @@ class GraspPhasesController:
             return 0.0
         return max(p.kp_s * (1.0 - p.mu * n_sum / s_sum), 0.0)
 
-    def _load(self, q: list[float], fbar: list[float], tactile: TactileFrame, pwm) -> None:
+    def _load(self, q: list[float], fbar: list[float], f_mu: float, pwm: list[float]) -> None:
         p = self.params
-        f_mu = self.friction_target(tactile)
         a = self._a_target
-        ms = self.dt * 1000.0
+        b = 1.0 - a
+        ms = self._ms
+        f = p.f_min + f_mu
+        kp, kd, c_cl = p.kp_n, p.kd_n, p.c_cl
+        target, e_prev, ff, fp = self._target, self._e_prev, self._ff_t, self._fp_t
         for m in range(3):
-            goal = (p.f_min + f_mu) * C_FS[m]
-            self._target[m] = a * self._target[m] + (1.0 - a) * goal
-            e = self._target[m] - fbar[m]
-            pd = p.kp_n * e + p.kd_n * (e - self._e_prev[m]) / ms
-            self._e_prev[m] = e
-            pd = min(max(pd, -p.c_cl), p.c_cl)
-            pwm[m] = pd + _interp(self._target[m], self._ff[m]) + _interp(q[m], self._fp[m])
+            tm = a * target[m] + b * (f * C_FS[m])
+            target[m] = tm
+            e = tm - fbar[m]
+            pd = kp * e + kd * (e - e_prev[m]) / ms
+            e_prev[m] = e
+            pd = min(max(pd, -c_cl), c_cl)
+            pwm[m] = pd + ff[m].at(tm) + fp[m].at(q[m])
 
-    def _unload(self, t: float, q: list[float], fbar: list[float], pwm) -> None:
+    def _unload(self, t: float, q: list[float], fbar: list[float], pwm: list[float]) -> None:
         p = self.params
         tau = t - self._t_phase
-        ms = self.dt * 1000.0
+        ms = self._ms
         for m in range(3):
             if self.motor_state[m] == "unloading":
                 if fbar[m] < p.theta_contact or q[m] <= p.open_margin:
@@ -320,7 +440,7 @@ class GraspPhasesController:
                     goal = max(self._unload_f0[m] * (1.0 - tau / p.unload_time), 0.0)
                     rate = (fbar[m] - self._f_prev[m]) / ms
                     corr = min(max(p.kp_u * (rate - rate_goal), -p.c_cl), p.c_cl)
-                    pwm[m] = _interp(goal, self._ff[m]) + _interp(q[m], self._fp[m]) + corr
+                    pwm[m] = self._ff_t[m].at(goal) + self._fp_t[m].at(q[m]) + corr
                     self._f_prev[m] = fbar[m]
                     continue
             pwm[m] = self._hold_pwm(m, q[m])
@@ -340,8 +460,11 @@ class GraspPhasesController:
                 self.about_to_place()
             elif it.action == "open":
                 self.retreat()
-        tf = tactile if tactile is not None else TactileFrame.from_extra(frame.extra)
-        duty = self.step(frame.t, frame.motor_angle, tf) / 100.0
+        arrays = _kit_arrays(frame.extra) if tactile is None else None
+        if arrays is None:
+            tf = tactile if tactile is not None else TactileFrame.from_extra(frame.extra)
+            arrays = (tf.barometer, tf.hall, tf.proximity, tf.accel_window)
+        duty = np.array(self._step(frame.t, frame.motor_angle, *arrays)) / 100.0
         return ActuatorCommand(duty * self.i_stall, duty=duty)
 
     def telemetry(self) -> Telemetry:

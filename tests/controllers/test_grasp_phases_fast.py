@@ -22,7 +22,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.grasp_phases import GraspPhasesController
+from controllers.grasp_phases import GraspPhasesController, _finger_maxima, _interp, _Table
 from controllers.grasp_phases_params import GraspPhasesParams
 from controllers.interfaces import ControlFrame, Intent
 
@@ -215,3 +215,30 @@ def test_tick_gives_the_former_codes_bits(case: str) -> None:
 
 if __name__ == "__main__":
     _record()
+
+
+def test_finger_maxima_are_numpys_max_bit_for_bit() -> None:
+    """Signed zeros (numpy keeps the last of equal values), NaN and inf on every position,
+    against numpy's ``max(axis=1)`` of the rows and of the distal columns."""
+    rng = np.random.default_rng(1)
+    values = np.array([0.0, -0.0, 0.1, -0.1, 21.0, np.nan, np.inf, -np.inf])
+    for _ in range(3000):
+        b = values[rng.integers(0, len(values), (5, 4))]
+        if rng.random() < 0.5:
+            b = np.where(np.isfinite(b), b, 0.0)
+        full, dist = _finger_maxima(b)
+        assert np.array(full).tobytes() == b.max(axis=1).tobytes(), b
+        assert np.array(dist).tobytes() == b[:, 2:].max(axis=1).tobytes(), b
+    f32 = np.ones((5, 4), np.float32)
+    assert _finger_maxima(f32) == ([1.0] * 5, [1.0] * 5)  # other dtypes: numpy itself
+
+
+def test_table_with_its_last_segment_is_interp_bit_for_bit() -> None:
+    """``_Table.at`` = ``_interp`` on a walk through every segment, the knots and both ends."""
+    xs, ys = [0.0, 0.5, 1.2, 2.0, 3.1], [-0.0, 10.0, 14.0, 14.0, 30.0]
+    table = _Table((xs, ys))
+    rng = np.random.default_rng(2)
+    walk = np.cumsum(0.05 * rng.standard_normal(4000)) + 1.5
+    for x in [*walk.tolist(), *xs, -1.0, 5.0, 0.0, 0.25, 0.25, 3.1, 2.0]:
+        assert math.copysign(1.0, table.at(x)) == math.copysign(1.0, _interp(x, (xs, ys)))
+        assert table.at(x) == _interp(x, (xs, ys)), x
