@@ -66,8 +66,6 @@ C_FS = (1.0, 1.0 / 3.0, 1.0 / 3.0)
 _BAND = slice(int(400 * ACCEL_WINDOW / ACCEL_RATE), int(800 * ACCEL_WINDOW / ACCEL_RATE) + 1)
 #: Grace period after the start before a stall may be declared [s] (the motor spins up).
 _STALL_GRACE = 0.1
-#: The ``frame.extra`` channels the controller reads (TactileFrame fields).
-_CHANNELS = ("barometer", "hall", "proximity", "accel_window")
 #: Smallest stall band [rad]: a few encoder steps (12 bits: 1.5 mrad), so quantisation and
 #: noise never hide a stall.
 _STALL_BAND = 0.01
@@ -123,14 +121,14 @@ def _finger_maxima(baro: np.ndarray) -> tuple[list[float], list[float]]:
     of `baro` (5, 4) [mbar]: numpy's ``max(axis=1)`` bit for bit (a NaN propagates; of equal
     values the last, which decides the sign of a zero), in plain floats for a float64 (5, 4)
     array (cheaper than two numpy reductions on 20 numbers), else by numpy."""
-    if type(baro) is not np.ndarray or baro.shape != (5, 4) or baro.dtype is not _F64:
+    if type(baro) is not np.ndarray or baro.shape != (5, 4) or baro.dtype != _F64:
         return baro.max(axis=1).tolist(), baro[:, 2:].max(axis=1).tolist()
-    full, dist = [], []
-    for a, b, c, d in baro.tolist():
+    full, dist = [0.0] * 5, [0.0] * 5
+    for i, (a, b, c, d) in enumerate(baro.tolist()):
         m = b if (b >= a or b != b) else a
         m = c if (c >= m or c != c) else m
-        full.append(d if (d >= m or d != d) else m)
-        dist.append(d if (d >= c or d != d) else c)
+        full[i] = d if (d >= m or d != d) else m
+        dist[i] = d if (d >= c or d != d) else c
     return full, dist
 
 
@@ -162,7 +160,8 @@ def _kit_arrays(
     when each is an ndarray of its :class:`TactileFrame` shape; else None (the caller reads
     `extra` through ``TactileFrame.from_extra``, whose errors name the channel). What
     ``from_extra`` returns for them, without building the frame each tick."""
-    b, h, pr, w = (extra.get(k) for k in _CHANNELS)
+    get = extra.get
+    b, h, pr, w = get("barometer"), get("hall"), get("proximity"), get("accel_window")
     if (
         type(b) is np.ndarray
         and type(h) is np.ndarray
@@ -314,7 +313,7 @@ class GraspPhasesController:
         """:meth:`step` on the TactileFrame's arrays; the PWM [%] as a list (3,)."""
         p = self.params
         self._t = t
-        if type(motor_angle) is np.ndarray and motor_angle.dtype is _F64 and motor_angle.ndim == 1:
+        if type(motor_angle) is np.ndarray and motor_angle.dtype == _F64 and motor_angle.ndim == 1:
             q = motor_angle.tolist()
         else:
             q = [float(v) for v in motor_angle]
@@ -402,7 +401,8 @@ class GraspPhasesController:
         for i in range(5):
             if dist[i] >= theta:
                 h = hall[i]
-                n_sum += max(h[2], 0.0)
+                hn = h[2]
+                n_sum += 0.0 if hn < 0.0 else hn  # max(hn, 0.0), in one comparison
                 s_sum += math.hypot(h[0], h[1])
                 k += 1
         if k == 0 or s_sum <= 1e-9:
@@ -423,7 +423,8 @@ class GraspPhasesController:
             e = tm - fbar[m]
             pd = kp * e + kd * (e - e_prev[m]) / ms
             e_prev[m] = e
-            pd = min(max(pd, -c_cl), c_cl)
+            pd = -c_cl if -c_cl > pd else pd  # min(max(pd, -c_cl), c_cl), same bits
+            pd = c_cl if c_cl < pd else pd
             pwm[m] = pd + ff[m].at(tm) + fp[m].at(q[m])
 
     def _unload(self, t: float, q: list[float], fbar: list[float], pwm: list[float]) -> None:
