@@ -27,6 +27,7 @@ import pytest
 
 from server.friction_run import NO_FT
 from server.session import Session
+from sim.hands.ih2 import SKIN_FRICTION as IH2_SKIN
 from sim.objects import SURFACES, get_object
 from wire.commands import PROTOCOLS, CommandError, parse_command
 from wire.messages import validate_message
@@ -145,7 +146,8 @@ def test_a_hand_without_fingertip_ft_gets_a_reason() -> None:
     assert ev[0]["reason"] == NO_FT
     assert ev[0]["mu_t"] is None and ev[0]["error"] is None and ev[0]["fingers"] == []
     assert ev[0]["mu_r"] is None and ev[0]["error_mu_r"] is None
-    assert math.isclose(ev[0]["mu_true"], SURFACES["smooth"].friction)
+    # the IH2's glove (skin pairs at max(skin, surface)) is what its contacts use
+    assert math.isclose(ev[0]["mu_true"], max(IH2_SKIN, SURFACES["smooth"].friction))
     assert s.protocol_name == "none" and s.plant.segment_active is None
     assert s.snapshot()["friction"]["reason"] == NO_FT
 
