@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -268,3 +269,30 @@ def test_recording_panel_refuses_a_path_and_shows_events(panels: Panels):
 def test_haptics_panel_from_state(panels: Panels):
     panels.haptics.sync({"haptics": {"mode": "full", "vibro": {"volts": [0.1, 0.2, 0.3, 0.4]}}})
     assert "vibro 4 ring | 0.40 V" in panels.haptics.table.content
+
+
+def test_the_write_gate_is_per_thread(panels: Panels):
+    """While the render thread writes controls (``PanelContext.writing``), a user's event on
+    another thread (viser's) is not taken for the console's own: the Scenario panel's object
+    pick, mirrored state in the EMG panel at the same moment, must still send."""
+    ctx = panels.ctx
+    seen: dict[str, bool] = {}
+    inside, release = threading.Event(), threading.Event()
+
+    def render() -> None:
+        with ctx.writing():
+            seen["writer"] = ctx.quiet
+            with ctx.writing():  # nested: still quiet after the inner block
+                pass
+            seen["writer_after_nested"] = ctx.quiet
+            inside.set()
+            release.wait(10.0)
+
+    t = threading.Thread(target=render)
+    t.start()
+    assert inside.wait(10.0)
+    seen["other"] = ctx.quiet  # this thread: a user's callback
+    release.set()
+    t.join(10.0)
+    assert seen == {"writer": True, "writer_after_nested": True, "other": False}
+    assert ctx.quiet is False and ctx.gate() is True

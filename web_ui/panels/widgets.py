@@ -231,16 +231,28 @@ class PanelContext:
 
     def __init__(self, server: viser.ViserServer, sender: CommandSender) -> None:
         self.server, self.sender = server, sender
-        self.quiet = False
+        self._writer = threading.local()
+
+    @property
+    def quiet(self) -> bool:
+        """True while the calling thread writes controls itself (:meth:`writing`).
+
+        Per thread: viser runs a control's callbacks synchronously in the thread that assigns
+        its value, so only the writing thread's callbacks are the console's own. A user's
+        pick, delivered on viser's thread while the render thread mirrors the engine's state
+        into other controls, still sends (one flag for every thread dropped such picks: the
+        papers browser test's object pick, lost under load)."""
+        return bool(getattr(self._writer, "on", False))
 
     @contextlib.contextmanager
     def writing(self) -> Iterator[None]:
-        """The console writes controls itself: their callbacks must not send."""
-        self.quiet = True
+        """The console writes controls itself (this thread): their callbacks must not send."""
+        before = self.quiet
+        self._writer.on = True
         try:
             yield
         finally:
-            self.quiet = False
+            self._writer.on = before
 
     def gate(self) -> bool:
         return not self.quiet
