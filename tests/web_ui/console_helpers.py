@@ -6,10 +6,21 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "server"))
 
 from server_helpers import EngineProc, free_port  # noqa: E402
+
+from controllers.registry import get_controller  # noqa: E402
+from sim.hands import get_hand  # noqa: E402
+
+
+def info_for(hand: str, controller: str | None = None) -> dict[str, Any]:
+    """The hand and controller blocks of ``info`` as the engine builds them."""
+    entry = get_hand(hand)
+    spec = get_controller(controller or entry.default_controller)
+    return {"hand": entry.as_dict(), "controller": spec.as_dict()}
 
 
 def wait_for(pred, timeout: float = 5.0, every: float = 0.02):

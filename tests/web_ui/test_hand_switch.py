@@ -11,36 +11,14 @@ from collections.abc import Iterator
 
 import pytest
 import viser
-from console_helpers import RunningConsole, wait_for
+from console_helpers import RunningConsole, info_for, wait_for
 from server_helpers import free_port
 
-from controllers.registry import get_controller
 from web_ui.hand_switch import RETRY_S, SLOW_S, HandSwitchWatch, info_hand
 from web_ui.plots import LivePlots, marker_label, plots_for
 
 #: Generous [s]: a loaded 2-core host; a healthy rebuild takes well under a second.
 REBUILD_TIMEOUT_S = 30.0
-
-
-def _info(controller: str, motors: tuple[str, ...]) -> dict:
-    """An ``info`` with `controller`'s declarations and a hand of `motors` (names)."""
-    spec = get_controller(controller)
-    return {
-        "controller": {
-            "name": controller,
-            "params": [
-                {"name": p.name, "min": p.min, "max": p.max, "unit": p.unit} for p in spec.params
-            ],
-            "telemetry": [t.as_dict() for t in spec.telemetry],
-        },
-        "hand": {
-            "motors": [
-                {"name": m, "current_limit": 1.0, "torque_constant": 0.01, "gear_ratio": 50.0}
-                for m in motors
-            ],
-            "fingers": ["thumb", "index", "middle"],
-        },
-    }
 
 
 @pytest.fixture(scope="module")
@@ -55,8 +33,8 @@ def test_a_rebuild_without_the_shown_group_returns(server: viser.ViserServer):
     selector falls back to a group the new plots have. The old code set the selector under
     the plots' lock, and viser runs its ``on_update`` (which takes that lock) right there:
     the rebuild never returned (the console's render thread hung inside ``atomic()``)."""
-    kit = plots_for(_info("grasp_phases", ("thumb", "index", "mrl")))
-    soft = plots_for(_info("teleimpedance", ("synergy",)))
+    kit = plots_for(info_for("kit_soft", "grasp_phases"))
+    soft = plots_for(info_for("softhand", "teleimpedance"))
     assert any(p.group == "Motors" for p in kit) and not any(p.group == "Motors" for p in soft)
     plots = LivePlots(server, kit)
     plots.selector.value = "Motors"  # as a user's pick: the callback shows the group

@@ -19,11 +19,10 @@ import viser
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "server"))
 
+from console_helpers import info_for  # noqa: E402
 from server_helpers import free_port  # noqa: E402
 
-from controllers.registry import get_controller  # noqa: E402
 from sim import kit_sensors  # noqa: E402
-from sim.hands import get_hand  # noqa: E402
 from sim.objects import get_object, object_library, object_names  # noqa: E402
 from web_ui.commands_out import CommandSender  # noqa: E402
 from web_ui.controller_status import motor_names, status_line, status_signals  # noqa: E402
@@ -48,13 +47,6 @@ from web_ui.plot_specs import (  # noqa: E402
 )
 from wire.bus import BusClient, BusConfig  # noqa: E402
 from wire.messages import ObjectInfo  # noqa: E402
-
-
-def info_for(hand: str, controller: str | None = None) -> dict[str, Any]:
-    """The hand and controller blocks of ``info`` as the engine builds them."""
-    entry = get_hand(hand)
-    spec = get_controller(controller or entry.default_controller)
-    return {"hand": entry.as_dict(), "controller": spec.as_dict()}
 
 
 # ------------------------------------------------------------------ object library
