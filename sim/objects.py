@@ -133,22 +133,16 @@ class Grasp:
             v = getattr(self, f)
             if not (math.isfinite(v) and abs(v) <= 0.1):
                 raise ConfigError(f"grasp: {f} must be in [-0.1, 0.1] m, got {v}")
-        if not (math.isfinite(self.roll) and abs(self.roll) <= ROLL_LIMIT):
-            raise ConfigError(
-                f"grasp: roll must be in [-{ROLL_LIMIT:.4g}, {ROLL_LIMIT:.4g}] rad (±180°), got "
-                f"{self.roll}"
-            )
-        if self.roll != 0.0 and self.kind != "top":
-            raise ConfigError(f"grasp: roll is for top grasps only (kind 'top'), got {self.kind!r}")
-        if not (math.isfinite(self.pitch) and abs(self.pitch) <= PITCH_LIMIT):
-            raise ConfigError(
-                f"grasp: pitch must be in [-{PITCH_LIMIT:.4g}, {PITCH_LIMIT:.4g}] rad (±90°), "
-                f"got {self.pitch}"
-            )
-        if self.pitch != 0.0 and self.kind != "top":
-            raise ConfigError(
-                f"grasp: pitch is for top grasps only (kind 'top'), got {self.kind!r}"
-            )
+        for f, limit, deg in (("roll", ROLL_LIMIT, "±180°"), ("pitch", PITCH_LIMIT, "±90°")):
+            v = getattr(self, f)
+            if not (math.isfinite(v) and abs(v) <= limit):
+                raise ConfigError(
+                    f"grasp: {f} must be in [-{limit:.4g}, {limit:.4g}] rad ({deg}), got {v}"
+                )
+            if v != 0.0 and self.kind != "top":
+                raise ConfigError(
+                    f"grasp: {f} is for top grasps only (kind 'top'), got {self.kind!r}"
+                )
 
     def half_width_y(self, geom: GeomSpec) -> float:
         """Half extent along y of the object's main primitive (upright, unrotated about z)."""
