@@ -28,6 +28,7 @@ from web_ui.panels.recording import RecordingPanel, check_name, indicator  # noq
 from web_ui.panels.widgets import (  # noqa: E402
     COMMIT_S,
     TOUCH_HOLD_S,
+    Bounded,
     PanelContext,
     parse_number,
     show_number,
@@ -296,3 +297,38 @@ def test_the_write_gate_is_per_thread(panels: Panels):
     t.join(10.0)
     assert seen == {"writer": True, "writer_after_nested": True, "other": False}
     assert ctx.quiet is False and ctx.gate() is True
+
+
+def test_a_controls_own_write_gate_is_per_thread(panels: Panels):
+    """While the render thread mirrors the engine's value into a slider (``set_quietly``:
+    viser runs the slider's callbacks in that thread), a user's move of the same slider,
+    delivered on another thread, is still applied (one flag for every thread dropped it)."""
+    sent: list[float] = []
+    handle = panels.server.gui.add_slider(
+        "per-thread", min=0.0, max=1.0, step=0.01, initial_value=0.1
+    )
+    bounded = Bounded(handle, 0.0, 1.0, sent.append, panels.ctx.refuse, panels.ctx.gate, "x")
+    inside, release = threading.Event(), threading.Event()
+    holder: dict[str, int | None] = {"thread": None}
+
+    def hold(_event: object) -> None:  # the render thread stays inside set_quietly
+        if threading.get_ident() == holder["thread"]:
+            inside.set()
+            release.wait(10.0)
+
+    handle.on_update(hold)
+
+    def mirror() -> None:
+        holder["thread"] = threading.get_ident()
+        bounded.set_quietly(0.3)
+
+    t = threading.Thread(target=mirror)
+    t.start()
+    try:
+        assert inside.wait(10.0), "viser did not run the callbacks in the assigning thread"
+        handle.value = 0.7  # a user's move, on this thread
+    finally:
+        release.set()
+        t.join(10.0)
+    assert sent == [0.7]  # the mirrored 0.3 was not sent, the user's 0.7 was
+    assert bounded.value == 0.7

@@ -51,6 +51,31 @@ def parse_number(text: str, lo: float, hi: float, label: str) -> float:
     return v
 
 
+class ThreadFlag:
+    """A flag raised per thread: viser runs a control's callbacks synchronously in the thread
+    that assigns its value, so a flag the console raises while it writes a control must be
+    seen by that thread's callbacks only. A user's event on viser's thread at the same moment
+    is not the console's own (one flag for every thread dropped such events)."""
+
+    def __init__(self) -> None:
+        self._local = threading.local()
+
+    @property
+    def on(self) -> bool:
+        """True while the calling thread is inside :meth:`raised`."""
+        return bool(getattr(self._local, "on", False))
+
+    @contextlib.contextmanager
+    def raised(self) -> Iterator[None]:
+        """Raise the flag for the calling thread (nestable)."""
+        before = self.on
+        self._local.on = True
+        try:
+            yield
+        finally:
+            self._local.on = before
+
+
 def show_number(v: float) -> str:
     """How a :class:`NumberBox` shows an accepted value (``"10"`` for 1e1, ``"0.0005"``)."""
     return format(float(v), ".10g")
@@ -81,20 +106,17 @@ class Bounded:
         self.handle, self.lo, self.hi = handle, lo, hi
         self.good = float(handle.value)
         self.touched = -math.inf
-        self._busy = False
+        self._busy = ThreadFlag()  # this control's own writes (per thread)
         self._apply, self._refuse, self._gate, self.label = apply, refuse, gate, label
         handle.on_update(self._on_update)
 
     def _on_update(self, _event: Any) -> None:
-        if self._busy:
+        if self._busy.on:
             return
         v = self.handle.value
         if not isinstance(v, int | float) or not math.isfinite(v) or not self.lo <= v <= self.hi:
-            self._busy = True
-            try:
+            with self._busy.raised():
                 self.handle.value = self.good
-            finally:
-                self._busy = False
             self._refuse(f"{self.label}: {v} is outside [{self.lo:g}, {self.hi:g}]; not sent")
             return
         self.good = float(v)
@@ -110,12 +132,9 @@ class Bounded:
 
     def set_quietly(self, v: float) -> None:
         """Show `v` without sending (used to mirror the engine's state)."""
-        self._busy = True
-        try:
+        with self._busy.raised():
             self.good = float(v)
             self.handle.value = float(v)
-        finally:
-            self._busy = False
 
 
 class NumberBox:
@@ -150,13 +169,13 @@ class NumberBox:
         self.touched = -math.inf
         #: Text typed by a user and when [monotonic s], not yet committed.
         self.pending: tuple[str, float] | None = None
-        self._busy = False
+        self._busy = ThreadFlag()  # this box's own writes (per thread)
         self._lock = threading.Lock()  # viser's callback thread vs the console's poll
         self._apply, self._refuse, self._gate = apply, refuse, gate
         handle.on_update(self._on_update)
 
     def _on_update(self, _event: Any) -> None:
-        if self._busy or not self._gate():
+        if self._busy.on or not self._gate():
             return
         now = time.monotonic()
         self.touched = now
@@ -191,12 +210,9 @@ class NumberBox:
         return True
 
     def _show(self, v: float) -> None:
-        self._busy = True
-        try:
+        with self._busy.raised():
             if self.handle.value != show_number(v):
                 self.handle.value = show_number(v)
-        finally:
-            self._busy = False
 
     @property
     def value(self) -> float:
@@ -231,7 +247,7 @@ class PanelContext:
 
     def __init__(self, server: viser.ViserServer, sender: CommandSender) -> None:
         self.server, self.sender = server, sender
-        self._writer = threading.local()
+        self._writer = ThreadFlag()
 
     @property
     def quiet(self) -> bool:
@@ -242,17 +258,11 @@ class PanelContext:
         pick, delivered on viser's thread while the render thread mirrors the engine's state
         into other controls, still sends (one flag for every thread dropped such picks: the
         papers browser test's object pick, lost under load)."""
-        return bool(getattr(self._writer, "on", False))
+        return self._writer.on
 
-    @contextlib.contextmanager
-    def writing(self) -> Iterator[None]:
+    def writing(self) -> contextlib.AbstractContextManager[None]:
         """The console writes controls itself (this thread): their callbacks must not send."""
-        before = self.quiet
-        self._writer.on = True
-        try:
-            yield
-        finally:
-            self._writer.on = before
+        return self._writer.raised()
 
     def gate(self) -> bool:
         return not self.quiet
