@@ -444,7 +444,8 @@ class SensorimotorController:
                 self._f_init[i] = (p.f_init_soft, p.f_init_medium, p.f_init_hard)[cls - 1]
                 self._state[i] = GRIP
                 self._lost[i] = 0.0
-                self._mu_f[i] = mu
+                mu_star = ratio_target(p.mu_s, self.zeta)
+                self._mu_f[i] = min(max(mu, mu_star * self._f_init[i] / fn), RATIO_MAX)
                 self._detectors[i].clear()
         elif contact:
             self._lost[i] = 0.0
@@ -483,7 +484,7 @@ class SensorimotorController:
     def telemetry(self) -> Telemetry:
         """mode; grasp; zeta_p and ratio_target [-]; delta_k (eq 13) [N/rad]; slip_events;
         per motor: ratio [-], k_virtual [N/rad], slip [0/1], slip_energy d^2 [-],
-        f_normal, f_shear, f_init [N], object_stiffness [N/mm] (inf: hard, not moved),
+        f_normal, f_shear, f_init [N], object_stiffness [N/mm] (1e9: the finger did not move),
         stiffness_class (0 none, 1 soft, 2 medium, 3 hard), finger_state (0 free, 1 probe,
         2 grip), motor_ref, motor_q [rad], current_cmd [A]."""
         return {

@@ -118,9 +118,9 @@ class HaarSlipDetector:
         if self._k < self.n:
             self.energy = 0.0
             return False
-        h, n, k = self.n // 2, self.n, self._k
-        older = sum(buf[(k + i) % n] for i in range(h))
-        newer = sum(buf[(k + i) % n] for i in range(h, n))
-        d = (older - newer) / math.sqrt(n)
+        n = self.n
+        j = self._k % n  # the oldest sample's slot
+        window = buf[j:] + buf[:j] if j else buf  # oldest first
+        d = haar_detail(window)
         self.energy = d * d
         return self.energy >= self.threshold
