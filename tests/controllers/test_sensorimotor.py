@@ -6,6 +6,7 @@ and a fuzzed tick that never raises nor commands beyond its limits."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -333,6 +334,21 @@ def test_open_releases_the_grip_and_resets_the_margin() -> None:
     assert c.mode == "sensorimotor"  # a close intent leaves open for the operator's mode
 
 
+def test_hold_keeps_the_reflex_of_the_mode_before_it() -> None:
+    """``hold`` freezes the posture; K keeps adapting after ``sensorimotor``, not after
+    ``open_loop`` (003's M1 has no reflex)."""
+    over = {f: TipContact(2.0, 1.0) for f in NAMES}  # ratio 0.5 > 0.32
+    for before, rises in (("sensorimotor", True), ("open_loop", False)):
+        c = _gripped()
+        c.set_mode(before)
+        c.set_mode("hold")
+        k0 = c.telemetry()["k_virtual"][0]
+        for k in range(100):
+            c.tick(frame(0.05 + k * DT, [0.7] * 3, over))
+        assert (c.telemetry()["k_virtual"][0] > k0) == rises, before
+        assert c.telemetry()["mode"] == "hold"
+
+
 def test_watchdog_open_reaches_open_and_hold_is_safe_at_once() -> None:
     c = _gripped()
     c.watchdog_enter("hold", 0.5)
@@ -452,6 +468,9 @@ def test_the_declaration_matches_the_params_the_telemetry_and_its_laws() -> None
         if s.motors:
             assert len(tel[s.name]) == 3
     assert SPEC.param_values(c) == {p.name: p.default for p in SPEC.params}
+    rigid = _gripped().telemetry()  # fingers that did not move: eq 8 gives +inf
+    assert rigid["object_stiffness"] == [1e9] * 3 and rigid["stiffness_class"] == [3.0] * 3
+    json.dumps(rigid, allow_nan=False)  # JSON-ready (the published state)
     names = {p.name for p in SPEC.params}
     for law in SPEC.laws:
         assert set(law.placeholders()) <= names and law.result in tel
