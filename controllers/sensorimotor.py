@@ -1,6 +1,8 @@
 """Sensorimotor-inspired grasping of a dexterous prosthetic hand (003 §III; REFERENCE §H).
 
-The laws are pure functions in ``controllers/sensorimotor_laws.py``; this module runs them.
+The laws are pure functions in ``controllers/sensorimotor_laws.py``; this module runs them
+(docs/sensorimotor.md: equation -> code, parameters).
+
 One motor per finger (003 §II: five two-link fingers, both joints of a finger on one motor,
 plus a thumb abduction motor). Per control tick, for each finger motor i with a fingertip
 tactile sensor (``ControlFrame.tip_contact``: the effective tactile unit's normal and shear
@@ -253,7 +255,8 @@ class SensorimotorController:
         self.set_mode(self._watchdog)
 
     def watchdog_leave(self) -> None:
-        """Fresh operator input: back to the mode before the watchdog."""
+        """Fresh operator input: back to the mode before the watchdog (after ``open`` the
+        posture stays open until the operator's next ``close``)."""
         if self._watchdog is not None:
             self._watchdog = None
             self.set_mode(self._before_watchdog)
