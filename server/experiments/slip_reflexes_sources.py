@@ -150,7 +150,9 @@ def decompose(
     """Per window of :data:`WINDOWS` (and ``held``: lift to the end) the sources of S_w in
     `rec` (:data:`SIGNALS`, uniformly sampled) with the index settings `ix` (module
     docstring). Per tip f: ``lt`` = |F_t|/mu_T, ``lr`` = |tau|/mu_R, ``fn`` = F_n [N] (means
-    over the window's ticks in contact), ``s`` = mean S_i [N], and over the ticks where f is
+    over the window's ticks in contact), ``use`` = mean (lt + lr) / F_n [-] (the share of
+    eq 1's friction limit in use: S_i > 0 above 1 / (1 + m), a tip sliding on a Coulomb contact
+    sits at 1), ``s`` = mean S_i [N], and over the ticks where f is
     the worst tip with S_w > 0 (``worst_share``: their share of the window): ``lt_w``,
     ``lr_w``, ``fn_w`` [N] and ``s_w_int`` [N s] (its part of the integral of S_w). Per
     window: ``s_pos_share`` (S_w > 0) [-], ``s_w_int`` [N s], ``s_w_mean`` [N],
@@ -192,6 +194,7 @@ def decompose(
                 "lt": _mean(lt[f][touch]),
                 "lr": _mean(lr[f][touch]),
                 "fn": _mean(fn[f][touch]),
+                "use": _mean((lt[f][touch] + lr[f][touch]) / fn[f][touch]),
                 "s": _mean(s_i[i][touch]),
                 "worst_share": _r(on.sum() / n),
                 "lt_w": _mean(lt[f][on]),
@@ -231,14 +234,18 @@ def surface_config(surface: str, mode: str, gains: Mapping[str, Any]) -> TrialCo
 
 
 def parse_gains(text: str) -> dict[str, Any]:
-    """``k=v,...`` as flat overrides: ``true`` / ``false`` as booleans (``auto_arm``), the
-    rest as floats."""
+    """``k=v,...`` as flat overrides: ``true`` / ``false`` as booleans (``auto_arm``), numbers
+    as floats, the rest as strings (``limit_surface=elliptic``)."""
     out: dict[str, Any] = {}
     for kv in filter(None, text.split(",")):
         k, v = kv.split("=")
-        out[k] = {"true": True, "false": False}.get(v.lower(), None)
-        if out[k] is None:
+        if v.lower() in ("true", "false"):
+            out[k] = v.lower() == "true"
+            continue
+        try:
             out[k] = float(v)
+        except ValueError:
+            out[k] = v
     return out
 
 
@@ -413,14 +420,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--variant",
         action="store_true",
-        help="run the quick Fig. 8-10 trials with --gains and print their claims",
+        help="run the quick Fig. 8-10 trials with --gains; print their claims and summaries",
     )
     a = ap.parse_args(argv)
     gains = parse_gains(a.gains)
     if a.variant:
-        res = run_variant(gains, a.workers)
-        res.pop("trials")
-        print(json.dumps(res))
+        print(json.dumps(run_variant(gains, a.workers)))
         return 0
     jobs = [(s, m, gains) for s in a.surface or list(SURFACES) for m in a.modes]
     import multiprocessing

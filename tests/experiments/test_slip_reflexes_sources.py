@@ -67,7 +67,7 @@ def test_the_decomposition_finds_the_term_and_the_tip_of_a_known_trace():
     # grasp: thumb 1.2 * 0.9 - 1 = 0.08 N, translational only; the middle tip out of contact
     assert g["seconds"] == pytest.approx(0.1)
     assert g["thumb"]["lt"] == pytest.approx(0.9) and g["thumb"]["lr"] == 0.0
-    assert g["thumb"]["s"] == pytest.approx(0.08)
+    assert g["thumb"]["s"] == pytest.approx(0.08) and g["thumb"]["use"] == pytest.approx(0.9)
     assert g["thumb"]["worst_share"] == 1.0 and g["middle"]["contact_share"] == 0.0
     assert g["s_pos_share"] == 1.0 and g["s_w_int"] == pytest.approx(0.008, abs=1e-3)
     assert g["torsion_share"] == 0.0
@@ -75,6 +75,7 @@ def test_the_decomposition_finds_the_term_and_the_tip_of_a_known_trace():
     # lift: middle 1.2 (0.6 + 0.4) - 1 = 0.2 N > thumb 1.2 * 0.5 - 2 < 0; torsion 0.4 / 1.0
     assert lift["middle"]["worst_share"] == 1.0 and lift["thumb"]["worst_share"] == 0.0
     assert lift["middle"]["lt_w"] == pytest.approx(0.6) and lift["middle"]["lr_w"] == 0.4
+    assert lift["middle"]["use"] == pytest.approx(1.0) and lift["thumb"]["use"] == 0.5
     assert lift["s_w_mean"] == pytest.approx(0.2)
     assert lift["middle"]["s_w_int"] == pytest.approx(0.04, abs=1e-3)
     assert lift["torsion_share"] == pytest.approx(0.4)
@@ -119,8 +120,8 @@ def test_the_recording_carries_the_index_the_controller_computed():
 
 
 def test_gains_parse_booleans_and_floats_and_reach_every_variant_trial():
-    g = parse_gains("auto_arm=false,safety_margin=0.1")
-    assert g == {"auto_arm": False, "safety_margin": 0.1}
+    g = parse_gains("auto_arm=false,safety_margin=0.1,limit_surface=elliptic")
+    assert g == {"auto_arm": False, "safety_margin": 0.1, "limit_surface": "elliptic"}
     plan = variant_plan(g)
     assert tuple(plan) == VARIANT_KEYS
     assert all(c.gains["safety_margin"] == 0.1 for c in plan.values())
