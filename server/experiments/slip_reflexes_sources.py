@@ -17,6 +17,12 @@ time share of S_w > 0 and the integral of S_w, which tip and which term carry th
 and the time share of Δq_d at its cap ``dq_max`` and of K at ``k_max``; the mean ΔK per phase
 and the phase's share of the experiment's ``delta_k_mean`` window (lift to the end).
 
+``--variant --gains k=v,...`` instead runs the quick run's Fig. 8-10 trials
+(:data:`VARIANT_KEYS` of ``slip_reflexes.trial_plan(True)``) with the gains on top of each
+trial's and prints their summaries, the Fig. 8-10 numbers and :func:`variant_claims` (the
+experiment's Fig. 8-10 claims, same tests): one principled change tried on every surface and
+on Figs. 8 and 9 alike.
+
 Units: forces and indices [N]; torques [Nm]; mu_T [-], mu_R [m]; integrals [N s]; angles
 [rad]; K paper Nm/rad; shares [-].
 """
