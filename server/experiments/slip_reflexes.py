@@ -51,6 +51,7 @@ with the Fig. 9 pair at its own I_FF).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -267,6 +268,92 @@ def _lt(a: float | None, b: float | None) -> bool:
     return a is not None and b is not None and a < b
 
 
+def _views(
+    trials: Mapping[str, Mapping[str, Any]],
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """Fig. 8 summaries by mode, Fig. 10 Impedance and baseline summaries by surface (tape's
+    are the Fig. 8 trials' when the I_FF agrees) and Fig. 9's by mode, from the trials'
+    summaries by plan key."""
+
+    def surf(s: str, mode: str) -> Any:
+        key = f"surface/{s}/{mode}"
+        return trials[key] if key in trials else trials[f"fig8/{mode}"]
+
+    f8 = {m: trials[f"fig8/{m}"] for m in MODES}
+    sur = {s: surf(s, "impedance") for s in SURFACES}
+    base = {s: surf(s, "baseline") for s in SURFACES}
+    f9 = {m: trials[fig9_key(dict(trials), m)] for m in ("baseline", "impedance")}
+    return f8, sur, base, f9
+
+
+def pick_claims(trials: Mapping[str, Mapping[str, Any]]) -> dict[str, bool]:
+    """The Fig. 8, 10 and 9 claims (module docstring) from the trials' summaries
+    (``slip_trial.summarise``) by plan key; the Fig. 7 claims need the traces (:func:`run`).
+    ``slip_reflexes_sources`` scores its gain variants with it."""
+    f8, sur, base, f9 = _views(trials)
+    pose, imp = f8["pose"], f8["impedance"]
+
+    def stopped(s: Mapping[str, Any], window: str = "") -> bool:
+        """Held, no palm-frame slip event, at most STOPPED_DISP in the palm (``window`` "" =
+        lift to after the push, "_lift_hold" = lift and hold)."""
+        return bool(
+            s["held_in_air"]
+            and s[f"slip_events{window}"] == 0
+            and s[f"rel_disp{window}_max_m"] <= STOPPED_DISP
+        )
+
+    def stopped_at_tips(s: Mapping[str, Any]) -> bool:
+        """Held, and in lift and hold no slip event and at most STOPPED_DISP of slip against
+        either sensed tip."""
+        pads = list(s["pad_slip_lift_hold_max_m"].values())
+        return bool(
+            s["held_in_air"]
+            and s["pad_slip_lift_hold_events"] == 0
+            and None not in pads
+            and max(pads) <= STOPPED_DISP
+        )
+
+    dk = [sur[s]["delta_k_mean"] for s in SURFACES]
+    dq = [sur[s]["delta_q_mean_rad"] for s in SURFACES]
+    grip = [sur[s]["grip_mean_hold_n"] for s in SURFACES]
+    margins = [sur[s]["safety_margin"] for s in SURFACES]
+    return {
+        "fig8_baseline_loses_tape_block": not f8["baseline"]["held_in_air"],
+        "fig8_all_reflexes_hold_tape_block": all(
+            f8[m]["held_in_air"] for m in ("current", "pose", "impedance")
+        ),
+        "fig8_pose_and_impedance_stop_slip": stopped(pose) and stopped(imp),
+        "fig8_pose_and_impedance_stop_slip_in_lift_and_hold": stopped(pose, "_lift_hold")
+        and stopped(imp, "_lift_hold"),
+        "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold": stopped_at_tips(pose)
+        and stopped_at_tips(imp),
+        "fig8_impedance_lower_peak_force": _lt(imp["grip_peak_n"], pose["grip_peak_n"]),
+        "fig8_impedance_lower_mean_force": _lt(imp["grip_mean_n"], pose["grip_mean_n"]),
+        "fig10_i_ff_just_enough_for_sandpaper": bool(
+            base["sandpaper"]["held_in_air"] and not trials["ifloor/sandpaper"]["held_in_air"]
+        ),
+        "fig10_baseline_loses_tape_and_wood": not (
+            base["tape"]["held_in_air"] or base["wood"]["held_in_air"]
+        ),
+        "fig10_impedance_holds_all_surfaces": all(sur[s]["held_in_air"] for s in SURFACES),
+        "fig10_reflex_only_for_slippery": bool(
+            None not in dk + dq
+            and dk[0] > dk[1] > dk[2]
+            and dq[0] > dq[1] > dq[2]
+            and dk[2] < SMALL_DK
+        ),
+        "fig10_normal_force_tape_wood_sandpaper": bool(
+            None not in grip and grip[0] > grip[1] > grip[2]  # type: ignore[operator]
+        ),
+        "fig10_safety_margin_in_human_range": all(
+            m is not None and HUMAN_MARGIN[0] <= m <= HUMAN_MARGIN[1] for m in margins
+        ),
+        "fig9_impedance_holds_tied_blocks": bool(f9["impedance"]["held_in_air"]),
+        "fig9_baseline_loses_tied_blocks": not f9["baseline"]["held_in_air"],
+        "fig9_impedance_raises_k_with_the_load": bool(f9["impedance"]["delta_k_mean"] > SMALL_DK),
+    }
+
+
 def run(
     quick: bool = False, progress: Progress | None = None, workers: int = 2, grasp: str = "pinch"
 ) -> SlipReflexesResult:
@@ -278,39 +365,8 @@ def run(
         progress.total = len(plan)
     res = _run_all(plan, workers, progress)
     trials = {k: summarise(r) for k, r in res.items()}
-    # Fig. 8
-    f8 = {m: trials[f"fig8/{m}"] for m in MODES}
-    pose, imp = f8["pose"], f8["impedance"]
-
-    def stopped(s: dict[str, Any], window: str = "") -> bool:
-        """Held, no palm-frame slip event, at most STOPPED_DISP in the palm (``window`` "" =
-        lift to after the push, "_lift_hold" = lift and hold)."""
-        return bool(
-            s["held_in_air"]
-            and s[f"slip_events{window}"] == 0
-            and s[f"rel_disp{window}_max_m"] <= STOPPED_DISP
-        )
-
-    def stopped_at_tips(s: dict[str, Any]) -> bool:
-        """Held, and in lift and hold no slip event and at most STOPPED_DISP of slip against
-        either sensed tip."""
-        pads = s["pad_slip_lift_hold_max_m"].values()
-        return bool(
-            s["held_in_air"]
-            and s["pad_slip_lift_hold_events"] == 0
-            and None not in pads
-            and max(pads) <= STOPPED_DISP
-        )
-
-    # Fig. 10
-    sur = {s: summarise(surface_trial(res, s, "impedance")) for s in SURFACES}
-    base = {s: summarise(surface_trial(res, s, "baseline")) for s in SURFACES}
-    dk = [sur[s]["delta_k_mean"] for s in SURFACES]
-    dq = [sur[s]["delta_q_mean_rad"] for s in SURFACES]
-    grip = [sur[s]["grip_mean_hold_n"] for s in SURFACES]
+    f8, sur, base, f9 = _views(trials)
     margins = {s: sur[s]["safety_margin"] for s in SURFACES}
-    # Fig. 9
-    f9 = {m: trials[fig9_key(trials, m)] for m in ("baseline", "impedance")}
     # Fig. 7
     osc = {k: oscillation(r) for k, r in res.items() if k.startswith("tied/")}
     ref = osc["tied/baseline/0"]["grip_rms"]
@@ -331,36 +387,7 @@ def run(
     lost = [float(k.split("/")[2]) for k in osc if k.startswith("tied/current/")]
     lost = [sg for sg in lost if not trials[f"tied/current/{sg:g}"]["held_in_air"]]
     claims = {
-        "fig8_baseline_loses_tape_block": not f8["baseline"]["held_in_air"],
-        "fig8_all_reflexes_hold_tape_block": all(
-            f8[m]["held_in_air"] for m in ("current", "pose", "impedance")
-        ),
-        "fig8_pose_and_impedance_stop_slip": stopped(pose) and stopped(imp),
-        "fig8_pose_and_impedance_stop_slip_in_lift_and_hold": stopped(pose, "_lift_hold")
-        and stopped(imp, "_lift_hold"),
-        "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold": stopped_at_tips(pose)
-        and stopped_at_tips(imp),
-        "fig8_impedance_lower_peak_force": _lt(imp["grip_peak_n"], pose["grip_peak_n"]),
-        "fig8_impedance_lower_mean_force": _lt(imp["grip_mean_n"], pose["grip_mean_n"]),
-        "fig10_i_ff_just_enough_for_sandpaper": bool(
-            base["sandpaper"]["held_in_air"] and not trials["ifloor/sandpaper"]["held_in_air"]
-        ),
-        "fig10_baseline_loses_tape_and_wood": not (
-            base["tape"]["held_in_air"] or base["wood"]["held_in_air"]
-        ),
-        "fig10_impedance_holds_all_surfaces": all(sur[s]["held_in_air"] for s in SURFACES),
-        "fig10_reflex_only_for_slippery": bool(
-            dk[0] > dk[1] > dk[2] and dq[0] > dq[1] > dq[2] and dk[2] < SMALL_DK
-        ),
-        "fig10_normal_force_tape_wood_sandpaper": bool(
-            None not in grip and grip[0] > grip[1] > grip[2]  # type: ignore[operator]
-        ),
-        "fig10_safety_margin_in_human_range": all(
-            m is not None and HUMAN_MARGIN[0] <= m <= HUMAN_MARGIN[1] for m in margins.values()
-        ),
-        "fig9_impedance_holds_tied_blocks": bool(f9["impedance"]["held_in_air"]),
-        "fig9_baseline_loses_tied_blocks": not f9["baseline"]["held_in_air"],
-        "fig9_impedance_raises_k_with_the_load": bool(f9["impedance"]["delta_k_mean"] > SMALL_DK),
+        **pick_claims(trials),
         "fig7_current_oscillates_clean_loop": bool((ratios.get("0") or 0.0) >= OSC_RATIO),
         "fig7_current_oscillates_with_sensor_noise": bool(noisy),
         "fig7_current_oscillates_at_higher_gain": bool(gains_osc),

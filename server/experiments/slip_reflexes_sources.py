@@ -41,13 +41,11 @@ import numpy as np
 from controllers.slip_reflex import SlipReflexController
 from controllers.slip_reflex_params import SlipReflexParams
 from server.experiments.slip_reflexes import (
-    HUMAN_MARGIN,
     I_FF_SURFACES,
     PUSH,
     QUICK,
-    SMALL_DK,
-    STOPPED_DISP,
     SURFACES,
+    pick_claims,
     trial_plan,
 )
 from server.experiments.slip_trial import TrialConfig, run_trial, summarise
@@ -289,75 +287,9 @@ def variant_plan(gains: Mapping[str, Any]) -> dict[str, TrialConfig]:
 
 
 def variant_claims(trials: Mapping[str, Mapping[str, Any]]) -> dict[str, bool]:
-    """The Fig. 8-10 claims of ``slip_reflexes.run`` (same tests and bounds) from the
-    summaries (``slip_trial.summarise``) of :func:`variant_plan`'s trials."""
-    f8 = {m: trials[f"fig8/{m}"] for m in ("baseline", "current", "pose", "impedance")}
-    pose, imp = f8["pose"], f8["impedance"]
-
-    def stopped(s: Mapping[str, Any], window: str = "") -> bool:
-        return bool(
-            s["held_in_air"]
-            and s[f"slip_events{window}"] == 0
-            and s[f"rel_disp{window}_max_m"] <= STOPPED_DISP
-        )
-
-    def at_tips(s: Mapping[str, Any]) -> bool:
-        pads = list(s["pad_slip_lift_hold_max_m"].values())
-        return bool(
-            s["held_in_air"]
-            and s["pad_slip_lift_hold_events"] == 0
-            and None not in pads
-            and max(pads) <= STOPPED_DISP
-        )
-
-    def surf(s: str, mode: str) -> Mapping[str, Any]:
-        return trials[f"fig8/{mode}" if s == "tape" else f"surface/{s}/{mode}"]
-
-    sur = {s: surf(s, "impedance") for s in SURFACES}
-    base = {s: surf(s, "baseline") for s in SURFACES}
-    dk = [sur[s]["delta_k_mean"] for s in SURFACES]
-    dq = [sur[s]["delta_q_mean_rad"] for s in SURFACES]
-    grip = [sur[s]["grip_mean_hold_n"] for s in SURFACES]
-    margins = [sur[s]["safety_margin"] for s in SURFACES]
-    f9 = {m: trials[f"fig9/{m}"] for m in ("baseline", "impedance")}
-
-    def lt(a: float | None, b: float | None) -> bool:
-        return a is not None and b is not None and a < b
-
-    return {
-        "fig8_baseline_loses_tape_block": not f8["baseline"]["held_in_air"],
-        "fig8_all_reflexes_hold_tape_block": all(
-            f8[m]["held_in_air"] for m in ("current", "pose", "impedance")
-        ),
-        "fig8_pose_and_impedance_stop_slip": stopped(pose) and stopped(imp),
-        "fig8_pose_and_impedance_stop_slip_in_lift_and_hold": stopped(pose, "_lift_hold")
-        and stopped(imp, "_lift_hold"),
-        "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold": at_tips(pose) and at_tips(imp),
-        "fig8_impedance_lower_peak_force": lt(imp["grip_peak_n"], pose["grip_peak_n"]),
-        "fig8_impedance_lower_mean_force": lt(imp["grip_mean_n"], pose["grip_mean_n"]),
-        "fig10_i_ff_just_enough_for_sandpaper": bool(
-            base["sandpaper"]["held_in_air"] and not trials["ifloor/sandpaper"]["held_in_air"]
-        ),
-        "fig10_baseline_loses_tape_and_wood": not (
-            base["tape"]["held_in_air"] or base["wood"]["held_in_air"]
-        ),
-        "fig10_impedance_holds_all_surfaces": all(sur[s]["held_in_air"] for s in SURFACES),
-        "fig10_reflex_only_for_slippery": bool(
-            None not in dk + dq
-            and dk[0] > dk[1] > dk[2]
-            and dq[0] > dq[1] > dq[2]
-            and dk[2] < SMALL_DK
-        ),
-        "fig10_normal_force_tape_wood_sandpaper": bool(
-            None not in grip and grip[0] > grip[1] > grip[2]  # type: ignore[operator]
-        ),
-        "fig10_safety_margin_in_human_range": all(
-            m is not None and HUMAN_MARGIN[0] <= m <= HUMAN_MARGIN[1] for m in margins
-        ),
-        "fig9_impedance_holds_tied_blocks": bool(f9["impedance"]["held_in_air"]),
-        "fig9_baseline_loses_tied_blocks": not f9["baseline"]["held_in_air"],
-        "fig9_impedance_raises_k_with_the_load": bool(f9["impedance"]["delta_k_mean"] > SMALL_DK),
-    }
+    """The Fig. 8-10 claims of ``slip_reflexes.run`` (its :func:`pick_claims`: same tests and
+    bounds) from the summaries (``slip_trial.summarise``) of :func:`variant_plan`'s trials."""
+    return pick_claims(trials)
 
 
 def _summary(cfg: TrialConfig) -> dict[str, Any]:
