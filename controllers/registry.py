@@ -20,6 +20,7 @@ CONTROLLERS: dict[str, str] = {
     "grasp_phases": "controllers.grasp_phases",
     "max_force": "controllers.max_force",
     "slip_reflex": "controllers.slip_reflex_spec",
+    "sensorimotor": "controllers.sensorimotor",
 }
 
 

@@ -173,6 +173,18 @@ class SensorimotorController:
             raise ParameterError(f"limits.names: need {n} names, got {self.names}")
         self.fingers = motor_fingers(self.names)
         self.abduction = tuple(is_abduction(m) for m in self.names)
+        delay = np.zeros(n) if limits.close_delay is None else limits.close_delay
+        delay = np.asarray(delay, dtype=float)
+        if delay.shape != (n,):
+            raise ParameterError(
+                f"limits.close_delay must be {n} numbers [s], got {delay.tolist()}"
+            )
+        for i in range(n):
+            _check(f"limits.close_delay[{i}] ({self.names[i]})", float(delay[i]), 0.0, 2.0, "s")
+        #: The hand's closing order: motor i's posture starts closing this long after the
+        #: close intent [s] (``ActuatorLimits.close_delay``); it opens at once.
+        self.close_delay = [float(v) for v in delay]
+        self._close_t = -math.inf  # time of the last close intent [s]
         self._i_max = [float(v) for v in i_max]
         self._kt = [float(v) for v in kt]
         self._lo = [float(v) for v in rng[:, 0]]
@@ -316,6 +328,7 @@ class SensorimotorController:
             return
         self._intent_t = it.t
         if it.action == "close":
+            self._close_t = it.t
             grasp = it.grasp if it.grasp in POSTURES else "power"
             self.grasp = grasp
             words = POSTURES[grasp]
@@ -372,6 +385,8 @@ class SensorimotorController:
         for i in range(n):
             if target is not None:
                 c_goal = target * self._weights[i]
+                if c_goal > self._c[i] and frame.t - self._close_t < self.close_delay[i]:
+                    c_goal = self._c[i]  # the closing order: this motor closes later
                 self._c[i] += min(max(c_goal - self._c[i], -rate), rate)
             qi = float(q[i])
             self._qd[i] = a_v * self._qd[i] + (1.0 - a_v) * (qi - self._q[i]) / dt
@@ -555,7 +570,11 @@ SPEC = ControllerSpec(
     ),
     safe_action="the posture is frozen and the reflex keeps the grasp (min_stiffness, hold) "
     "or the hand opens at closure_rate (open)",
-    motors=(1, 16),
+    # 003's hand: five finger motors and the thumb's abduction (§II). A hand with fewer motors
+    # has no motor per finger (the SoftHand's one synergy, the IH2's ring + little, the KIT's
+    # three), and its tips carry no shear/normal sensing but the SoftHand's: the reflex would
+    # not act (docs/hit_hand.md, "Platform gaps": the session checks only the motor count)
+    motors=(6, 16),
     build=build,
     intents=(
         IntentSpec("close", "grasp", "close to the posture {power, tip, tripod} (003 §III-B)"),

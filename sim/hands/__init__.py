@@ -17,6 +17,7 @@ HANDS: dict[str, str] = {
     "softhand": "sim.hands.softhand",
     "ih2": "sim.hands.ih2",
     "kit_soft": "sim.hands.kit",
+    "hit_dexterous": "sim.hands.hit",
 }
 #: Hand of the console when none is chosen.
 DEFAULT_HAND = "softhand"

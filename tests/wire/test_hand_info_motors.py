@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from sim.hands import get_hand, hand_names
+from sim.hands.hit import FE_CLOSE_DELAY as HIT_FE_CLOSE_DELAY
 from sim.hands.ih2 import FE_CLOSE_DELAY
 from wire.messages import HandInfo
 
@@ -20,6 +21,9 @@ def test_each_motor_publishes_its_closing_delay_and_the_wire_model_reads_it(hand
     if hand == "ih2":  # the F/E motors close after the thumb's abduction, which has none
         for m in ("thumb_fe", "index_fe", "middle_fe", "ring_little_fe"):
             assert delays.pop(m) == FE_CLOSE_DELAY > 0.0
+    if hand == "hit_dexterous":  # the IH2's closing order (sim/hands/hit.py)
+        for m in ("thumb_fe", "index_fe", "middle_fe", "ring_fe", "little_fe"):
+            assert delays.pop(m) == HIT_FE_CLOSE_DELAY > 0.0
     assert all(d == 0.0 for d in delays.values())
     info = HandInfo.model_validate(entry.as_dict())
     assert [m.close_delay for m in info.motors] == [m["close_delay"] for m in motors]

@@ -1,0 +1,222 @@
+"""003's dexterous prosthetic hand (Zhang et al. 2023, §II; its ref [50]) as data: 11 joints,
+6 motors, a three-axis tactile sensor on every fingertip.
+
+003 §II: "five-module fingers, each of which has two links. Both joints of the module finger
+are driven through one motor with cables, and there is one additional motor to drive thumb
+abduction/adduction. The maximum fingertip grasping force and joint rotation velocity are 12 N
+and 80 deg/s". Motors (actuation groups, in this order): ``thumb_fe``, ``thumb_aa``,
+``index_fe``, ``middle_fe``, ``ring_fe``, ``little_fe``; the names carry the finger words the
+sensorimotor controller maps (``controllers.sensorimotor.motor_fingers``: ``thumb_aa`` is the
+abduction motor, position only).
+
+Each finger's two joints (MCP, PIP; thumb MCP, IP) are flexed by one cable from its motor's
+spool (our tension-only tendon ``L = r q_m - sum c_i q_i`` with c = (``R_MCP``, ``R_PIP``))
+and extended by springs in the joints; the thumb's ab/adduction (its TM joint) is a cable on
+the opposition hinge against its spring, as the IH2's (``sim.hands.ih2``).
+
+What is ours (003 publishes none of it): the sizes, an adult prosthetic hand of the IH2's
+proportions (palm, finger lengths and bases, the thumb's base, :data:`FINGERS`), so the
+console's grasp poses of the IH2 carry over; the motor constants; the cable radii. The two
+numbers 003 gives are calibrated on this model: each finger motor's stall torque makes the
+blocked fingertip press :data:`TIP_FORCE_MAX` (``STALL_TORQUE``, measured in
+tests/sim/test_hit_hand.py), and the transmission's viscous loss (a DC motor's back-EMF under
+a voltage-limited driver) limits the free fingers to :data:`JOINT_SPEED`.
+
+Sensors: 003's fingertip three-axis tactile array (normal and shear force of "the tactile unit
+with the maximum normal force", Table I) is the platform's F/T fingertip with intrinsic
+contact sensing on all five tips (``FingerSensors.ft``; ``ControlFrame.tip_contact``: ``fn``,
+``ft``); its 20 N / 10 N range and 0.05 N resolution are not modelled (the F/T fingertip has
+no range, docs/hit_hand.md, "Platform gaps"). The dorsal accelerometers of the simulated hands
+are kept for the vibrotactile feedback (not in 003).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from sim.hand_spec import (
+    ActuationGroupSpec,
+    FingerSensors,
+    FingerSpec,
+    HandSpec,
+    JointSpec,
+    MotorSpec,
+    PhalanxSpec,
+    TransmissionFriction,
+)
+from sim.hands.entry import HandEntry
+from sim.objects import Grasp
+from sim.softhand import _thumb_frame, _yaw_axes
+
+#: Maximum fingertip grasping force [N] (003 §II, from its ref [50]).
+TIP_FORCE_MAX = 12.0
+#: Joint rotation velocity [rad/s] (003 §II, from its ref [50]: 80 deg/s).
+JOINT_SPEED = math.radians(80.0)
+
+#: Spool radius at the gearbox output [m] (ours): 4 mm puts the fingertip's travel at ~40 mm
+#: per radian of the motor, the sensorimotor controller's ``tip_radius`` (eq 8's x in mm).
+SPOOL_RADIUS = 0.004
+#: Cable moment arms at the MCP and PIP (thumb: MCP and IP) [m] (ours, as the IH2's).
+R_MCP, R_PIP = 0.008, 0.006
+#: Free-finger cable tension at which the MCP / PIP reach their upper limit [N] (ours, as the
+#: IH2's: the springs that extend the finger).
+T_MCP, T_PIP = 8.0, 14.0
+#: Joint upper limits MCP, PIP [rad] (ours).
+MCP_HI, PIP_HI = 1.45, 1.6
+#: Thumb MCP / IP upper limits [rad] (ours).
+THUMB_MCP_HI, THUMB_IP_HI = 1.0, 1.2
+#: Moment arm of the thumb's ab/adduction cable on the TM hinge [m] (ours, as the IH2's).
+R_TM = 0.006
+
+# (name, base position [m], yaw [rad], proximal / distal lengths [m], radius [m]): the IH2's
+# long fingers (sim/hands/ih2.py), an adult hand.
+FINGERS = (
+    ("index", (0.113, 0.0315, 0.0), 0.08, (0.048, 0.050), 0.009),
+    ("middle", (0.115, 0.0105, 0.0), 0.0, (0.052, 0.055), 0.009),
+    ("ring", (0.112, -0.0105, 0.0), -0.06, (0.048, 0.050), 0.0085),
+    ("little", (0.105, -0.0315, 0.0), -0.12, (0.040, 0.040), 0.008),
+)
+#: Thumb base (TM joint) in the hand frame [m]: the IH2's, where its pad opposes the index's.
+THUMB_BASE = (0.055, 0.035, 0.01)
+#: Thumb phalanges (length, radius, mass) [m, m, kg]: TM link, proximal, distal.
+THUMB_LINKS = ((0.045, 0.011, 0.025), (0.035, 0.010, 0.015), (0.030, 0.0095, 0.012))
+
+#: Gearbox reduction N [-] and torque constant K_t [Nm/A] of each motor (ours: a 10 mm
+#: coreless DC motor class with a 100:1 planetary gearbox).
+GEAR_RATIO, TORQUE_CONSTANT = 100.0, 0.0055
+#: Stall torque at each motor's output [Nm] (the current limit's N K_t I_max): each flexion
+#: motor's calibrated so its blocked fingertip presses TIP_FORCE_MAX (docs/hit_hand.md, "Tip
+#: force"; measured by tests/sim/test_hit_hand.py; the shorter thumb and little finger need
+#: less). The thumb A/A: ours, enough to swing the thumb into opposition against its spring.
+STALL_TORQUE = {
+    "thumb_fe": 0.2106,
+    "thumb_aa": 0.15,
+    "index_fe": 0.3192,
+    "middle_fe": 0.3422,
+    "ring_fe": 0.3184,
+    "little_fe": 0.2723,
+}
+#: Joint speed of the free finger at no load, over the joint speed 003 gives [-] (ours,
+#: calibrated: the springs that extend the fingers load the motor, so its no-load speed is set
+#: this much above 80 deg/s for the joints to close at JOINT_SPEED; docs/hit_hand.md, "Speed").
+SPEED_MARGIN = 1.0
+
+
+def no_load_speed(coefficients: dict[str, float]) -> float:
+    """The motor's no-load output speed [rad/s]: every joint of its cable at JOINT_SPEED
+    times SPEED_MARGIN, the cable paid in at r_spool w = sum_i c_i q_i'."""
+    return JOINT_SPEED * SPEED_MARGIN * sum(coefficients.values()) / SPOOL_RADIUS
+
+
+#: Load-dependent Coulomb coefficient of every transmission, closing and opening [-] (ours:
+#: a cable over pulleys in a 3D-printed finger, lower than the SoftHand's 0.25 / 0.35 tendon
+#: sheath, 001 eq 9).
+LOAD_FRICTION = 0.1
+#: The F/E motors close this long after the thumb A/A [s] (``ActuationGroupSpec.close_delay``),
+#: the IH2's closing order: the thumb swings into opposition first.
+FE_CLOSE_DELAY = 0.4
+
+
+def _motor(travel: float, stall_torque: float) -> MotorSpec:
+    """A small DC gearmotor with `stall_torque` [Nm] at the output and `travel` [rad]."""
+    return MotorSpec(
+        gear_ratio=GEAR_RATIO,
+        torque_constant=TORQUE_CONSTANT,
+        current_limit=stall_torque / (GEAR_RATIO * TORQUE_CONSTANT),
+        rotor_inertia=1.0e-8,
+        current_bandwidth=500.0,
+        encoder_bits=12,
+        current_noise=0.005,
+        range=(0.0, travel),
+    )
+
+
+def _flex(name: str, hi: float, c: float, t_limit: float) -> JointSpec:
+    """Flexion hinge whose free equilibrium c T / K reaches `hi` at T = t_limit (springs)."""
+    return JointSpec(name=name, kind="flex", range=(0.0, hi), stiffness=c * t_limit / hi)
+
+
+def hit_spec() -> HandSpec:
+    """003's dexterous prosthetic hand (right hand), validated."""
+    fingers = []
+    for name, pos, yaw, (l1, l2), r in FINGERS:
+        mcp = _flex(f"{name}_mcp", MCP_HI, R_MCP, T_MCP)
+        pip = _flex(f"{name}_pip", PIP_HI, R_PIP, T_PIP)
+        phalanges = (
+            PhalanxSpec(l1, r, 0.018, (mcp,)),
+            PhalanxSpec(l2, r * 0.95, 0.016, (pip,)),
+        )
+        fingers.append(FingerSpec(name, pos, _yaw_axes(yaw), phalanges))
+    thumb_xyaxes, tm_axis, tm_angle = _thumb_frame()
+    tm = replace(_flex("thumb_tm", tm_angle, R_TM, 6.0), axis=tm_axis)
+    t_mcp = _flex("thumb_mcp", THUMB_MCP_HI, R_MCP, T_MCP)
+    t_ip = _flex("thumb_ip", THUMB_IP_HI, R_PIP, T_PIP)
+    (a, b, c) = THUMB_LINKS
+    thumb = FingerSpec(
+        "thumb",
+        THUMB_BASE,
+        thumb_xyaxes,
+        (PhalanxSpec(*a, (tm,)), PhalanxSpec(*b, (t_mcp,)), PhalanxSpec(*c, (t_ip,))),
+    )
+    # the cable's excursion over the joints' travel, plus its stretch at stall and a margin
+    travel = (R_MCP * MCP_HI + R_PIP * PIP_HI) / SPOOL_RADIUS + 1.5
+    thumb_travel = (R_MCP * THUMB_MCP_HI + R_PIP * THUMB_IP_HI) / SPOOL_RADIUS + 1.5
+    aa_travel = R_TM * tm_angle / SPOOL_RADIUS + 1.0
+
+    def group(name: str, coefficients: dict[str, float], span: float) -> ActuationGroupSpec:
+        # a DC motor's speed-torque line: its back-EMF is a viscous loss of slope
+        # stall torque / no-load speed at the output (N^2 K_t K_e / R, the gearbox lumped in)
+        viscous = STALL_TORQUE[name] / no_load_speed(coefficients)
+        return ActuationGroupSpec(
+            name=name,
+            motor=_motor(span, STALL_TORQUE[name]),
+            spool_radius=SPOOL_RADIUS,
+            coefficients=coefficients,
+            tendon_stiffness=40000.0,
+            tendon_damping=0.0,
+            friction=TransmissionFriction(
+                n_close=LOAD_FRICTION,
+                n_open=LOAD_FRICTION,
+                viscous_close=viscous,
+                viscous_open=viscous,
+            ),
+            close_delay=0.0 if name == "thumb_aa" else FE_CLOSE_DELAY,
+        )
+
+    def fe(name: str) -> dict[str, float]:
+        return {f"{name}_mcp": R_MCP, f"{name}_pip": R_PIP}
+
+    actuation = (
+        group("thumb_fe", {"thumb_mcp": R_MCP, "thumb_ip": R_PIP}, thumb_travel),
+        group("thumb_aa", {"thumb_tm": R_TM}, aa_travel),
+        *(group(f"{n}_fe", fe(n), travel) for n in ("index", "middle", "ring", "little")),
+    )
+    all_fingers = ("thumb", "index", "middle", "ring", "little")
+    spec = HandSpec(
+        name="hit_dexterous",
+        palm_half_size=(0.0575, 0.045, 0.02),
+        palm_center=(0.0575, 0.0, 0.0),
+        palm_mass=0.40,
+        fingers=(thumb, *fingers),
+        actuation=actuation,
+        sensors=FingerSensors(ft=all_fingers, fsr=(), accelerometer=all_fingers),
+    )
+    spec.validate()
+    return spec
+
+
+HAND = HandEntry(
+    name="hit_dexterous",
+    description="003's dexterous prosthetic hand: 11 joints, 6 motors (five two-link cable "
+    "fingers, one motor each, + thumb A/A), three-axis tactile fingertips, 12 N, 80 deg/s (003)",
+    build_spec=hit_spec,
+    default_controller="sensorimotor",
+    grasps={
+        # the IH2's poses (the same palm, fingers and thumb base; docs/ih2.md): the soft ball
+        # from above 3 cm further back and 1 cm lower, the mug from the side 2 cm closer with
+        # the opposed thumb's tip on the mug's body across from the four fingertips
+        "soft_ball": Grasp("top", dx=-0.07, dz=-0.01),
+        "mug": Grasp("side", dx=-0.045, dy=-0.02),
+    },
+)
