@@ -88,10 +88,12 @@ GEAR_RATIO, TORQUE_CONSTANT = 100.0, 0.0055
 #: Stall torque at each motor's output [Nm] (the current limit's N K_t I_max): each flexion
 #: motor's calibrated so its blocked fingertip presses TIP_FORCE_MAX (docs/hit_hand.md, "Tip
 #: force"; measured by tests/sim/test_hit_hand.py; the shorter thumb and little finger need
-#: less). The thumb A/A: ours, enough to swing the thumb into opposition against its spring.
+#: less). The thumb A/A: ours; at 0.15 Nm the mug, pushed onto the thumb's proximal phalanx
+#: by the four fingers, back-drove it out of opposition and fell within 3 s of the lift
+#: (docs/hit_hand.md, "The mug").
 STALL_TORQUE = {
     "thumb_fe": 0.2106,
-    "thumb_aa": 0.15,
+    "thumb_aa": 0.45,
     "index_fe": 0.3192,
     "middle_fe": 0.3422,
     "ring_fe": 0.3184,
