@@ -475,3 +475,49 @@ def test_the_declaration_matches_the_params_the_telemetry_and_its_laws() -> None
     for law in SPEC.laws:
         assert set(law.placeholders()) <= names and law.result in tel
     assert SPEC.default_mode == "sensorimotor" and {"open_loop", "open", "hold"} <= set(MODES)
+
+
+def test_the_hands_closing_order_delays_each_motors_posture() -> None:
+    """``ActuatorLimits.close_delay`` (003's hand: the thumb A/A before the flexion motors,
+    sim/hands/hit.py): a delayed motor's posture starts closing that long after the close
+    intent, and every posture opens at once."""
+    names = ("thumb_fe", "thumb_aa", "index_fe")
+    lim = limits(names)
+    delayed = ActuatorLimits(
+        current_limit=lim.current_limit,
+        torque_per_amp=lim.torque_per_amp,
+        angle_range=lim.angle_range,
+        names=names,
+        close_delay=np.array([0.3, 0.0, 0.3]),
+    )
+    c = SensorimotorController(delayed, dt=DT)
+    q = np.zeros(3)
+    c.reset(frame(0.0, q))
+    close = Intent("close", "power", t=0.0)
+    refs = []
+    for k in range(600):
+        c.tick(frame(k * DT, q, intent=close))
+        refs.append(list(c.telemetry()["motor_ref"]))  # type: ignore[arg-type]
+    r = np.array(refs)
+    rate = SensorimotorParams().closure_rate * TRAVEL  # [rad/s] of the posture
+    assert r[299, 0] == 0.0 and r[299, 2] == 0.0  # F/E: not before 0.3 s
+    assert r[299, 1] == pytest.approx(0.3 * rate, rel=0.01)  # A/A: at once
+    assert r[-1, 0] == pytest.approx(0.3 * rate, rel=0.02)  # F/E: 0.3 s of closing by 0.6 s
+    opening = Intent("open", t=0.6)
+    c.tick(frame(0.6, q, intent=opening))
+    after = np.array(c.telemetry()["motor_ref"])  # type: ignore[arg-type]
+    assert np.all(after < r[-1] - 0.9 * rate * DT)  # every posture opens at once
+
+
+@pytest.mark.parametrize("bad", [-0.1, 2.5, math.nan])
+def test_a_closing_delay_out_of_range_is_refused_naming_the_motor(bad: float) -> None:
+    lim = limits(("thumb_fe", "index_fe"))
+    lim = ActuatorLimits(
+        current_limit=lim.current_limit,
+        torque_per_amp=lim.torque_per_amp,
+        angle_range=lim.angle_range,
+        names=lim.names,
+        close_delay=np.array([0.0, bad]),
+    )
+    with pytest.raises(ParameterError, match=r"limits.close_delay\[1\] \(index_fe\)"):
+        SensorimotorController(lim, dt=DT)
