@@ -47,7 +47,13 @@ What 003 leaves open and what we chose (the paper's words quoted):
   SVM-based one-class classification"; we keep the threshold of eq 12 alone (the threshold
   0.1 of Fig. 7). A slip is counted on the rising edge of q and lowers zeta_p once per
   ``slip_refractory``; zeta_p returns to its initial value when the hand lets go of the object.
-* Above ``f_max`` (12 N, §II) K never grows. K stays in [``k_min``, ``k_max``].
+* ``f_max`` (12 N, §II) is a ceiling of the normal force inside eq 6, as f_init is its floor:
+  mu_eff = min(max(mu, mu* f_init / f_normal), mu* f_max / f_normal), so a finger pressing
+  more than f_max lowers its K (its own eq 6, not eq 13's max of the others) until it presses
+  f_max: f_normal -> clip(f_shear / mu*, f_init, f_max). On 003's hand (sim/hands/hit.py) the
+  mug's wrap put the tips at their friction cone (ratio ~0.6 whatever the force: the fingers'
+  kinematics, not the load) and K only stopped growing: the tips pressed 14-15 N, above 003's
+  12 N. K stays in [``k_min``, ``k_max``].
 * The inner "trajectory-tracking controller" is a PD on each motor's output angle.
 
 Modes: ``sensorimotor`` (the reflex, 003's M3), ``open_loop`` (003's M1: "controlled by the EMG
@@ -403,7 +409,8 @@ class SensorimotorController:
             if self._state[i] == GRIP and fn >= p.f_contact:
                 grip.append(i)
                 f_init = self._f_init[i]
-                mu_eff = min(max(mu, mu_star * f_init / fn), RATIO_MAX)
+                # the f_init floor and the f_max ceiling of the normal force (docs)
+                mu_eff = min(max(mu, mu_star * f_init / fn), mu_star * p.f_max / fn, RATIO_MAX)
                 mu_f_old = self._mu_f[i]
                 mu_f = a_mu * mu_f_old + (1.0 - a_mu) * mu_eff
                 self._mu_f[i] = mu_f
@@ -415,7 +422,9 @@ class SensorimotorController:
         self._dk = dk = coordinated_increment(self._dk_i[i] for i in grip)
         if reflex:
             for i in grip:
-                step = 0.0 if (dk > 0.0 and self._fn[i] >= p.f_max) else dk
+                # above f_max a finger follows its own eq 6 (negative under the ceiling),
+                # never the others' increase
+                step = self._dk_i[i] if self._fn[i] >= p.f_max else dk
                 self._k[i] = min(max(self._k[i] + step, p.k_min), p.k_max)
             if any(self._slip_edge[i] for i in grip) and self._t_slip_ok(frame.t):
                 self.zeta = lowered_margin(self.zeta, p.zeta_step, p.zeta_min)
@@ -593,7 +602,7 @@ SPEC = ControllerSpec(
         LawSpec(
             "stiffness",
             "ΔK_i = T·{k_p}·({k_s}·(μ_i − {mu_s}·ζ_p) + {k_sd}·dμ_i/dt),  "
-            "μ_i = max(f_t/f_n, {mu_s}·ζ_p·f_init/f_n)",
+            "μ_i = min(max(f_t/f_n, {mu_s}·ζ_p·f_init/f_n), {mu_s}·ζ_p·{f_max}/f_n)",
             "delta_k",
             "N/rad",
             "003 eq 3, 6-7",

@@ -521,3 +521,29 @@ def test_a_closing_delay_out_of_range_is_refused_naming_the_motor(bad: float) ->
     )
     with pytest.raises(ParameterError, match=r"limits.close_delay\[1\] \(index_fe\)"):
         SensorimotorController(lim, dt=DT)
+
+
+def test_f_max_is_a_ceiling_of_the_normal_force() -> None:
+    """A finger pressing more than f_max is brought back to it by its own eq 6 (sim/hands/
+    hit.py's mug: the tips at their friction cone pressed 14-15 N, above 003's 12 N, while K
+    only stopped growing). Here a 2 N shear holds the grip at 2 / 0.32 = 6.25 N; f_max lowered
+    to 4 N mid-grip brings every finger to 4 N (K only frozen would keep 6.25 N)."""
+    c = SensorimotorController(limits(), dt=DT)
+    th = np.zeros(3)
+    c.reset(frame(0.0, th))
+    close = Intent("close", "power", t=0.0)
+    fns = []
+    for k in range(6000):
+        t = k * DT
+        if k == 3000:
+            c.set_params(f_max=4.0)
+        fn = 5.0 * TIP_MM * np.maximum(th - THETA_C, 0.0)
+        tc = {f: TipContact(float(fn[i]), 2.0 if fn[i] > 0.0 else 0.0) for i, f in enumerate(NAMES)}
+        cmd = c.tick(frame(t, th, tc, close)).motor_current
+        th = np.clip(th + DT / B * (cmd - LEVER * fn), 0.0, TRAVEL)
+        fns.append(fn.copy())
+    f = np.array(fns)
+    target = 2.0 / ratio_target(0.4, 0.8)
+    np.testing.assert_allclose(f[2500:3000].mean(axis=0), target, rtol=0.03)
+    np.testing.assert_allclose(f[-500:].mean(axis=0), 4.0, atol=0.1)
+    assert f[-500:].max() < 4.2
