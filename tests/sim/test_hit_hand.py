@@ -51,6 +51,10 @@ BLOCK_GAP, BLOCK_AT = 0.002, 0.5
 #: share of the stall torque, up to 27 % at the end of the thumb's travel (spool r T_PIP over
 #: its 0.21 Nm), and the cable's pull is split unevenly between the two joints.
 SPEED_TOL = 0.25
+#: A finger's stall force at the tip in a grasp posture over the blocked tip's (12 N) [-]:
+#: the tip force is the PIP's cable torque over the contact's distance from the PIP (the MCP
+#: pressed to its stop, measured), which the object sets: 20 % of the distal shell.
+STALL_SPREAD = 0.2
 #: The mug must still be lifted this long after ``lift_and_hold`` ends [s].
 HOLD_AFTER_S = 2.0
 
@@ -186,19 +190,21 @@ def test_the_free_joints_close_at_80_deg_per_s() -> None:
         assert abs(speed / JOINT_SPEED - 1.0) <= SPEED_TOL, (n, math.degrees(speed))
 
 
-@pytest.fixture(scope="module")
-def mug_pick() -> dict[str, Any]:
-    """The console's pick on a real Session: ``lift_and_hold``, the controller's declared close
+@pytest.fixture(scope="module", params=["mug", "soft_ball"])
+def mug_pick(request: pytest.FixtureRequest) -> dict[str, Any]:
+    """The console's pick of the mug (from the side) and the soft ball (from above; the
+    IH2's poses, ``HandEntry.grasps``) on a real Session: ``lift_and_hold``, the controller's declared close
     (``ControllerSpec.grip``: intent ``close``, grasp ``power``) as its hold starts; the
     session then runs on HOLD_AFTER_S past the protocol's end."""
     grip = get_controller("sensorimotor").grip_spec
-    s = Session("mug", hand=HAND)
+    s = Session(request.param, hand=HAND)
     assert s.controller_spec.name == "sensorimotor"
     s.apply(parse_command("scenario", {"protocol": "lift_and_hold"}))
     segments: list[str | None] = []
     events: list[dict[str, Any]] = []
     t_end = None
     states = set()
+    forces: list[list[float]] = []
     while s.time < 20.0 and (t_end is None or s.time < t_end + HOLD_AFTER_S):
         s.tick()
         for e in s.pop_events():
@@ -213,10 +219,18 @@ def mug_pick() -> dict[str, Any]:
                     t_end = s.time
         if t_end is not None:
             states.add(tuple(s._telemetry["finger_state"]))  # type: ignore[arg-type]
-    return {"session": s, "segments": segments, "events": events, "end": t_end, "states": states}
+            forces.append(list(s._telemetry["f_normal"]))  # type: ignore[arg-type]
+    return {
+        "session": s,
+        "segments": segments,
+        "events": events,
+        "end": t_end,
+        "states": states,
+        "f_normal": np.array(forces),
+    }
 
 
-def test_the_mug_is_lifted_and_held_2_s_after_lift_and_hold(mug_pick: dict) -> None:
+def test_the_object_is_lifted_and_held_2_s_after_lift_and_hold(mug_pick: dict) -> None:
     s: Session = mug_pick["session"]
     assert mug_pick["segments"] == ["approach", "hold", "lift", None]
     assert s.time >= mug_pick["end"] + HOLD_AFTER_S
@@ -226,14 +240,20 @@ def test_the_mug_is_lifted_and_held_2_s_after_lift_and_hold(mug_pick: dict) -> N
     assert "object_lifted" in kinds and "controller_fault" not in kinds
 
 
-def test_the_sensorimotor_reflex_grips_the_mug_with_the_long_fingers(mug_pick: dict) -> None:
+def test_the_sensorimotor_reflex_grips_with_the_long_fingers(mug_pick: dict) -> None:
     """Through the hold after the protocol the four long fingers' tips are in eq 8-13's grip
-    state (2) on the mug (the thumb A/A is position controlled: no tactile unit)."""
+    state (2) on the object (the thumb A/A is position controlled: no tactile unit). Their
+    tips sit at their friction cone (ratio ~0.6 at any force: the fingers' wrap, not the load),
+    so eq 6 asks for more than f_max and the grip is the hand's force capacity: each tip's
+    mean over the hold within STALL_SPREAD of the blocked tip's 12 N (measured 10.7-14.1 N),
+    never the runaway of K only frozen above f_max (docs/hit_hand.md, "The mug")."""
     states = mug_pick["states"]
     assert states
     for st in states:
         assert st[1] == 0.0  # thumb_aa: free, not sensed
         assert all(st[k] == 2.0 for k in (2, 3, 4, 5)), st
+    f = mug_pick["f_normal"][:, 2:].mean(axis=0)  # the long fingers over the HOLD_AFTER_S
+    assert np.all(np.abs(f / TIP_FORCE_MAX - 1.0) <= STALL_SPREAD), f
     tel = mug_pick["session"]._telemetry
     assert tel["mode"] == "sensorimotor" and tel["grasp"] == "power"
     limits = actuator_limits(mug_pick["session"].plant)
