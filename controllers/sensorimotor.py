@@ -68,6 +68,8 @@ Motors and fingers: a motor drives the fingers named in its name (``thumb``, ``i
 ``middle``, ``ring``, ``little``, e.g. ``ring_little_fe``); a name ending in ``_aa`` or
 ``_abd`` (or containing ``abduction``) is an abduction motor: position only, closed in every
 grasp. A motor without a finger name or without a tactile reading is position controlled.
+The hand's closing order (``ActuatorLimits.close_delay``) delays each motor's posture on a
+close (003's hand: the thumb A/A first, sim/hands/hit.py); every posture opens at once.
 """
 
 from __future__ import annotations

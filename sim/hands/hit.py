@@ -54,8 +54,10 @@ TIP_FORCE_MAX = 12.0
 #: Joint rotation velocity [rad/s] (003 §II, from its ref [50]: 80 deg/s).
 JOINT_SPEED = math.radians(80.0)
 
-#: Spool radius at the gearbox output [m] (ours): 4 mm puts the fingertip's travel at ~40 mm
-#: per radian of the motor, the sensorimotor controller's ``tip_radius`` (eq 8's x in mm).
+#: Spool radius at the gearbox output [m] (ours): 4 mm puts the free fingertip's travel at
+#: ~44 mm per radian of the motor by the statics (the springs share the cable's pull), near
+#: the sensorimotor controller's default ``tip_radius`` 40 mm/rad (eq 8's x in mm); measured
+#: over a free close from the home pose 28 mm/rad (docs/hit_hand.md, "Tip travel").
 SPOOL_RADIUS = 0.004
 #: Cable moment arms at the MCP and PIP (thumb: MCP and IP) [m] (ours, as the IH2's).
 R_MCP, R_PIP = 0.008, 0.006
