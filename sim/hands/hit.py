@@ -91,8 +91,8 @@ GEAR_RATIO, TORQUE_CONSTANT = 100.0, 0.0055
 #: motor's calibrated so its blocked fingertip presses TIP_FORCE_MAX (docs/hit_hand.md, "Tip
 #: force"; measured by tests/sim/test_hit_hand.py; the shorter thumb and little finger need
 #: less). The thumb A/A: ours; at 0.15 Nm the mug, pushed onto the thumb's proximal phalanx
-#: by the four fingers, back-drove it out of opposition and fell within 3 s of the lift
-#: (docs/hit_hand.md, "The mug").
+#: by the four fingers, back-drove it out of opposition (1.4 -> 0.2 rad at the motor within
+#: 2 s of the protocol's end; docs/hit_hand.md, "The mug").
 STALL_TORQUE = {
     "thumb_fe": 0.2106,
     "thumb_aa": 0.45,

@@ -55,6 +55,9 @@ SPEED_TOL = 0.25
 #: the tip force is the PIP's cable torque over the contact's distance from the PIP (the MCP
 #: pressed to its stop, measured), which the object sets: 20 % of the distal shell.
 STALL_SPREAD = 0.2
+#: How far the thumb A/A motor may give back over the hold [rad] (its 12-bit encoder and the
+#: PD's settling: 0.02 rad; measured 1.99 -> 1.96 rad on the mug over 6 s).
+AA_DRIFT = 0.1
 #: The mug must still be lifted this long after ``lift_and_hold`` ends [s].
 HOLD_AFTER_S = 2.0
 
@@ -205,6 +208,7 @@ def mug_pick(request: pytest.FixtureRequest) -> dict[str, Any]:
     t_end = None
     states = set()
     forces: list[list[float]] = []
+    aa_end = math.nan
     while s.time < 20.0 and (t_end is None or s.time < t_end + HOLD_AFTER_S):
         s.tick()
         for e in s.pop_events():
@@ -217,6 +221,7 @@ def mug_pick(request: pytest.FixtureRequest) -> dict[str, Any]:
                     )
                 if e["segment"] is None:
                     t_end = s.time
+                    aa_end = float(s.plant.read_sensors().motor_angle[1])
         if t_end is not None:
             states.add(tuple(s._telemetry["finger_state"]))  # type: ignore[arg-type]
             forces.append(list(s._telemetry["f_normal"]))  # type: ignore[arg-type]
@@ -227,6 +232,7 @@ def mug_pick(request: pytest.FixtureRequest) -> dict[str, Any]:
         "end": t_end,
         "states": states,
         "f_normal": np.array(forces),
+        "aa": (aa_end, float(s.plant.read_sensors().motor_angle[1])),
     }
 
 
@@ -236,6 +242,10 @@ def test_the_object_is_lifted_and_held_2_s_after_lift_and_hold(mug_pick: dict) -
     assert s.time >= mug_pick["end"] + HOLD_AFTER_S
     st = s.plant.object_status()
     assert st.lifted and not st.dropped and st.height > 0.1, st
+    # the thumb stays in opposition: the squeeze does not back-drive its A/A (at 0.15 Nm it
+    # swung the thumb from 1.5 to 0.2 rad on the mug; docs/hit_hand.md, "The mug")
+    aa_end, aa_last = mug_pick["aa"]
+    assert aa_end > 1.0 and aa_last > aa_end - AA_DRIFT, mug_pick["aa"]
     kinds = {e["type"] for e in mug_pick["events"]}
     assert "object_lifted" in kinds and "controller_fault" not in kinds
 
