@@ -94,6 +94,7 @@ from controllers.interfaces import (
     TipContact,
     motor_angles,
 )
+from controllers.position import MAX_CLOSE_DELAY
 from controllers.sensorimotor_laws import (
     RATIO_MAX,
     HaarSlipDetector,
@@ -188,7 +189,8 @@ class SensorimotorController:
                 f"limits.close_delay must be {n} numbers [s], got {delay.tolist()}"
             )
         for i in range(n):
-            _check(f"limits.close_delay[{i}] ({self.names[i]})", float(delay[i]), 0.0, 2.0, "s")
+            name = f"limits.close_delay[{i}] ({self.names[i]})"
+            _check(name, float(delay[i]), 0.0, MAX_CLOSE_DELAY, "s")
         #: The hand's closing order: motor i's posture starts closing this long after the
         #: close intent [s] (``ActuatorLimits.close_delay``); it opens at once.
         self.close_delay = [float(v) for v in delay]
