@@ -15,6 +15,7 @@ import pytest
 from controllers.declaration import DeclarationError
 from controllers.errors import ParameterError
 from controllers.interfaces import ActuatorLimits, ControlFrame, Intent, TipContact
+from controllers.position import MAX_CLOSE_DELAY
 from controllers.sensorimotor import (
     FINGERS,
     GRIP,
@@ -509,7 +510,7 @@ def test_the_hands_closing_order_delays_each_motors_posture() -> None:
     assert np.all(after < r[-1] - 0.9 * rate * DT)  # every posture opens at once
 
 
-@pytest.mark.parametrize("bad", [-0.1, 2.5, math.nan])
+@pytest.mark.parametrize("bad", [-0.1, MAX_CLOSE_DELAY + 0.1, math.nan])
 def test_a_closing_delay_out_of_range_is_refused_naming_the_motor(bad: float) -> None:
     lim = limits(("thumb_fe", "index_fe"))
     lim = ActuatorLimits(
