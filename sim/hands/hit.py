@@ -101,9 +101,10 @@ STALL_TORQUE = {
     "ring_fe": 0.3184,
     "little_fe": 0.2723,
 }
-#: Joint speed of the free finger at no load, over the joint speed 003 gives [-] (ours,
-#: calibrated: the springs that extend the fingers load the motor, so its no-load speed is set
-#: this much above 80 deg/s for the joints to close at JOINT_SPEED; docs/hit_hand.md, "Speed").
+#: The joints' no-load speed over the joint speed 003 gives [-] (ours, calibrated): the
+#: springs that extend the fingers load the motor and the cable's pull is split unevenly, so
+#: this could have had to exceed 1; at 1.0 the free joints measure MCP 82-85, PIP 76-79 deg/s
+#: (docs/hit_hand.md, "Speed").
 SPEED_MARGIN = 1.0
 
 
@@ -114,8 +115,7 @@ def no_load_speed(coefficients: dict[str, float]) -> float:
 
 
 #: Load-dependent Coulomb coefficient of every transmission, closing and opening [-] (ours:
-#: a cable over pulleys in a 3D-printed finger, lower than the SoftHand's 0.25 / 0.35 tendon
-#: sheath, 001 eq 9).
+#: a cable over pulleys, lower than the SoftHand's 0.25 / 0.35 tendon sheath, 001 eq 9).
 LOAD_FRICTION = 0.1
 #: The F/E motors close this long after the thumb A/A [s] (``ActuationGroupSpec.close_delay``),
 #: the IH2's closing order: the thumb swings into opposition first.
