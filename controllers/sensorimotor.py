@@ -47,7 +47,13 @@ What 003 leaves open and what we chose (the paper's words quoted):
   SVM-based one-class classification"; we keep the threshold of eq 12 alone (the threshold
   0.1 of Fig. 7). A slip is counted on the rising edge of q and lowers zeta_p once per
   ``slip_refractory``; zeta_p returns to its initial value when the hand lets go of the object.
-* Above ``f_max`` (12 N, §II) K never grows. K stays in [``k_min``, ``k_max``].
+* ``f_max`` (12 N, §II) is a ceiling of the normal force inside eq 6, as f_init is its floor:
+  mu_eff = min(max(mu, mu* f_init / f_normal), mu* f_max / f_normal), so a finger pressing
+  more than f_max lowers its K (its own eq 6, not eq 13's max of the others) until it presses
+  f_max: f_normal -> clip(f_shear / mu*, f_init, f_max). On 003's hand (sim/hands/hit.py) the
+  mug's wrap put the tips at their friction cone (ratio ~0.6 whatever the force: the fingers'
+  kinematics, not the load) and K only stopped growing: the tips pressed 14-15 N, above 003's
+  12 N. K stays in [``k_min``, ``k_max``].
 * The inner "trajectory-tracking controller" is a PD on each motor's output angle.
 
 Modes: ``sensorimotor`` (the reflex, 003's M3), ``open_loop`` (003's M1: "controlled by the EMG
@@ -62,6 +68,8 @@ Motors and fingers: a motor drives the fingers named in its name (``thumb``, ``i
 ``middle``, ``ring``, ``little``, e.g. ``ring_little_fe``); a name ending in ``_aa`` or
 ``_abd`` (or containing ``abduction``) is an abduction motor: position only, closed in every
 grasp. A motor without a finger name or without a tactile reading is position controlled.
+The hand's closing order (``ActuatorLimits.close_delay``) delays each motor's posture on a
+close (003's hand: the thumb A/A first, sim/hands/hit.py); every posture opens at once.
 """
 
 from __future__ import annotations
@@ -86,6 +94,7 @@ from controllers.interfaces import (
     TipContact,
     motor_angles,
 )
+from controllers.position import MAX_CLOSE_DELAY
 from controllers.sensorimotor_laws import (
     RATIO_MAX,
     HaarSlipDetector,
@@ -173,6 +182,19 @@ class SensorimotorController:
             raise ParameterError(f"limits.names: need {n} names, got {self.names}")
         self.fingers = motor_fingers(self.names)
         self.abduction = tuple(is_abduction(m) for m in self.names)
+        delay = np.zeros(n) if limits.close_delay is None else limits.close_delay
+        delay = np.asarray(delay, dtype=float)
+        if delay.shape != (n,):
+            raise ParameterError(
+                f"limits.close_delay must be {n} numbers [s], got {delay.tolist()}"
+            )
+        for i in range(n):
+            name = f"limits.close_delay[{i}] ({self.names[i]})"
+            _check(name, float(delay[i]), 0.0, MAX_CLOSE_DELAY, "s")
+        #: The hand's closing order: motor i's posture starts closing this long after the
+        #: close intent [s] (``ActuatorLimits.close_delay``); it opens at once.
+        self.close_delay = [float(v) for v in delay]
+        self._close_t = -math.inf  # time of the last close intent [s]
         self._i_max = [float(v) for v in i_max]
         self._kt = [float(v) for v in kt]
         self._lo = [float(v) for v in rng[:, 0]]
@@ -316,6 +338,7 @@ class SensorimotorController:
             return
         self._intent_t = it.t
         if it.action == "close":
+            self._close_t = it.t
             grasp = it.grasp if it.grasp in POSTURES else "power"
             self.grasp = grasp
             words = POSTURES[grasp]
@@ -372,6 +395,8 @@ class SensorimotorController:
         for i in range(n):
             if target is not None:
                 c_goal = target * self._weights[i]
+                if c_goal > self._c[i] and frame.t - self._close_t < self.close_delay[i]:
+                    c_goal = self._c[i]  # the closing order: this motor closes later
                 self._c[i] += min(max(c_goal - self._c[i], -rate), rate)
             qi = float(q[i])
             self._qd[i] = a_v * self._qd[i] + (1.0 - a_v) * (qi - self._q[i]) / dt
@@ -388,7 +413,8 @@ class SensorimotorController:
             if self._state[i] == GRIP and fn >= p.f_contact:
                 grip.append(i)
                 f_init = self._f_init[i]
-                mu_eff = min(max(mu, mu_star * f_init / fn), RATIO_MAX)
+                # the f_init floor and the f_max ceiling of the normal force (docs)
+                mu_eff = min(max(mu, mu_star * f_init / fn), mu_star * p.f_max / fn, RATIO_MAX)
                 mu_f_old = self._mu_f[i]
                 mu_f = a_mu * mu_f_old + (1.0 - a_mu) * mu_eff
                 self._mu_f[i] = mu_f
@@ -400,7 +426,9 @@ class SensorimotorController:
         self._dk = dk = coordinated_increment(self._dk_i[i] for i in grip)
         if reflex:
             for i in grip:
-                step = 0.0 if (dk > 0.0 and self._fn[i] >= p.f_max) else dk
+                # above f_max a finger follows its own eq 6 (negative under the ceiling),
+                # never the others' increase
+                step = self._dk_i[i] if self._fn[i] >= p.f_max else dk
                 self._k[i] = min(max(self._k[i] + step, p.k_min), p.k_max)
             if any(self._slip_edge[i] for i in grip) and self._t_slip_ok(frame.t):
                 self.zeta = lowered_margin(self.zeta, p.zeta_step, p.zeta_min)
@@ -555,7 +583,11 @@ SPEC = ControllerSpec(
     ),
     safe_action="the posture is frozen and the reflex keeps the grasp (min_stiffness, hold) "
     "or the hand opens at closure_rate (open)",
-    motors=(1, 16),
+    # 003's hand: five finger motors and the thumb's abduction (§II). A hand with fewer motors
+    # has no motor per finger (the SoftHand's one synergy, the IH2's ring + little, the KIT's
+    # three), and its tips carry no shear/normal sensing but the SoftHand's: the reflex would
+    # not act (docs/hit_hand.md, "Platform gaps": the session checks only the motor count)
+    motors=(6, 16),
     build=build,
     intents=(
         IntentSpec("close", "grasp", "close to the posture {power, tip, tripod} (003 §III-B)"),
@@ -574,7 +606,7 @@ SPEC = ControllerSpec(
         LawSpec(
             "stiffness",
             "ΔK_i = T·{k_p}·({k_s}·(μ_i − {mu_s}·ζ_p) + {k_sd}·dμ_i/dt),  "
-            "μ_i = max(f_t/f_n, {mu_s}·ζ_p·f_init/f_n)",
+            "μ_i = min(max(f_t/f_n, {mu_s}·ζ_p·f_init/f_n), {mu_s}·ζ_p·{f_max}/f_n)",
             "delta_k",
             "N/rad",
             "003 eq 3, 6-7",

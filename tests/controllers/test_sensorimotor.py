@@ -15,6 +15,7 @@ import pytest
 from controllers.declaration import DeclarationError
 from controllers.errors import ParameterError
 from controllers.interfaces import ActuatorLimits, ControlFrame, Intent, TipContact
+from controllers.position import MAX_CLOSE_DELAY
 from controllers.sensorimotor import (
     FINGERS,
     GRIP,
@@ -475,3 +476,75 @@ def test_the_declaration_matches_the_params_the_telemetry_and_its_laws() -> None
     for law in SPEC.laws:
         assert set(law.placeholders()) <= names and law.result in tel
     assert SPEC.default_mode == "sensorimotor" and {"open_loop", "open", "hold"} <= set(MODES)
+
+
+def test_the_hands_closing_order_delays_each_motors_posture() -> None:
+    """``ActuatorLimits.close_delay`` (003's hand: the thumb A/A before the flexion motors,
+    sim/hands/hit.py): a delayed motor's posture starts closing that long after the close
+    intent, and every posture opens at once."""
+    names = ("thumb_fe", "thumb_aa", "index_fe")
+    lim = limits(names)
+    delayed = ActuatorLimits(
+        current_limit=lim.current_limit,
+        torque_per_amp=lim.torque_per_amp,
+        angle_range=lim.angle_range,
+        names=names,
+        close_delay=np.array([0.3, 0.0, 0.3]),
+    )
+    c = SensorimotorController(delayed, dt=DT)
+    q = np.zeros(3)
+    c.reset(frame(0.0, q))
+    close = Intent("close", "power", t=0.0)
+    refs = []
+    for k in range(600):
+        c.tick(frame(k * DT, q, intent=close))
+        refs.append(list(c.telemetry()["motor_ref"]))  # type: ignore[arg-type]
+    r = np.array(refs)
+    rate = SensorimotorParams().closure_rate * TRAVEL  # [rad/s] of the posture
+    assert r[299, 0] == 0.0 and r[299, 2] == 0.0  # F/E: not before 0.3 s
+    assert r[299, 1] == pytest.approx(0.3 * rate, rel=0.01)  # A/A: at once
+    assert r[-1, 0] == pytest.approx(0.3 * rate, rel=0.02)  # F/E: 0.3 s of closing by 0.6 s
+    opening = Intent("open", t=0.6)
+    c.tick(frame(0.6, q, intent=opening))
+    after = np.array(c.telemetry()["motor_ref"])  # type: ignore[arg-type]
+    assert np.all(after < r[-1] - 0.9 * rate * DT)  # every posture opens at once
+
+
+@pytest.mark.parametrize("bad", [-0.1, MAX_CLOSE_DELAY + 0.1, math.nan])
+def test_a_closing_delay_out_of_range_is_refused_naming_the_motor(bad: float) -> None:
+    lim = limits(("thumb_fe", "index_fe"))
+    lim = ActuatorLimits(
+        current_limit=lim.current_limit,
+        torque_per_amp=lim.torque_per_amp,
+        angle_range=lim.angle_range,
+        names=lim.names,
+        close_delay=np.array([0.0, bad]),
+    )
+    with pytest.raises(ParameterError, match=r"limits.close_delay\[1\] \(index_fe\)"):
+        SensorimotorController(lim, dt=DT)
+
+
+def test_f_max_is_a_ceiling_of_the_normal_force() -> None:
+    """A finger pressing more than f_max is brought back to it by its own eq 6 (sim/hands/
+    hit.py's mug: the tips at their friction cone pressed 14-15 N, above 003's 12 N, while K
+    only stopped growing). Here a 2 N shear holds the grip at 2 / 0.32 = 6.25 N; f_max lowered
+    to 4 N mid-grip brings every finger to 4 N (K only frozen would keep 6.25 N)."""
+    c = SensorimotorController(limits(), dt=DT)
+    th = np.zeros(3)
+    c.reset(frame(0.0, th))
+    close = Intent("close", "power", t=0.0)
+    fns = []
+    for k in range(6000):
+        t = k * DT
+        if k == 3000:
+            c.set_params(f_max=4.0)
+        fn = 5.0 * TIP_MM * np.maximum(th - THETA_C, 0.0)
+        tc = {f: TipContact(float(fn[i]), 2.0 if fn[i] > 0.0 else 0.0) for i, f in enumerate(NAMES)}
+        cmd = c.tick(frame(t, th, tc, close)).motor_current
+        th = np.clip(th + DT / B * (cmd - LEVER * fn), 0.0, TRAVEL)
+        fns.append(fn.copy())
+    f = np.array(fns)
+    target = 2.0 / ratio_target(0.4, 0.8)
+    np.testing.assert_allclose(f[2500:3000].mean(axis=0), target, rtol=0.03)
+    np.testing.assert_allclose(f[-500:].mean(axis=0), 4.0, atol=0.1)
+    assert f[-500:].max() < 4.2
