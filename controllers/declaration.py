@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -336,6 +336,16 @@ class ControllerSpec:
         if not lo <= n_motors <= hi:
             raise ParameterError(
                 f"controller {self.name} drives [{lo}, {hi}] motors, the hand has {n_motors}"
+            )
+
+    def check_sensors(self, provided: Collection[str], hand: str) -> None:
+        """ParameterError naming the sensors this controller reads that hand `hand` (which
+        fills `provided`) does not have."""
+        missing = [s for s in self.sensors if s not in provided]
+        if missing:
+            raise ParameterError(
+                f"controller {self.name} reads {missing}, which hand {hand} does not have "
+                f"(it has {list(provided)})"
             )
 
     def as_dict(self) -> dict[str, Any]:

@@ -122,6 +122,7 @@ class Session:
         entry: HandEntry = get_hand(hand)
         spec: ControllerSpec = get_controller(controller or entry.default_controller)
         spec.check_motors(len(entry.spec.actuation))
+        spec.check_sensors(entry.provides, entry.name)
         self.hand, self.controller_spec = entry, spec
         d = self._disturbance_arg
         if d == "default":
@@ -139,7 +140,11 @@ class Session:
         self.limits = actuator_limits(self.plant)
         spec = self.controller_spec
         model = self._disturbance_model() if spec.uses_disturbance_model else None
-        self.controller: Any = spec.build(self.limits, model, self.control_dt)
+        ctl: Any = spec.build(self.limits, model, self.control_dt)
+        hand_params = h.controller_params.get(spec.name)
+        if hand_params:  # the hand's geometry (HandEntry.controller_params), range-checked
+            ctl.set_params(**hand_params)
+        self.controller: Any = ctl
         self.haptics = self._haptics_chain(getattr(self, "haptics", None))
         self.divergence = DivergenceWatcher(self.plant)
         self.slip = SlipWatcher(self.plant)

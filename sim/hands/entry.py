@@ -83,6 +83,10 @@ class HandEntry:
         drive: Factory of the hand's motor driver (``sim.hand_extensions.MotorDrive``, e.g. a
             PWM H-bridge), called with the built plant; a controller's ``ActuatorCommand.duty``
             goes through it. None: current-driven motors.
+        controller_params: Per controller registry name, parameter values (flat names of its
+            declaration) that this hand's geometry sets, applied when the session builds that
+            controller on this hand (e.g. 003's fingertip travel per motor radian); checked
+            against the declaration's ranges then, like a user's change.
     """
 
     name: str
@@ -94,6 +98,7 @@ class HandEntry:
     grasp_grips: Mapping[str, float] = field(default_factory=dict)
     sensors: SensorsFactory | None = None
     drive: DriveFactory | None = None
+    controller_params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.grasps) - set(object_names()))
@@ -114,6 +119,20 @@ class HandEntry:
         spec = self.build_spec()
         spec.validate()
         return spec
+
+    @property
+    def provides(self) -> tuple[str, ...]:
+        """The ``ControlFrame`` sensors this hand fills (names of
+        ``controllers.declaration.SENSORS``): motor angle and current always; fingertip F/T
+        (``tip_force``, ``tip_contact``), FSRs and accelerometers where the spec carries
+        them; ``extra`` with a hand sensors factory."""
+        s = self.spec.sensors
+        have = ["motor_angle", "motor_current"]
+        have += ["tip_force", "tip_contact"] if s.ft else []
+        have += ["fsr"] if s.fsr else []
+        have += ["accel"] if s.accelerometer else []
+        have += ["extra"] if self.sensors is not None else []
+        return tuple(have)
 
     @property
     def motor_names(self) -> tuple[str, ...]:

@@ -223,4 +223,7 @@ HAND = HandEntry(
         "soft_ball": Grasp("top", dx=-0.07, dz=-0.01),
         "mug": Grasp("side", dx=-0.045, dy=-0.02),
     },
+    # eq 8's x: the tip's travel per motor radian once the cable is taken up (the statics'
+    # ~44 mm/rad; SPOOL_RADIUS), not the controller's generic 40
+    controller_params={"sensorimotor": {"tip_radius": 44.0}},
 )

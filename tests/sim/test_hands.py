@@ -159,3 +159,41 @@ def test_info_hand_reports_the_drive_and_the_extra_channels_the_sensors_give(
     else:
         assert got == {}
     assert "drive" not in entry.as_dict()  # without a plant: the registry's view only
+
+
+def test_a_hand_provides_the_sensors_of_its_spec() -> None:
+    """``HandEntry.provides``: what the session checks a controller's ``sensors`` against."""
+    assert get_hand("softhand").provides == (
+        "motor_angle",
+        "motor_current",
+        "tip_force",
+        "tip_contact",
+        "fsr",
+        "accel",
+    )
+    assert "tip_contact" not in get_hand("ih2").provides  # FSRs, no F/T tips
+    assert "extra" in get_hand("ih2").provides and "fsr" not in get_hand("kit_soft").provides
+
+
+def test_a_controller_reading_sensors_a_hand_lacks_is_refused() -> None:
+    from controllers.registry import get_controller
+
+    ih2 = get_hand("ih2")
+    with pytest.raises(ValueError, match=r"slip_reflex reads \['tip_force', 'tip_contact'\]"):
+        get_controller("slip_reflex").check_sensors(ih2.provides, "ih2")
+    with pytest.raises(ValueError, match=r"ih2_force_slip reads \['fsr'\], which hand kit_soft"):
+        get_controller("ih2_force_slip").check_sensors(get_hand("kit_soft").provides, "kit_soft")
+    get_controller("ih2_force_slip").check_sensors(ih2.provides, "ih2")  # its own hand
+
+
+def test_every_hands_controller_params_are_declared_and_in_range() -> None:
+    """``HandEntry.controller_params`` name declared parameters of registered controllers,
+    inside their ranges (the session applies them with ``set_params``)."""
+    from controllers.registry import get_controller
+
+    for name in hand_names():
+        for ctl, values in get_hand(name).controller_params.items():
+            declared = {p.name: p for p in get_controller(ctl).params}
+            for key, v in values.items():
+                p = declared[key]
+                assert p.min <= v <= p.max, (name, ctl, key, v)

@@ -14,6 +14,7 @@ import pytest
 
 from controllers.registry import get_controller
 from controllers.sensorimotor import is_abduction, motor_fingers
+from controllers.sensorimotor_params import SensorimotorParams
 from server.session import Session
 from sim.adapters import actuator_limits, control_frame
 from sim.hands import get_hand, hand_names
@@ -268,3 +269,11 @@ def test_the_sensorimotor_reflex_grips_with_the_long_fingers(mug_pick: dict) -> 
     assert tel["mode"] == "sensorimotor" and tel["grasp"] == "power"
     limits = actuator_limits(mug_pick["session"].plant)
     assert np.all(np.abs(tel["current_cmd"]) <= limits.current_limit + 1e-12)
+
+
+def test_the_hand_sets_the_controllers_tip_travel(mug_pick: dict) -> None:
+    """``HandEntry.controller_params``: the session builds ``sensorimotor`` on this hand with
+    the hand's tip travel per motor radian (eq 8's x), not the controller's generic one."""
+    s: Session = mug_pick["session"]
+    want = get_hand(HAND).controller_params["sensorimotor"]["tip_radius"]
+    assert s.controller.params.tip_radius == want != SensorimotorParams().tip_radius
