@@ -1,0 +1,340 @@
+"""A pinch whose closure presses the sensed tips into the block's face: the quick Fig. 8-10
+trials on one pinch pose (docs/slip_reflex.md "A pinch that presses into the face").
+
+``python -m server.experiments.slip_reflexes_pose_sweep [--pose=dx,dy,dz[,roll[,pitch]]] ...
+[--workers 2]`` runs, per ``--pose`` (default ``PINCH``), the quick run's Fig. 8-10 trials
+(``slip_reflexes_sources.VARIANT_KEYS`` of ``slip_reflexes.trial_plan(True)``, the pinch's gain
+set) with that top grasp (``sim.objects.Grasp``: ``dx``, ``dy``, ``dz`` [m], ``roll``,
+``pitch`` [rad]) for the three blocks and the tied blocks alike (:data:`POSED_OBJECTS`: one
+pose, no per-surface poses), and prints one JSON line per pose: the experiment's Fig. 8-10
+claims (``slip_reflexes.pick_claims``, as ``slip_reflexes_sources.variant_claims``), the
+Fig. 8 / 9 / 10 numbers of ``slip_reflexes_sources.run_variant``, and, from the three Fig. 10
+Impedance trials recorded at 1 ms (``slip_reflexes_sources.record``'s signals, one run), the
+thumb's and middle tip's hold ``use`` = (|F_t|/mu_T + |tau|/mu_R)/F_n, F_t/F_n and F_n per
+surface and the middle tip's slide against the block (``pad_slip_lift_hold_max_m``). Write
+``--pose=-0.07,...`` (with ``=``: argparse reads a leading ``-`` as an option).
+``--table FILE`` prints those JSON lines as the doc's markdown rows instead.
+
+Importing it runs nothing. Units: lengths [m] (the table: [mm]); angles [rad]; forces [N];
+use, F_t/F_n [-]; K paper Nm/rad.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from controllers.slip_reflex import SlipReflexController
+from server.experiments.slip_reflexes import SURFACES
+from server.experiments.slip_reflexes_sources import (
+    PHASES,
+    SENSED,
+    SIGNALS,
+    IndexSettings,
+    variant_claims,
+    variant_plan,
+)
+from server.experiments.slip_trial import TrialConfig, run_trial, summarise
+from sim.control_loop import StepResult
+from sim.hands.softhand import PINCH
+from sim.objects import Grasp
+from sim.plant import Plant
+
+#: Objects whose pinch the swept pose replaces: the three Fig. 10 blocks and the Fig. 9 tied
+#: blocks, alike.
+POSED_OBJECTS = ("block_tape", "block_wood", "block_sandpaper", "tied_blocks")
+#: ``--pose`` fields, in order (``sim.objects.Grasp``'s; roll and pitch may be left off: 0).
+POSE_FIELDS = ("dx", "dy", "dz", "roll", "pitch")
+#: The Fig. 10 Impedance trial of each surface (tape's is Fig. 8's), recorded at 1 ms.
+RECORDED = {
+    "tape": "fig8/impedance",
+    "wood": "surface/wood/impedance",
+    "sandpaper": "surface/sandpaper/impedance",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class PosedTrial(TrialConfig):
+    """A :class:`TrialConfig` whose scene grasps have `poses` on top of the trial's own
+    (``TrialConfig.grasps`` is a property, so it cannot be replaced as a field).
+
+    Attributes:
+        poses: Object name -> grasp that replaces its pinch (``sim.objects.Grasp``).
+    """
+
+    poses: Mapping[str, Grasp] = dataclasses.field(default_factory=dict)
+
+    @property
+    def grasps(self) -> dict[str, Grasp]:
+        """The trial's grasps with :attr:`poses` on top."""
+        return {**super().grasps, **dict(self.poses)}
+
+
+def parse_pose(text: str) -> Grasp:
+    """``dx,dy,dz[,roll[,pitch]]`` ([m], [rad]) as a top :class:`Grasp`; ValueError naming the
+    field for a missing, extra or non-finite number (``Grasp`` checks the ranges:
+    ``sim.errors.ConfigError``)."""
+    parts = [p.strip() for p in text.split(",")]
+    if not 3 <= len(parts) <= len(POSE_FIELDS):
+        raise ValueError(
+            f"--pose: got {text!r}; expected {','.join(POSE_FIELDS[:3])}[,roll[,pitch]] (m, rad)"
+        )
+    values: dict[str, float] = {}
+    for name, p in zip(POSE_FIELDS, parts, strict=False):
+        try:
+            v = float(p)
+        except ValueError:
+            raise ValueError(f"--pose: {name} must be a number, got {p!r}") from None
+        if not math.isfinite(v):
+            raise ValueError(f"--pose: {name} must be finite, got {p!r}")
+        values[name] = v
+    return Grasp("top", **values)
+
+
+def pose_plan(pose: Grasp) -> dict[str, PosedTrial]:
+    """The quick Fig. 8-10 trials (``slip_reflexes_sources.variant_plan`` without extra
+    gains) with `pose` for every object of :data:`POSED_OBJECTS`."""
+    out: dict[str, PosedTrial] = {}
+    for key, cfg in variant_plan({}).items():
+        fields = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
+        poses = {o: pose for o in POSED_OBJECTS if o == cfg.object_name}
+        out[key] = PosedTrial(**fields, poses=poses)
+    return out
+
+
+def record_trial(cfg: TrialConfig) -> tuple[dict[str, Any], dict[str, np.ndarray], IndexSettings]:
+    """`cfg`'s summary (``slip_trial.summarise``) and its 1 ms recording from the grasp on
+    (``slip_reflexes_sources.SIGNALS``, as its ``record``) with the controller's index
+    settings, from one run."""
+    rows: list[list[float]] = []
+    seen: list[IndexSettings] = []
+
+    def hook(phase: str, plant: Plant, ctl: SlipReflexController, step: StepResult) -> None:
+        if phase == "approach":
+            return
+        if not seen:
+            seen.append(IndexSettings.of(ctl.params))
+        c = step.frame.tip_contact
+        row = [
+            plant.time,
+            float(PHASES.index(phase)),
+            ctl.s_w,
+            float(ctl.telemetry()["delta_q"]),  # type: ignore[arg-type]
+            ctl.stiffness,
+            float(ctl.armed),
+        ]
+        for f in SENSED:
+            tc = c.get(f)
+            row += [tc.fn, tc.ft, abs(tc.tau)] if tc is not None else [0.0, 0.0, 0.0]
+            row.append(ctl.slip.indices.get(f, 0.0))
+        rows.append(row)
+
+    res = run_trial(cfg, hook)
+    arr = np.array(rows)
+    return summarise(res), {k: arr[:, i] for i, k in enumerate(SIGNALS)}, seen[0]
+
+
+def hold_tips(
+    rec: Mapping[str, np.ndarray], ix: IndexSettings, phase: str = "hold"
+) -> dict[str, dict[str, float | None]]:
+    """Per sensed tip, means over the `phase` ticks it is in contact (F_n at least
+    ``ix.contact_force``): ``use`` = (|F_t|/mu_T + |tau|/mu_R)/F_n [-] (1: on eq 1's limit),
+    ``ft_fn`` = |F_t|/F_n [-], ``fn`` [N], and ``contact`` (share of the phase's ticks) [-];
+    None without contact."""
+    w = np.asarray(rec["phase"]) == PHASES.index(phase)
+    out: dict[str, dict[str, float | None]] = {}
+    for f in SENSED:
+        fn = np.asarray(rec[f"fn_{f}"])
+        ft = np.asarray(rec[f"ft_{f}"])
+        tau = np.abs(np.asarray(rec[f"tau_{f}"]))
+        on = w & (fn >= ix.contact_force)
+        if not on.any():
+            out[f] = {"use": None, "ft_fn": None, "fn": None, "contact": 0.0}
+            continue
+        use = (ft[on] / ix.mu_t + tau[on] / ix.mu_r) / fn[on]
+        out[f] = {
+            "use": round(float(np.mean(use)), 3),
+            "ft_fn": round(float(np.mean(ft[on] / fn[on])), 3),
+            "fn": round(float(np.mean(fn[on])), 3),
+            "contact": round(float(on.sum() / max(1, int(w.sum()))), 3),
+        }
+    return out
+
+
+def _job(item: tuple[str, TrialConfig]) -> tuple[str, dict[str, Any], dict[str, Any] | None]:
+    key, cfg = item
+    if key not in RECORDED.values():
+        return key, summarise(run_trial(cfg)), None
+    summary, rec, ix = record_trial(cfg)
+    return key, summary, hold_tips(rec, ix)
+
+
+def run_pose(pose: Grasp, workers: int = 2) -> dict[str, Any]:
+    """:func:`pose_plan` of `pose` on `workers` processes: the pose, the claims
+    (``variant_claims``) and their count, the Fig. 8 / 9 / 10 numbers, and per surface the
+    hold's tips (:func:`hold_tips`) and the middle tip's slide in lift and hold and to the
+    end [m]."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    plan = pose_plan(pose)
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max(1, workers), mp_context=ctx) as ex:
+        done = list(ex.map(_job, plan.items()))
+    trials = {k: s for k, s, _ in done}
+    tips = {s: next(t for k, _, t in done if k == RECORDED[s]) for s in SURFACES}
+    claims = variant_claims(trials)
+    sur = {s: trials[RECORDED[s]] for s in SURFACES}
+    fig10 = {
+        key: [sur[s][key] for s in SURFACES]
+        for key in (
+            "held_in_air",
+            "delta_k_mean",
+            "delta_q_mean_rad",
+            "grip_mean_hold_n",
+            "safety_margin",
+        )
+    }
+    fig10["middle_slide_lift_hold_m"] = [
+        sur[s]["pad_slip_lift_hold_max_m"].get("middle") for s in SURFACES
+    ]
+    fig10["middle_slide_m"] = [sur[s]["pad_slip_max_m"].get("middle") for s in SURFACES]
+    fig8 = {
+        m: {
+            k: trials[f"fig8/{m}"][k]
+            for k in (
+                "held_in_air",
+                "rel_disp_lift_hold_max_m",
+                "slip_events_lift_hold",
+                "pad_slip_lift_hold_max_m",
+                "pad_slip_lift_hold_events",
+                "grip_peak_n",
+                "grip_mean_n",
+            )
+        }
+        for m in ("baseline", "current", "pose", "impedance")
+    }
+    fig9 = {m: trials[f"fig9/{m}"]["held_in_air"] for m in ("baseline", "impedance")}
+    fig9["delta_k_mean"] = trials["fig9/impedance"]["delta_k_mean"]
+    return {
+        "pose": {f: getattr(pose, f) for f in POSE_FIELDS},
+        "n_claims": sum(claims.values()),
+        "claims": claims,
+        "tips": tips,
+        "fig8": fig8,
+        "fig9": fig9,
+        "fig10": fig10,
+        "baseline_held": {
+            "ifloor_sandpaper": trials["ifloor/sandpaper"]["held_in_air"],
+            **{s: trials[f"surface/{s}/baseline"]["held_in_air"] for s in ("wood", "sandpaper")},
+        },
+    }
+
+
+#: Short names of the Fig. 8-10 claims (``slip_reflexes.pick_claims``) in the doc's tables.
+CLAIM_ABBREV = {
+    "fig8_baseline_loses_tape_block": "8 base",
+    "fig8_all_reflexes_hold_tape_block": "8 all hold",
+    "fig8_pose_and_impedance_stop_slip": "8 stop",
+    "fig8_pose_and_impedance_stop_slip_in_lift_and_hold": "8 stop l+h",
+    "fig8_no_slip_at_the_sensed_tips_in_lift_and_hold": "8 tips",
+    "fig8_impedance_lower_peak_force": "8 peak",
+    "fig8_impedance_lower_mean_force": "8 mean",
+    "fig10_i_ff_just_enough_for_sandpaper": "10 I_FF",
+    "fig10_baseline_loses_tape_and_wood": "10 base",
+    "fig10_impedance_holds_all_surfaces": "10 holds",
+    "fig10_reflex_only_for_slippery": "10 ΔK",
+    "fig10_normal_force_tape_wood_sandpaper": "10 grip",
+    "fig10_safety_margin_in_human_range": "10 margin",
+    "fig9_impedance_holds_tied_blocks": "9 holds",
+    "fig9_baseline_loses_tied_blocks": "9 base",
+    "fig9_impedance_raises_k_with_the_load": "9 ΔK",
+}
+
+
+def _f(x: Any, scale: float = 1.0, nd: int = 2) -> str:
+    return "—" if x is None else f"{float(x) * scale:.{nd}f}"
+
+
+def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> str:
+    """One markdown row of docs/slip_reflex.md's pose table from a :func:`run_pose` result;
+    the claims won and lost against `ref` (claim -> holds; None: none listed) by
+    :data:`CLAIM_ABBREV`."""
+    p = r["pose"]
+    pose = ", ".join(f"{p[f]:+.3g}" for f in POSE_FIELDS)
+    tips = r["tips"]
+
+    def tip(f: str) -> str:
+        return " / ".join(
+            "—"
+            if tips[s][f]["use"] is None
+            else f"{tips[s][f]['use']:.2f}, {tips[s][f]['ft_fn']:.2f}"
+            for s in SURFACES
+        )
+
+    t10 = r["fig10"]
+    held = ["" if h else " lost" for h in t10["held_in_air"]]
+    f8 = r["fig8"]
+
+    def f8m(m: str) -> str:
+        s = f8[m]
+        lost = "" if s["held_in_air"] else " lost"
+        return f"{_f(s['rel_disp_lift_hold_max_m'], 1e3, 1)} ({s['slip_events_lift_hold']}){lost}"
+
+    cols = [
+        pose,
+        f"**{r['n_claims']}**",
+        tip("middle"),
+        tip("thumb"),
+        " / ".join(_f(x, 1e3, 1) for x in t10["middle_slide_lift_hold_m"]),
+        " / ".join(_f(x) + h for x, h in zip(t10["delta_k_mean"], held, strict=True)),
+        " / ".join(_f(x, nd=3) for x in t10["delta_q_mean_rad"]),
+        " / ".join(_f(x, nd=1) for x in t10["grip_mean_hold_n"]),
+        " / ".join(_f(x, 100, 0) for x in t10["safety_margin"]) + " %",
+        f"{f8m('pose')} / {f8m('impedance')}",
+        f"{'held' if r['fig9']['impedance'] else 'lost'}, {_f(r['fig9']['delta_k_mean'])}",
+    ]
+    claims: Mapping[str, bool] = r["claims"]
+    if ref is not None:
+        for holds in (True, False):
+            diff = [
+                CLAIM_ABBREV[k] for k, v in claims.items() if v is holds and ref[k] is not holds
+            ]
+            cols.append(", ".join(diff) or "—")
+    return "| " + " | ".join(cols) + " |"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument(
+        "--pose",
+        action="append",
+        type=parse_pose,
+        help="dx,dy,dz[,roll[,pitch]] [m, rad] of the top pinch (repeatable; default PINCH)",
+    )
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--table",
+        help="print the markdown rows of this file's JSON lines (claims against the first)",
+    )
+    a = ap.parse_args(argv)
+    if a.table:
+        with open(a.table) as fh:
+            results = [json.loads(line) for line in fh if line.strip()]
+        for r in results:
+            print(table_row(r, results[0]["claims"]))
+        return 0
+    for pose in a.pose or [PINCH]:
+        print(json.dumps(run_pose(pose, a.workers)), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
