@@ -11,7 +11,9 @@ claims (``slip_reflexes.pick_claims``, as ``slip_reflexes_sources.variant_claims
 Fig. 8 / 9 / 10 numbers of ``slip_reflexes_sources.run_variant``, and, from the three Fig. 10
 Impedance trials recorded at 1 ms (``slip_reflexes_sources.record``'s signals, one run), the
 thumb's and middle tip's hold ``use`` = (|F_t|/mu_T + |tau|/mu_R)/F_n, F_t/F_n and F_n per
-surface and the middle tip's slide against the block (``pad_slip_lift_hold_max_m``). Write
+surface, each hand body's mean force on the block over the hold in the block's frame (which
+tips carry the weight), and the middle tip's slide against the block
+(``pad_slip_lift_hold_max_m``). Write
 ``--pose=-0.07,...`` (with ``=``: argparse reads a leading ``-`` as an option).
 ``--table FILE`` prints those JSON lines as the doc's markdown rows instead.
 
@@ -29,6 +31,7 @@ import sys
 from collections.abc import Mapping
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from controllers.slip_reflex import SlipReflexController
@@ -109,16 +112,48 @@ def pose_plan(pose: Grasp) -> dict[str, PosedTrial]:
     return out
 
 
-def record_trial(cfg: TrialConfig) -> tuple[dict[str, Any], dict[str, np.ndarray], IndexSettings]:
-    """`cfg`'s summary (``slip_trial.summarise``) and its 1 ms recording from the grasp on
+def object_forces(plant: Plant) -> dict[str, np.ndarray]:
+    """Per body touching the object, the total contact force it exerts on the object now, in
+    the object's frame (3,) [N] (for the blocks: x, y across the faces, z along the height;
+    ``mujoco.mj_contactForce``)."""
+    m, d = plant.model, plant.data
+    obj = m.body("object").id
+    r_world_obj = d.xmat[obj].reshape(3, 3)
+    f6 = np.zeros(6)
+    out: dict[str, np.ndarray] = {}
+    for j in range(d.ncon):
+        con = d.contact[j]
+        b1, b2 = (int(m.geom_bodyid[g]) for g in con.geom)
+        if obj not in (b1, b2) or b1 == b2:
+            continue
+        mujoco.mj_contactForce(m, d, j, f6)
+        # contact frame -> world: the force on geom2 by geom1
+        f_world = con.frame.reshape(3, 3).T @ f6[:3]
+        name = m.body(b1 if b2 == obj else b2).name
+        f_obj = r_world_obj.T @ (f_world if b2 == obj else -f_world)
+        out[name] = out.get(name, np.zeros(3)) + f_obj
+    return out
+
+
+def record_trial(
+    cfg: TrialConfig,
+) -> tuple[dict[str, Any], dict[str, np.ndarray], IndexSettings, dict[str, list[float]]]:
+    """`cfg`'s summary (``slip_trial.summarise``), its 1 ms recording from the grasp on
     (``slip_reflexes_sources.SIGNALS``, as its ``record``) with the controller's index
-    settings, from one run."""
+    settings, and the hold's mean :func:`object_forces` per body [N] (object frame), from one
+    run."""
     rows: list[list[float]] = []
     seen: list[IndexSettings] = []
+    forces: dict[str, np.ndarray] = {}
+    n_hold = [0]
 
     def hook(phase: str, plant: Plant, ctl: SlipReflexController, step: StepResult) -> None:
         if phase == "approach":
             return
+        if phase == "hold":
+            n_hold[0] += 1
+            for name, force in object_forces(plant).items():
+                forces[name] = forces.get(name, np.zeros(3)) + force
         if not seen:
             seen.append(IndexSettings.of(ctl.params))
         c = step.frame.tip_contact
@@ -138,7 +173,8 @@ def record_trial(cfg: TrialConfig) -> tuple[dict[str, Any], dict[str, np.ndarray
 
     res = run_trial(cfg, hook)
     arr = np.array(rows)
-    return summarise(res), {k: arr[:, i] for i, k in enumerate(SIGNALS)}, seen[0]
+    mean = {k: [round(float(x), 3) for x in v / max(1, n_hold[0])] for k, v in forces.items()}
+    return summarise(res), {k: arr[:, i] for i, k in enumerate(SIGNALS)}, seen[0], mean
 
 
 def hold_tips(
@@ -172,15 +208,16 @@ def _job(item: tuple[str, TrialConfig]) -> tuple[str, dict[str, Any], dict[str, 
     key, cfg = item
     if key not in RECORDED.values():
         return key, summarise(run_trial(cfg)), None
-    summary, rec, ix = record_trial(cfg)
-    return key, summary, hold_tips(rec, ix)
+    summary, rec, ix, forces = record_trial(cfg)
+    return key, summary, {**hold_tips(rec, ix), "forces": forces}
 
 
 def run_pose(pose: Grasp, workers: int = 2) -> dict[str, Any]:
     """:func:`pose_plan` of `pose` on `workers` processes: the pose, the claims
-    (``variant_claims``) and their count, the Fig. 8 / 9 / 10 numbers, and per surface the
-    hold's tips (:func:`hold_tips`) and the middle tip's slide in lift and hold and to the
-    end [m]."""
+    (``variant_claims``) and their count, the Fig. 8 / 9 / 10 numbers, per surface the hold's
+    tips (:func:`hold_tips`) and, under ``forces``, each hand body's mean force on the block
+    in the hold (:func:`object_forces`, block frame) [N], and the middle tip's slide in lift
+    and hold and to the end [m]."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 

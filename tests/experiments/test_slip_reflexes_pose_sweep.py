@@ -1,6 +1,6 @@
 """``slip_reflexes_pose_sweep``: its ``--pose`` parsing, the plan that puts one pose on the
 three blocks and the tied blocks alike, and the tips' hold means on a trace of known
-content (no trial is run)."""
+content (no trial is run), and the per-body contact forces on a block at rest."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from server.experiments.slip_reflexes_pose_sweep import (
     PosedTrial,
     hold_tips,
     main,
+    object_forces,
     parse_pose,
     pose_plan,
 )
@@ -27,6 +28,8 @@ from server.experiments.slip_reflexes_sources import (
 from sim.errors import ConfigError
 from sim.hands.softhand import PINCH
 from sim.objects import Grasp
+from sim.plant import Plant
+from sim.scene import SceneConfig
 
 
 def test_parse_pose_reads_three_to_five_fields() -> None:
@@ -105,3 +108,19 @@ def test_hold_tips_means_over_the_hold_ticks_in_contact() -> None:
     assert tips["middle"] == {"use": 1.0, "ft_fn": 0.5, "fn": 1.0, "contact": 0.5}
     rec["fn_middle"] = np.zeros(3 * n)
     assert hold_tips(rec, ix)["middle"]["use"] is None
+
+
+def test_object_forces_of_a_block_at_rest_carry_its_weight() -> None:
+    """A real plant: the wood block standing on the table, the hand away; the contact forces
+    on it, in its own frame, sum to its weight upwards (m g within 2 %, nothing sideways)."""
+    plant = Plant(SceneConfig(object_name="block_wood"))
+    plant.step(500)
+    forces = object_forces(plant)
+    hand = [b for b in forces if b.startswith(("hand", "thumb", "index", "middle", "ring"))]
+    assert not hand
+    total = np.sum(list(forces.values()), axis=0)
+    m, d = plant.model, plant.data
+    obj = m.body("object").id
+    weight = float(m.body_subtreemass[obj]) * float(-m.opt.gravity[2])
+    up_obj = d.xmat[obj].reshape(3, 3).T @ np.array([0.0, 0.0, 1.0])
+    assert total == pytest.approx(weight * up_obj, abs=0.02 * weight)
