@@ -63,6 +63,7 @@ RUN_ARGS = [
 ]
 EXPERIMENTS = (
     "grasp-phases",
+    "sensorimotor-grasping",
     "slip-reflexes",
     "ih2-slip",
     "teleimpedance-grasp",

@@ -1,0 +1,307 @@
+"""003 §IV-B, §IV-C and §V on 003's simulated hand: the sensorimotor controller (M3) vs
+position control (M1, ``open_loop``).
+
+- **Fig. 6** (``pour``): the paper cup grasped with the tripod, lifted and held; 100 g poured
+  in over 3 s (003: rice, shear 80 -> 700 mN). 003: the normal force follows the shear, the
+  ratio stays near μ_s ζ_p, the cup is neither dropped nor crushed. Both modes.
+- **Fig. 7** (``weights``): the held cup, 50 g dropped in three times 1.5 s apart. 003: the
+  Haar detector flags the slip, ζ_p 0.8 -> 0.7 (-> 0.6), the grip rises, the cup is kept. M3.
+- **Experiment I** (Fig. 8): pick-lift-replace of delicate objects (the paper cup with water,
+  the egg, the orange, the soft ball; grasps ``sensorimotor_grasping_trial.GRASPS``), N trials
+  per object and mode with seeded jitter of the pose and the mass; success as
+  ``sensorimotor_grasping_verdicts``. 003: success 71 -> 97 % (cup with water), 50 -> 93 %
+  (egg), overall 75 -> 96 %.
+
+Trials run on a real Session (``sensorimotor_grasping_trial``), deterministic per seed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from server.experiments import claims_line
+from server.experiments.progress import Progress
+from server.experiments.sensorimotor_grasping_trial import (
+    GRASPS,
+    MODES,
+    LoadTrial,
+    PickTrial,
+    load_trial,
+    pick_trial,
+)
+from server.experiments.sensorimotor_grasping_verdicts import follows_shear, success_rate
+
+NAME = "sensorimotor-grasping"
+DESCRIPTION = "003 §IV-V: sensorimotor grasping (M3) vs position control (M1) on 003's hand"
+HANDS = ("hit_dexterous",)
+#: Experiment I objects and trials per object and mode (full, quick).
+OBJECTS: tuple[str, ...] = ("paper_cup", "egg", "orange", "soft_ball")
+QUICK_OBJECTS: tuple[str, ...] = ("paper_cup", "soft_ball")
+TRIALS, QUICK_TRIALS = 10, 1
+#: 003 Fig. 8 success [%] (M1, M3); the foam's 60 -> 96 % is 003 §V's text.
+PAPER = {
+    "paper_cup": (71.0, 97.0),
+    "egg": (50.0, 93.0),
+    "soft_ball": (60.0, 96.0),
+    "overall": (75.0, 96.0),
+}
+#: Fig. 6: the grip follows the shear when their correlation over the pour is at least this
+#: and the median ratio is within RATIO_TOL of μ_s ζ_p [-].
+FOLLOW_CORR, RATIO_TOL = 0.8, 0.1
+
+
+@dataclass
+class SensorimotorGraspingResult:
+    summary: dict[str, Any]
+    picks: list[PickTrial]
+    loads: list[LoadTrial]
+
+
+def _job(args: tuple[str, ...]) -> PickTrial | LoadTrial:
+    kind = args[0]
+    if kind == "pick":
+        return pick_trial(args[1], args[2], int(args[3]))
+    return load_trial(args[1], args[2])
+
+
+def run(
+    quick: bool = False, progress: Progress | None = None, workers: int = 2
+) -> SensorimotorGraspingResult:
+    """Fig. 6 under both modes, Fig. 7 under M3 and Experiment I (``OBJECTS`` x ``TRIALS``,
+    or the quick subset), `workers` trials in parallel."""
+    objs, n = (QUICK_OBJECTS, QUICK_TRIALS) if quick else (OBJECTS, TRIALS)
+    jobs: list[tuple[str, ...]] = [("load", "pour", m) for m in MODES]
+    jobs.append(("load", "weights", "sensorimotor"))
+    jobs += [("pick", o, m, str(s)) for o in objs for m in MODES for s in range(n)]
+    if progress is not None:
+        progress.total = len(jobs)
+    w0 = time.perf_counter()
+    out: list[PickTrial | LoadTrial | None] = [None] * len(jobs)
+    if workers <= 1:
+        for i, j in enumerate(jobs):
+            out[i] = _job(j)
+            if progress is not None:
+                progress.step("/".join(j[1:]))
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=ctx) as ex:
+            futs = {ex.submit(_job, j): i for i, j in enumerate(jobs)}
+            for fut in as_completed(futs):
+                i = futs[fut]
+                out[i] = fut.result()
+                if progress is not None:
+                    progress.step("/".join(jobs[i][1:]))
+    picks = [t for t in out if isinstance(t, PickTrial)]
+    loads = [t for t in out if isinstance(t, LoadTrial)]
+    wall = time.perf_counter() - w0
+    return SensorimotorGraspingResult(
+        _summary(picks, loads, objs, n, quick, wall, workers), picks, loads
+    )
+
+
+def _load_summary(t: LoadTrial) -> dict[str, Any]:
+    """What a loaded cup did after the load began: held, crushed, the grip's following of the
+    shear, ζ_p's lowest value and the slip events, the grip before and at the end [N]."""
+    tr = t.trace
+    tt = np.array(tr["t"])
+    after = tt >= t.t_load
+    fn = np.array(tr["fn"]).sum(axis=1)
+    ft = np.array(tr["ft"]).sum(axis=1)
+    corr, dratio = follows_shear(fn[after], ft[after], t.ratio_target)
+    zeta = np.array(tr["zeta"])
+    slips = np.array(tr["slips"])
+    before = ~after
+    return {
+        "kind": t.kind,
+        "mode": t.mode,
+        "held": t.held,
+        "crushed": t.crushed,
+        "peak_grip_n": round(t.peak_grip_n, 2),
+        "shear_n": [round(float(ft[after][0]), 3), round(float(ft[-1]), 3)] if after.any() else [],
+        "normal_n": [round(float(fn[after][0]), 3), round(float(fn[-1]), 3)] if after.any() else [],
+        "corr_normal_shear": None if math.isnan(corr) else round(corr, 3),
+        "ratio_minus_target": None if math.isnan(dratio) else round(dratio, 3),
+        "zeta_min": round(float(zeta[after].min()), 2) if after.any() else None,
+        "slips_during_load": int(slips[-1] - (slips[before][-1] if before.any() else 0.0)),
+        "wall_s": round(t.wall_s, 1),
+    }
+
+
+def _summary(
+    picks: list[PickTrial],
+    loads: list[LoadTrial],
+    objs: tuple[str, ...],
+    n: int,
+    quick: bool,
+    wall: float,
+    workers: int,
+) -> dict[str, Any]:
+    rate: dict[str, dict[str, float]] = {m: {} for m in MODES}
+    reasons: dict[str, dict[str, dict[str, int]]] = {m: {} for m in MODES}
+    for m in MODES:
+        for o in objs:
+            ts = [t for t in picks if t.mode == m and t.object == o]
+            rate[m][o] = round(success_rate([t.verdict.success for t in ts]), 1)
+            rs: dict[str, int] = {}
+            for t in ts:
+                rs[t.verdict.reason] = rs.get(t.verdict.reason, 0) + 1
+            reasons[m][o] = rs
+        ts = [t for t in picks if t.mode == m]
+        rate[m]["overall"] = round(success_rate([t.verdict.success for t in ts]), 1)
+    fig = {f"{t.kind}/{t.mode}": _load_summary(t) for t in loads}
+    pour = fig.get("pour/sensorimotor", {})
+    w = fig.get("weights/sensorimotor", {})
+    m1, m3 = rate["open_loop"], rate["sensorimotor"]
+    claims = {
+        "fig6_grip_follows_shear": bool(
+            pour.get("corr_normal_shear") is not None
+            and pour["corr_normal_shear"] >= FOLLOW_CORR
+            and abs(pour["ratio_minus_target"]) <= RATIO_TOL
+        ),
+        "fig6_cup_kept_not_crushed": bool(pour.get("held") and not pour.get("crushed")),
+        "fig7_slip_lowers_zeta": bool(
+            w.get("slips_during_load", 0) > 0 and (w.get("zeta_min") or 1.0) <= 0.7 + 1e-9
+        ),
+        "fig7_cup_kept": bool(w.get("held") and not w.get("crushed")),
+        "m3_at_least_m1_on_every_object": all(m3[o] >= m1[o] for o in objs),
+        "m3_higher_overall": m3["overall"] > m1["overall"],
+        "m3_overall_near_003": abs(m3["overall"] - PAPER["overall"][1]) <= 10.0,
+    }
+    return {
+        "experiment": NAME,
+        "quick": quick,
+        "objects": list(objs),
+        "grasps": {o: GRASPS[o] for o in objs},
+        "trials_per_object": n,
+        "success_pct": rate,
+        "failures": reasons,
+        "fig6_fig7": fig,
+        "paper": PAPER,
+        "wall_s": round(wall, 1),
+        "workers": workers,
+        "trials": [t.as_dict() for t in picks],
+        "claims": claims,
+    }
+
+
+def write_outputs(res: SensorimotorGraspingResult, out_dir: Path) -> list[Path]:
+    """``fig6_pour.png``, ``fig7_weights.png``, ``success.png`` and README.md."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    outs: list[Path] = []
+    for kind, title in (
+        ("pour", "Fig. 6-like: 100 g poured into the held paper cup"),
+        ("weights", "Fig. 7-like: 50 g weights dropped into the held paper cup"),
+    ):
+        ts = [t for t in res.loads if t.kind == kind]
+        if not ts:
+            continue
+        fig, axs = plt.subplots(4, 1, figsize=(9, 8), sharex=True)
+        for i, t in enumerate(ts):
+            tr = t.trace
+            tt = np.array(tr["t"]) - t.t_load
+            fn = np.array(tr["fn"]).sum(axis=1)
+            ft = np.array(tr["ft"]).sum(axis=1)
+            c, lab = f"C{i}", t.mode
+            axs[0].plot(tt, ft, color=c, ls="--", label=f"shear {lab}")
+            axs[0].plot(tt, fn, color=c, label=f"normal {lab}")
+            ratio = np.divide(ft, fn, out=np.zeros_like(ft), where=fn > 0.05)
+            axs[1].plot(tt, ratio, color=c, label=lab)
+            axs[1].axhline(t.ratio_target, color="k", lw=0.6, ls=":")
+            axs[2].plot(tt, tr["zeta"], color=c, label=f"ζ_p {lab}")
+            axs[3].plot(tt, tr["height"], color=c, label=f"height {lab}")
+            ax3 = axs[3].twinx()
+            ax3.plot(tt, np.array(tr["added"]) * 1e3, color=c, lw=0.6, ls=":")
+            ax3.set_ylabel("added [g] (:)")
+        axs[0].set_ylabel("tips' sum [N]")
+        axs[1].set_ylabel("shear / normal [-]")
+        axs[1].set_ylim(0, 1.5)
+        axs[2].set_ylabel("ζ_p [-]")
+        axs[3].set_ylabel("height [m]")
+        axs[3].set_xlabel("time from the start of the load [s]")
+        for a in axs:
+            a.legend(fontsize=7)
+        fig.suptitle(title)
+        fig.tight_layout()
+        p = out_dir / f"fig_{kind}.png"
+        fig.savefig(p, dpi=100)
+        plt.close(fig)
+        outs.append(p)
+    s = res.summary
+    objs = s["objects"]
+    fig, ax = plt.subplots(figsize=(8, 4))
+    x = np.arange(len(objs) + 1)
+    labels = [*objs, "overall"]
+    for k, m in enumerate(MODES):
+        ax.bar(x + (k - 0.5) * 0.38, [s["success_pct"][m][o] for o in labels], 0.38, label=m)
+    for i, o in enumerate(labels):
+        if o in PAPER:
+            ax.plot([i - 0.38, i], [PAPER[o][0]] * 2, "k:", lw=1)
+            ax.plot([i, i + 0.38], [PAPER[o][1]] * 2, "k-", lw=1)
+    ax.set_xticks(x, labels)
+    ax.set_ylabel("success [%]")
+    ax.set_ylim(0, 105)
+    ax.set_title("Experiment I: pick-lift-replace (black: 003 Fig. 8, M1 dotted, M3 solid)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    p = out_dir / "success.png"
+    fig.savefig(p, dpi=100)
+    plt.close(fig)
+    outs.append(p)
+    p = out_dir / "README.md"
+    p.write_text(_readme(s), encoding="utf-8")
+    outs.append(p)
+    return outs
+
+
+def _readme(s: dict[str, Any]) -> str:
+    objs = s["objects"]
+    rows = []
+    for o in [*objs, "overall"]:
+        m1, m3 = s["success_pct"]["open_loop"][o], s["success_pct"]["sensorimotor"][o]
+        paper = PAPER.get(o)
+        ref = f"{paper[0]:.0f} → {paper[1]:.0f}" if paper else "–"
+        f1 = s["failures"]["open_loop"].get(o, {})
+        f3 = s["failures"]["sensorimotor"].get(o, {})
+        grasp = s["grasps"].get(o, "")
+        rows.append(f"| {o} | {grasp} | {m1:.0f} {f1 or ''} | {m3:.0f} {f3 or ''} | {ref} |")
+    figs = []
+    for key, f in s["fig6_fig7"].items():
+        figs.append(
+            f"| {key} | {f['held']} | {f['crushed']} | {f['peak_grip_n']} | {f['shear_n']} | "
+            f"{f['normal_n']} | {f['corr_normal_shear']} | {f['ratio_minus_target']} | "
+            f"{f['zeta_min']} | {f['slips_during_load']} |"
+        )
+    return (
+        f"# {NAME}: {DESCRIPTION}\n\n"
+        "`teleimpedance experiment sensorimotor-grasping` (trials: "
+        "`server/experiments/sensorimotor_grasping_trial.py`, verdicts: "
+        "`sensorimotor_grasping_verdicts.py`; hand: [docs/hit_hand.md](../../hit_hand.md), "
+        "controller: [docs/sensorimotor.md](../../sensorimotor.md)).\n\n"
+        + ("**Quick run.**\n\n" if s["quick"] else "")
+        + "## Fig. 6 and 7: the held paper cup loaded\n\n"
+        "| trial | held | crushed | peak grip [N] | shear start, end [N] | normal start, end "
+        "[N] | corr(normal, shear) | median ratio − μ_s ζ_p | ζ_p min | slips |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n" + "\n".join(figs) + "\n\n"
+        "![pour](fig_pour.png)\n\n![weights](fig_weights.png)\n\n"
+        f"## Experiment I: pick-lift-replace, {s['trials_per_object']} trials per object "
+        "and mode\n\n"
+        "| object | grasp | M1 open_loop success [%] (failures) | M3 sensorimotor [%] "
+        "(failures) | 003 Fig. 8 M1 → M3 [%] |\n|---|---|---|---|---|\n"
+        + "\n".join(rows)
+        + f"\n\nWall time {s['wall_s']} s on {s['workers']} workers.\n\n"
+        "![success](success.png)\n\n" + claims_line(s["claims"])
+    )
