@@ -203,7 +203,14 @@ class Plant:
         scale = (m0 + total) / m0
         self.model.body_mass[b] = m0 * scale
         self.model.body_inertia[b] = self._body_inertia0[b] * scale
+        # mj_setConst runs the model at qpos0 in `data`: keep the running state around it
+        # (without this, mass added to a held object put the whole scene back at qpos0)
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
         mujoco.mj_setConst(self.model, self.data)
+        mujoco.mj_setState(self.model, self.data, state, spec)
+        mujoco.mj_forward(self.model, self.data)
         self.added_mass = total
         return total
 

@@ -89,7 +89,9 @@ def test_paper_cup_slips_when_rice_is_added_to_a_weak_grasp() -> None:
     tr = pick("paper_cup", 0.4, hold=0.2)
     plant = tr.plant
     assert plant.object_status().lifted and not plant.object_status().damaged
-    plant.add_object_mass(0.15)  # 150 g of rice
+    # 800 g of rice: the 0.4 A grasp holds 400 g (measured once add_object_mass kept the
+    # running state; before, mj_setConst put the scene back at qpos0 and any mass "dropped" it)
+    plant.add_object_mass(0.8)
     settle(plant, 1.0)
     st = plant.object_status()
     assert st.dropped and st.height < 0.05
@@ -97,7 +99,7 @@ def test_paper_cup_slips_when_rice_is_added_to_a_weak_grasp() -> None:
         plant.add_object_mass(5.0)
     with pytest.raises(ConfigError, match="added total"):
         plant.add_object_mass(float("nan"))
-    assert plant.added_mass == pytest.approx(0.15)
+    assert plant.added_mass == pytest.approx(0.8)
     plant.reset()
     assert plant.added_mass == 0.0
     assert plant.model.body_mass[plant.monitor.object_bodies[0]] == pytest.approx(0.0048)

@@ -277,3 +277,23 @@ def test_the_hand_sets_the_controllers_tip_travel(mug_pick: dict) -> None:
     s: Session = mug_pick["session"]
     want = get_hand(HAND).controller_params["sensorimotor"]["tip_radius"]
     assert s.controller.params.tip_radius == want != SensorimotorParams().tip_radius
+
+
+def test_mass_added_to_the_object_keeps_the_scene_where_it_is() -> None:
+    """``Plant.add_object_mass`` (003 Fig. 6's rice, Fig. 7's weights, poured into a held cup)
+    changes the object's mass and nothing of the running state: ``mj_setConst`` evaluates the
+    model at qpos0 in the plant's data, which put the whole scene (hand, arm, object) back at
+    its initial pose mid-grasp (found by the sensorimotor-grasping experiment: every object
+    "fell" when its water was added)."""
+    plant = Plant(SceneConfig(object_name="soft_ball", hand=get_hand(HAND).spec))
+    plant.reset()
+    plant.step(200)
+    d = plant.data
+    q, v, t = d.qpos.copy(), d.qvel.copy(), d.time
+    b = plant.monitor.object_bodies[0]
+    m0 = float(plant.model.body_mass[b])
+    plant.add_object_mass(0.05)
+    assert plant.model.body_mass[b] == pytest.approx(m0 + 0.05)
+    np.testing.assert_array_equal(d.qpos, q)
+    np.testing.assert_array_equal(d.qvel, v)
+    assert d.time == t
