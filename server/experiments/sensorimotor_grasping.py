@@ -35,7 +35,12 @@ from server.experiments.sensorimotor_grasping_trial import (
     load_trial,
     pick_trial,
 )
-from server.experiments.sensorimotor_grasping_verdicts import follows_shear, success_rate
+from server.experiments.sensorimotor_grasping_verdicts import (
+    DENT_SHARE,
+    follows_shear,
+    success_rate,
+)
+from sim.objects import get_object
 
 NAME = "sensorimotor-grasping"
 DESCRIPTION = "003 §IV-V: sensorimotor grasping (M3) vs position control (M1) on 003's hand"
@@ -123,6 +128,8 @@ def _load_summary(t: LoadTrial) -> dict[str, Any]:
     return {
         "kind": t.kind,
         "mode": t.mode,
+        "lifted_at_load": t.lifted_at_load,
+        "peak_before_load_n": round(t.peak_before_load_n, 2),
         "held": t.held,
         "crushed": t.crushed,
         "peak_grip_n": round(t.peak_grip_n, 2),
@@ -158,18 +165,25 @@ def _summary(
         ts = [t for t in picks if t.mode == m]
         rate[m]["overall"] = round(success_rate([t.verdict.success for t in ts]), 1)
     fig = {f"{t.kind}/{t.mode}": _load_summary(t) for t in loads}
+    frag = {o: float(get_object(o).fragility) for o in objs}
+    crushed_closing = {
+        m: sum(t.peak_close_n > frag[t.object] for t in picks if t.mode == m) for m in MODES
+    }
     pour = fig.get("pour/sensorimotor", {})
     w = fig.get("weights/sensorimotor", {})
     m1, m3 = rate["open_loop"], rate["sensorimotor"]
     claims = {
         "fig6_grip_follows_shear": bool(
-            pour.get("corr_normal_shear") is not None
+            pour.get("lifted_at_load")
+            and pour.get("corr_normal_shear") is not None
             and pour["corr_normal_shear"] >= FOLLOW_CORR
             and abs(pour["ratio_minus_target"]) <= RATIO_TOL
         ),
         "fig6_cup_kept_not_crushed": bool(pour.get("held") and not pour.get("crushed")),
         "fig7_slip_lowers_zeta": bool(
-            w.get("slips_during_load", 0) > 0 and (w.get("zeta_min") or 1.0) <= 0.7 + 1e-9
+            w.get("lifted_at_load")
+            and w.get("slips_during_load", 0) > 0
+            and (w.get("zeta_min") or 1.0) <= 0.7 + 1e-9
         ),
         "fig7_cup_kept": bool(w.get("held") and not w.get("crushed")),
         "m3_at_least_m1_on_every_object": all(m3[o] >= m1[o] for o in objs),
@@ -184,6 +198,7 @@ def _summary(
         "trials_per_object": n,
         "success_pct": rate,
         "failures": reasons,
+        "crushed_in_closing": crushed_closing,
         "fig6_fig7": fig,
         "paper": PAPER,
         "wall_s": round(wall, 1),
@@ -281,7 +296,8 @@ def _readme(s: dict[str, Any]) -> str:
     figs = []
     for key, f in s["fig6_fig7"].items():
         figs.append(
-            f"| {key} | {f['held']} | {f['crushed']} | {f['peak_grip_n']} | {f['shear_n']} | "
+            f"| {key} | {f['lifted_at_load']} ({f['peak_before_load_n']} N) | {f['held']} | "
+            f"{f['crushed']} | {f['peak_grip_n']} | {f['shear_n']} | "
             f"{f['normal_n']} | {f['corr_normal_shear']} | {f['ratio_minus_target']} | "
             f"{f['zeta_min']} | {f['slips_during_load']} |"
         )
@@ -293,9 +309,10 @@ def _readme(s: dict[str, Any]) -> str:
         "controller: [docs/sensorimotor.md](../../sensorimotor.md)).\n\n"
         + ("**Quick run.**\n\n" if s["quick"] else "")
         + "## Fig. 6 and 7: the held paper cup loaded\n\n"
-        "| trial | held | crushed | peak grip [N] | shear start, end [N] | normal start, end "
+        "| trial | lifted at the load (peak grip before) | held at the end | crushed | "
+        "peak grip [N] | shear start, end [N] | normal start, end "
         "[N] | corr(normal, shear) | median ratio − μ_s ζ_p | ζ_p min | slips |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n" + "\n".join(figs) + "\n\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n" + "\n".join(figs) + "\n\n"
         "![pour](fig_pour.png)\n\n![weights](fig_weights.png)\n\n"
         f"## Experiment I: pick-lift-replace, {s['trials_per_object']} trials per object "
         "and mode\n\n"
@@ -303,5 +320,57 @@ def _readme(s: dict[str, Any]) -> str:
         "(failures) | 003 Fig. 8 M1 → M3 [%] |\n|---|---|---|---|---|\n"
         + "\n".join(rows)
         + f"\n\nWall time {s['wall_s']} s on {s['workers']} workers.\n\n"
-        "![success](success.png)\n\n" + claims_line(s["claims"])
+        "![success](success.png)\n\n" + claims_line(s["claims"]) + "\n" + _reading(s)
     )
+
+
+def _reading(s: dict[str, Any]) -> str:
+    """What the run shows against 003, from its trials: per object and mode the median peak
+    grip in the closing (on the table, before the lift) and over the trial [N], the median
+    deepest dent [mm], and how many trials were lifted."""
+    lines = [
+        "## What the run shows\n",
+        "| object | mode | lifted | peak grip in the closing, median [N] | peak grip, median "
+        "[N] | crush force [N] | dent, median [mm] (limit) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for o in s["objects"]:
+        spec = get_object(o)
+        width = 2.0 * min(float(v) for v in spec.geoms[0].size[:1] or [0.0])
+        if spec.geoms[0].type == "ellipsoid":
+            width = 2.0 * min(float(v) for v in spec.geoms[0].size)
+        for m in MODES:
+            ts = [t for t in s["trials"] if t["object"] == o and t["mode"] == m]
+            if not ts:
+                continue
+            med = {k: float(np.median([t[k] for t in ts])) for k in MEDIANS}
+            lines.append(
+                f"| {o} | {m} | {sum(t['lifted'] for t in ts)}/{len(ts)} | "
+                f"{med['peak_close_n']:.1f} | {med['peak_grip_n']:.1f} | {spec.fragility:g} | "
+                f"{med['dent_mm']:.1f} ({DENT_SHARE * width * 1e3:.1f}) |"
+            )
+    return "\n".join(lines) + "\n\n" + READING
+
+
+#: Trial fields whose medians :func:`_reading` reports.
+MEDIANS = ("peak_close_n", "peak_grip_n", "dent_mm")
+#: The measured reasons behind the table above (docs/sensorimotor.md, *Experiment*).
+READING = (
+    "003's results do not reproduce on this hand; the claims above say which. The reasons, "
+    "measured (docs/sensorimotor.md, *Experiment*):\n\n"
+    "1. **The paper cup is crushed while it still stands on the table**, under M1 and M3 alike. "
+    "On the standing cup the tips' shear/normal ratio is the fingers' kinematics (a finger "
+    "curling onto a cylinder slides its tip along it: ~0.5, above μ_s ζ_p = 0.32) before any "
+    "load, so eq 6 raises K until the f_max ceiling: the three tips press ~9-11 N each, and "
+    "the palm and the thumb's proximal phalanges, which carry no tactile unit, ~8 N each "
+    "(one M3 trial: 46.7 N total on a 10 N cup). The posture θ_0 runs to the motors' full "
+    "travel, so M1 presses at stall. M3 cannot yield what it does not sense.\n"
+    "2. **Fig. 6 and 7 therefore load a cup that was not lifted**: their traces show the "
+    "ratio law and the Haar detector at work on a cup that is already lost, and their claims "
+    "are False for that reason, not for the laws (tested on springs, "
+    "tests/controllers/test_sensorimotor.py).\n"
+    "3. **M1 and M3 differ little** where the object is lifted (the power wrap of the ball and "
+    "the fruit): on a wrap every motor ends at its current limit either way (docs/hit_hand.md, "
+    "*The mug*), so the grip, the dent and the verdict are the hand's force capacity, not the "
+    "controller's choice.\n"
+)

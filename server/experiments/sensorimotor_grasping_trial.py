@@ -23,7 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from server.experiments.sensorimotor_grasping_verdicts import PickVerdict, pick_verdict
+from server.experiments.sensorimotor_grasping_verdicts import (
+    HELD_HEIGHT,
+    PickVerdict,
+    pick_verdict,
+)
 from server.session import Session
 from sim.objects import get_object
 from wire.commands import parse_command
@@ -52,7 +56,8 @@ TRACE_EVERY = 10
 @dataclass
 class PickTrial:
     """One pick-lift-replace trial: its object, mode, seed, grasp and jitter, the verdict,
-    peak grip [N], deepest dent [mm], mass added [g], sim and wall time [s]."""
+    peak grip [N] over the trial and before the lift (the closing on the table), deepest
+    dent [mm], mass added [g], sim and wall time [s]."""
 
     object: str
     mode: str
@@ -62,6 +67,7 @@ class PickTrial:
     added_g: float
     verdict: PickVerdict
     peak_grip_n: float
+    peak_close_n: float
     dent_mm: float
     sim_s: float
     wall_s: float
@@ -79,6 +85,7 @@ class PickTrial:
                 for k, v in self.verdict._asdict().items()
             },
             "peak_grip_n": round(self.peak_grip_n, 2),
+            "peak_close_n": round(self.peak_close_n, 2),
             "dent_mm": round(self.dent_mm, 2),
             "sim_s": round(self.sim_s, 2),
             "wall_s": round(self.wall_s, 2),
@@ -88,11 +95,14 @@ class PickTrial:
 @dataclass
 class LoadTrial:
     """A held cup loaded (Fig. 6 ``pour`` / Fig. 7 ``weights``): the trace, when the loading
-    began [s], the final status and the peak grip [N]."""
+    began [s], whether the cup was lifted then and the peak grip [N] until then, the final
+    status and the peak grip [N]."""
 
     kind: str
     mode: str
     t_load: float
+    lifted_at_load: bool
+    peak_before_load_n: float
     held: bool
     crushed: bool
     peak_grip_n: float
@@ -178,6 +188,7 @@ def pick_trial(obj: str, mode: str, seed: int) -> PickTrial:
     r.run(0.2)  # the object settles on the table
     x0 = r.p.monitor.object_position.copy()
     r.grasp(grasp, dx, dy)
+    peak_close = float(r.p.object_status().peak_grip_force)
     r.p.add_object_mass(added)
     n0 = len(r.trace["height"])
     r.segment("lift", height=0.15)
@@ -203,7 +214,8 @@ def pick_trial(obj: str, mode: str, seed: int) -> PickTrial:
     )
     return PickTrial(
         obj, mode, seed, grasp, (dx * 1e3, dy * 1e3), added * 1e3, v,
-        float(st.peak_grip_force), r.dent * 1e3, r.p.time, time.perf_counter() - w0,
+        float(st.peak_grip_force), peak_close, r.dent * 1e3, r.p.time,
+        time.perf_counter() - w0,
     )  # fmt: skip
 
 
@@ -225,6 +237,8 @@ def load_trial(kind: str, mode: str, seed: int = 0) -> LoadTrial:
     r.segment("lift", height=0.15)
     r.run(0.5)
     t_load = r.p.time
+    lifted_at_load = r.p.monitor.height() > HELD_HEIGHT
+    peak_before = float(r.p.object_status().peak_grip_force)
     dt = r.s.control_dt
     if kind == "pour":
         n = int(round(POUR_S / dt))
@@ -239,6 +253,7 @@ def load_trial(kind: str, mode: str, seed: int = 0) -> LoadTrial:
     st = r.p.object_status()
     params = r.s.controller.params
     return LoadTrial(
-        kind, mode, t_load, bool(st.lifted), bool(st.damaged), float(st.peak_grip_force),
-        float(params.mu_s * params.zeta_p), r.trace, time.perf_counter() - w0,
+        kind, mode, t_load, bool(lifted_at_load), peak_before, bool(st.lifted),
+        bool(st.damaged), float(st.peak_grip_force), float(params.mu_s * params.zeta_p),
+        r.trace, time.perf_counter() - w0,
     )  # fmt: skip

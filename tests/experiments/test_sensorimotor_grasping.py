@@ -166,3 +166,31 @@ def test_the_claims_follow_from_the_numbers(quick: dict[str, Any]) -> None:
     m1, m3 = quick["success_pct"]["open_loop"], quick["success_pct"]["sensorimotor"]
     assert c["m3_at_least_m1_on_every_object"] == all(m3[o] >= m1[o] for o in quick["objects"])
     assert c["m3_higher_overall"] == (m3["overall"] > m1["overall"])
+
+
+def test_the_measured_reasons_of_what_does_not_reproduce(quick: dict[str, Any]) -> None:
+    """003's paper cup does not reproduce on this hand, and the run says why: the tripod from
+    the side pose presses the 4.8 g cup past its 10 N crush force while it still stands on the
+    table, under M1 and M3 alike (docs/experiments/sensorimotor-grasping/README.md: the tips'
+    ratio on the standing cup is the fingers' kinematics, ~0.5 > μ_s ζ_p, so eq 6 raises K to
+    the f_max ceiling; the palm and the thumb's proximal phalanges, unsensed, add the rest).
+    Fig. 6-7 then load a cup that was not lifted, and their claims are False for that reason."""
+    cup = [t for t in quick["trials"] if t["object"] == "paper_cup"]
+    assert cup and all(t["peak_close_n"] > _fragility("paper_cup") for t in cup), cup
+    assert all(not t["success"] for t in cup)
+    for key, f in quick["fig6_fig7"].items():
+        assert f["peak_before_load_n"] > _fragility("paper_cup"), (key, f)
+        if not f["lifted_at_load"]:
+            assert not quick["claims"]["fig6_grip_follows_shear"]
+            assert not quick["claims"]["fig7_slip_lowers_zeta"]
+
+
+def test_the_foam_ball_is_lifted_under_both_modes(quick: dict[str, Any]) -> None:
+    """What the hand can grasp: the power wrap lifts the soft ball (docs/hit_hand.md)."""
+    ball = [t for t in quick["trials"] if t["object"] == "soft_ball"]
+    assert {t["mode"] for t in ball} == {"open_loop", "sensorimotor"}
+    assert all(t["lifted"] for t in ball), ball
+
+
+def test_m3_is_not_below_m1_on_any_object(quick: dict[str, Any]) -> None:
+    assert quick["claims"]["m3_at_least_m1_on_every_object"], quick["success_pct"]
