@@ -78,10 +78,13 @@ def _job(args: tuple[str, ...]) -> PickTrial | LoadTrial:
 def run(
     quick: bool = False, progress: Progress | None = None, workers: int = 2
 ) -> SensorimotorGraspingResult:
-    """Fig. 6 under both modes, Fig. 7 under M3 and Experiment I (``OBJECTS`` x ``TRIALS``,
-    or the quick subset), `workers` trials in parallel."""
+    """Fig. 6 under both modes (quick: M3 only), Fig. 7 under M3 and Experiment I
+    (``OBJECTS`` x ``TRIALS``, or the quick subset), `workers` trials in parallel."""
     objs, n = (QUICK_OBJECTS, QUICK_TRIALS) if quick else (OBJECTS, TRIALS)
-    jobs: list[tuple[str, ...]] = [("load", "pour", m) for m in MODES]
+    # the quick run leaves out M1's pour (Fig. 6's comparison; ~15 s CPU)
+    jobs: list[tuple[str, ...]] = [
+        ("load", "pour", m) for m in MODES if not quick or m != "open_loop"
+    ]
     jobs.append(("load", "weights", "sensorimotor"))
     jobs += [("pick", o, m, str(s)) for o in objs for m in MODES for s in range(n)]
     if progress is not None:

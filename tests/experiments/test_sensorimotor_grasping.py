@@ -122,11 +122,7 @@ def quick(jobs: Any) -> dict[str, Any]:
 
 def test_the_quick_run_has_every_part(quick: dict[str, Any]) -> None:
     assert quick["quick"] is True and quick["experiment"] == "sensorimotor-grasping"
-    assert set(quick["fig6_fig7"]) == {
-        "pour/open_loop",
-        "pour/sensorimotor",
-        "weights/sensorimotor",
-    }
+    assert set(quick["fig6_fig7"]) == {"pour/sensorimotor", "weights/sensorimotor"}
     objs = quick["objects"]
     trials = quick["trials"]
     assert len(trials) == 2 * len(objs) * quick["trials_per_object"]
