@@ -12,8 +12,10 @@ dropped nor broken "and without large deformation". Ours:
   smallest width [m]. 003 gives no number; 5 % of the width (3.6 mm on the 72 mm cup, 2.2 mm
   on the 44 mm egg) is a dent one sees, where a paper cup's rim goes oval.
 - **dropped**: not above :data:`HELD_HEIGHT` at the end of the hold [m].
-- **replaced**: back on the table within :data:`REPLACED_XY` [m] of where it stood, its base
-  within :data:`REPLACED_Z` [m] of its start height, and (a standing cup only) upright within
+- **replaced**: set down on the table: its centre within :data:`REPLACED_Z` [m] of its start
+  height, within :data:`REPLACED_XY` [m] of where it stood (003 §V Experiment II: "set down at
+  a different location" counts; the place segment lowers the hand where it lifted, so the
+  object is off only by what it moved in the hand), and (a standing cup only) upright within
   :data:`REPLACED_TILT` [deg].
 """
 
@@ -28,9 +30,10 @@ import numpy as np
 DENT_SHARE = 0.05
 #: Held at the end of the hold: the object above this over its start height [m].
 HELD_HEIGHT = 0.05
-#: Replaced: within this of its start on the table [m], its height within this [m] and, a
-#: standing object, upright within this [deg] (004's experiment's, grasp_phases.py).
-REPLACED_XY, REPLACED_Z, REPLACED_TILT = 0.03, 0.01, 20.0
+#: Replaced: within this of its start on the table [m] (003 Experiment II: set down anywhere;
+#: a hand's width), its height within this [m] and, a standing object, upright within this
+#: [deg] (the last two 004's experiment's, grasp_phases.py).
+REPLACED_XY, REPLACED_Z, REPLACED_TILT = 0.10, 0.01, 20.0
 
 
 class PickVerdict(NamedTuple):

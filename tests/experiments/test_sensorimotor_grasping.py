@@ -73,7 +73,8 @@ def test_a_lying_object_is_not_judged_by_its_tilt() -> None:
 def test_the_thresholds_on_their_edges() -> None:
     assert not crushed(10.0, 10.0) and crushed(10.01, 10.0) and not crushed(1e6, math.inf)
     assert not deformed(DENT_SHARE * 0.044, 0.044) and deformed(DENT_SHARE * 0.044 + 1e-6, 0.044)
-    assert replaced(HERE, HERE + [0.029, 0.0, 0.0], 0.0, True)
+    assert replaced(HERE, HERE + [REPLACED_XY - 0.001, 0.0, 0.0], 0.0, True)
+    assert not replaced(HERE, HERE + [0.0, 0.0, 0.011], 0.0, True)  # not down on the table
     held = np.array([0.0, 0.1, HELD_HEIGHT])  # at the edge at the end: dropped
     assert _verdict(heights=held).reason == "dropped"
 
