@@ -357,7 +357,7 @@ def _reading(s: dict[str, Any]) -> str:
 
 #: Trial fields whose medians :func:`_reading` reports.
 MEDIANS = ("peak_close_n", "peak_grip_n", "dent_mm")
-#: The measured reasons behind the table above (full run of 2026-12-17; docs/sensorimotor.md,
+#: The measured reasons behind the table above (the full run of 2026-12-17; docs/sensorimotor.md,
 #: *Experiment*, has the probes).
 READING = (
     "003's results do not reproduce on this hand: no object is picked, lifted and replaced "
@@ -381,7 +381,8 @@ READING = (
     "peak 1.1 N) and pushes it away; the orange's side pose (the library's) does not wrap it and "
     "it is squeezed past its 60 N (median 67 N) on the table. 003's hand has its own grasp "
     "poses only for the mug and the soft ball (docs/hit_hand.md).\n"
-    "4. **The soft ball is lifted every time but dented past the limit**: the power wrap at "
+    "4. **The soft ball is lifted every time and set down (18 of the 19 it kept) but dented "
+    "past the limit**: the power wrap at "
     "the current limit presses 4.7 mm (M3) and 5.6 mm (M1) into a 70 mm foam ball (limit 3.5 "
     "mm); M3 presses less (peak 120 vs 138 N), not little enough.\n"
     "5. **Fig. 6-7**: the empty cup (4.8 g, crushed in the close) is lifted; the rice and the "
