@@ -179,22 +179,26 @@ PINCH_READING: dict[str, tuple[str, str]] = {
     "fig10_reflex_only_for_slippery": (
         "as 000 Fig. 10: K and q_d rise most for tape, less for wood, hardly for sandpaper "
         "(mean dK < 1 Nm/rad).",
-        "not as 000: K and q_d rise alike for tape and wood (within a few %) and less for "
-        "sandpaper, but sandpaper's mean dK stays above 1 Nm/rad: on the pinch the "
-        "sandpaper block swings in the grasp "
-        "at lift-off: on the table the fingers tilt it (9 deg) before the thumb tip meets it, "
-        "0.2 s into the lift, and it pivots on its bottom edge to 26 deg before it leaves the "
-        "table (4 cm in the palm in the baseline's lift too; docs/slip_reflex.md \"The thumb "
-        'at the grasp"), and S_w > 0 meanwhile, so the reflex acts on it. A pinch through '
-        "its centre of mass does not stop the swing (it turns 30 deg in lift and hold with "
-        "the pinch 13.5 mm above the centre, 33-34 deg with it 1-4 mm from it: the table holds "
-        'the bottom edge) and lets the baseline keep it at 0.40 A (docs/slip_reflex.md "A '
-        'pinch through the centre of mass").',
+        "not as 000: K and q_d rise alike on the three blocks (see the table): the reflex "
+        "reads the same slip on every surface. Under Impedance the middle tip, the worst tip "
+        "in 65-85 % of the ticks, sits at its friction limit on all three blocks (hold use "
+        "(|F_t|/mu_T + |tau|/mu_R)/F_n 1.06-1.08) and slides along the face, so S_w is about "
+        '0.27 F_n whatever mu is (docs/slip_reflex.md "Where S_w comes from", slip15j): the '
+        "synergy's closure drags the three fingertips up the block's face at their friction "
+        "limit (their pull 0.94 / 1.47 / 2.25 N on tape / wood / sandpaper against "
+        "mu sum F_n 1.03 / 1.63 / 2.50 N) while the thumb carries the rest of the weight or "
+        'pushes the block down ("A pinch that presses into the face", slip15k), so the tips\' '
+        "shear is the grasp's internal force, not the load. It is not the caps (dq_d at its cap "
+        "in 6-10 % of the ticks), the push, the torsional friction, the index's margin, the "
+        "arming or the law (16 controller variants), nor the pose (79 pinch poses, roll and "
+        "pitch included) or a wooden base under the blocks (the sandpaper block's swing at "
+        "lift-off is a roll of the same closure).",
     ),
     "fig10_normal_force_tape_wood_sandpaper": (
         "as 000 §II and Fig. 10: the lower the friction, the higher the grip.",
         "not as 000: sandpaper's hold grip is the lowest, but tape's and wood's are alike "
-        "(see the table): the bounded push gives both about the same grip.",
+        "(see the table): the reflex acts alike on both (the claim above: the fingertips' "
+        "internal shear, not the load, sets S_w).",
     ),
     "fig10_safety_margin_in_human_range": (
         "as 000 §II: every surface's tip margin lies in the human 16-42 %.",

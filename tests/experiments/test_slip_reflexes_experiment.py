@@ -476,19 +476,16 @@ def test_fig10_the_baseline_needs_the_reflex(slip) -> None:
 
 
 def test_fig10_what_does_not_reproduce_and_why(slip) -> None:
-    """Not as in 000 (README): the sandpaper block swings in the pinch at lift-off (the
-    fingers tilt it on the table before the thumb tip meets it, 0.2 s into the lift; it then
-    pivots on the table before it leaves it: > 2 cm in the palm in the baseline's lift too;
-    docs/slip_reflex.md "The thumb at the grasp"), so Impedance acts on it as well; a pinch
-    through its centre of mass does not stop the swing (it pivots on the table's hold on its
-    bottom edge) and lets the baseline keep it at 0.40 A (docs/slip_reflex.md "A pinch
-    through the centre of mass"), so the pinch stays PINCH. Its
-    increments for tape and wood are alike (within 5 %), sandpaper's lower but its mean dK
-    above a tenth of K_0; sandpaper gets the least hold grip, but the bounded push gives
-    tape and wood about the same (within 10 %). The tips' safety margins: only tape's (the
-    slipperiest) lies in the human 16-42 %; wood and sandpaper are held far inside their
-    cones (the old 18-20 % on all three were the runaway's: the squeeze kept every tip at
-    the index's own margin)."""
+    """Not as in 000 (README): the reflex reads about the same slip on every surface. The
+    synergy's closure drags the fingertips up the block's face at their friction limit on all
+    three blocks, so the middle tip's shear is the grasp's internal force and S_w ~ 0.27 F_n
+    whatever mu is (docs/slip_reflex.md "Where S_w comes from" and "A pinch that presses into
+    the face"; the per-tip split is slip_reflexes_sources', tested there); the sandpaper block
+    also swings at lift-off (> 2 cm in the palm in the baseline's lift). So the increments for
+    tape and wood are alike (within 5 %), sandpaper's lower but its mean dK above a tenth of
+    K_0; sandpaper gets the least hold grip, tape and wood about the same (within 10 %). The
+    tips' safety margins: only tape's (the slipperiest) lies in the human 16-42 %; wood and
+    sandpaper are held far inside their cones."""
     base, imp, c = slip["surfaces"]["baseline"], slip["surfaces"]["impedance"], slip["claims"]
     assert base["sandpaper"]["rel_disp_max_m"] > 0.02
     dk = [imp[s]["delta_k_mean"] for s in ("tape", "wood", "sandpaper")]
