@@ -47,7 +47,9 @@ DESCRIPTION = "003 §IV-V: sensorimotor grasping (M3) vs position control (M1) o
 HANDS = ("hit_dexterous",)
 #: Experiment I objects and trials per object and mode (full, quick).
 OBJECTS: tuple[str, ...] = ("paper_cup", "egg", "orange", "soft_ball")
-QUICK_OBJECTS: tuple[str, ...] = ("paper_cup", "soft_ball")
+#: The quick run picks the soft ball only: the paper cup's crush in the closing is the same
+#: close as the Fig. 6/7 trials' (asserted there), and the suite's time is bounded.
+QUICK_OBJECTS: tuple[str, ...] = ("soft_ball",)
 TRIALS, QUICK_TRIALS = 10, 1
 #: 003 Fig. 8 success [%] (M1, M3); the foam's 60 -> 96 % is 003 §V's text.
 PAPER = {

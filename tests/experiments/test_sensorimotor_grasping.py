@@ -168,13 +168,11 @@ def test_the_claims_follow_from_the_numbers(quick: dict[str, Any]) -> None:
 def test_the_measured_reasons_of_what_does_not_reproduce(quick: dict[str, Any]) -> None:
     """003's paper cup does not reproduce on this hand, and the run says why: the tripod from
     the side pose presses the 4.8 g cup past its 10 N crush force while it still stands on the
-    table, under M1 and M3 alike (docs/experiments/sensorimotor-grasping/README.md: the tips'
-    ratio on the standing cup is the fingers' kinematics, ~0.5 > μ_s ζ_p, so eq 6 raises K to
-    the f_max ceiling; the palm and the thumb's proximal phalanges, unsensed, add the rest).
-    Fig. 6-7 then load a cup that was not lifted, and their claims are False for that reason."""
-    cup = [t for t in quick["trials"] if t["object"] == "paper_cup"]
-    assert cup and all(t["peak_close_n"] > _fragility("paper_cup") for t in cup), cup
-    assert all(not t["success"] for t in cup)
+    table (docs/experiments/sensorimotor-grasping/README.md: the tips' ratio on the standing
+    cup is the fingers' kinematics, ~0.5 > μ_s ζ_p, so eq 6 raises K to the f_max ceiling; the
+    palm and the thumb's proximal phalanges, unsensed, add the rest). The quick run checks it
+    on the Fig. 6-7 trials' close under M3 (the full run's cup picks show M1 and M3 alike);
+    their claims are False for that reason."""
     for key, f in quick["fig6_fig7"].items():
         assert f["peak_before_load_n"] > _fragility("paper_cup"), (key, f)
         if not f["lifted_at_load"]:

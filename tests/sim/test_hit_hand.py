@@ -194,7 +194,9 @@ def test_the_free_joints_close_at_80_deg_per_s() -> None:
         assert abs(speed / JOINT_SPEED - 1.0) <= SPEED_TOL, (n, math.degrees(speed))
 
 
-@pytest.fixture(scope="module", params=["mug", "soft_ball"])
+#: The mug only: the soft ball's pick is the sensorimotor-grasping quick run's (tests/
+#: experiments/test_sensorimotor_grasping.py, lifted under both modes).
+@pytest.fixture(scope="module", params=["mug"])
 def mug_pick(request: pytest.FixtureRequest) -> dict[str, Any]:
     """The console's pick of the mug (from the side) and the soft ball (from above; the
     IH2's poses, ``HandEntry.grasps``) on a real Session: ``lift_and_hold``, the controller's declared close

@@ -107,8 +107,10 @@ def test_per_motor_telemetry_has_its_own_plot_group(page):
 
 
 #: Live hand switches from the KIT hand, the Motors group shown before each switch away from
-#: it (the group the next hand lacks: it hung the console's render thread, issue 15).
-SWITCHES = ("softhand", "ih2", "kit_soft", "softhand")
+#: it (the group the next hand lacks: it hung the console's render thread, issue 15); twice,
+#: so a rebuilt console is rebuilt again (the IH2's and 003's hands are built from `info` in
+#: tests/web_ui/test_console_hands.py and test_console_hit.py, without a browser).
+SWITCHES = ("softhand", "kit_soft", "softhand")
 #: Wall-clock budget of one switch as the open page sees it [s]: the engine's rebuild, the
 #: console's info query and rebuild, and the page's update on a loaded 2-core host.
 SWITCH_TIMEOUT_S = 90.0
