@@ -39,8 +39,8 @@ from server.experiments.slip_reflexes import SURFACES
 from server.experiments.slip_reflexes_sources import (
     PHASES,
     SENSED,
-    SIGNALS,
     IndexSettings,
+    record_run,
     variant_claims,
     variant_plan,
 )
@@ -142,39 +142,18 @@ def record_trial(
     (``slip_reflexes_sources.SIGNALS``, as its ``record``) with the controller's index
     settings, and the hold's mean :func:`object_forces` per body [N] (object frame), from one
     run."""
-    rows: list[list[float]] = []
-    seen: list[IndexSettings] = []
     forces: dict[str, np.ndarray] = {}
     n_hold = [0]
 
-    def hook(phase: str, plant: Plant, ctl: SlipReflexController, step: StepResult) -> None:
-        if phase == "approach":
-            return
+    def hold_forces(phase: str, plant: Plant, ctl: SlipReflexController, step: StepResult) -> None:
         if phase == "hold":
             n_hold[0] += 1
             for name, force in object_forces(plant).items():
                 forces[name] = forces.get(name, np.zeros(3)) + force
-        if not seen:
-            seen.append(IndexSettings.of(ctl.params))
-        c = step.frame.tip_contact
-        row = [
-            plant.time,
-            float(PHASES.index(phase)),
-            ctl.s_w,
-            float(ctl.telemetry()["delta_q"]),  # type: ignore[arg-type]
-            ctl.stiffness,
-            float(ctl.armed),
-        ]
-        for f in SENSED:
-            tc = c.get(f)
-            row += [tc.fn, tc.ft, abs(tc.tau)] if tc is not None else [0.0, 0.0, 0.0]
-            row.append(ctl.slip.indices.get(f, 0.0))
-        rows.append(row)
 
-    res = run_trial(cfg, hook)
-    arr = np.array(rows)
+    rec, settings, res = record_run(cfg, hold_forces)
     mean = {k: [round(float(x), 3) for x in v / max(1, n_hold[0])] for k, v in forces.items()}
-    return summarise(res), {k: arr[:, i] for i, k in enumerate(SIGNALS)}, seen[0], mean
+    return summarise(res), rec, settings, mean
 
 
 def hold_tips(

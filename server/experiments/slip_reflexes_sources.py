@@ -48,7 +48,7 @@ from server.experiments.slip_reflexes import (
     pick_claims,
     trial_plan,
 )
-from server.experiments.slip_trial import TrialConfig, run_trial, summarise
+from server.experiments.slip_trial import TickHook, TrialConfig, TrialResult, run_trial, summarise
 from sim.control_loop import StepResult
 from sim.plant import Plant
 
@@ -111,12 +111,23 @@ class IndexSettings(NamedTuple):
 def record(cfg: TrialConfig) -> tuple[dict[str, np.ndarray], IndexSettings]:
     """1 ms recording of `cfg` from the grasp on (:data:`SIGNALS`) and the controller's index
     settings."""
+    rec, settings, _ = record_run(cfg)
+    return rec, settings
+
+
+def record_run(
+    cfg: TrialConfig, also: TickHook | None = None
+) -> tuple[dict[str, np.ndarray], IndexSettings, TrialResult]:
+    """:func:`record` and the trial's result; `also` sees every tick from the grasp on too
+    (e.g. ``slip_reflexes_pose_sweep``'s hold forces)."""
     rows: list[list[float]] = []
     seen: list[IndexSettings] = []
 
     def hook(phase: str, plant: Plant, ctl: SlipReflexController, step: StepResult) -> None:
         if phase == "approach":
             return
+        if also is not None:
+            also(phase, plant, ctl, step)
         if not seen:
             seen.append(IndexSettings.of(ctl.params))
         tel = ctl.telemetry()
@@ -135,9 +146,9 @@ def record(cfg: TrialConfig) -> tuple[dict[str, np.ndarray], IndexSettings]:
             row.append(ctl.slip.indices.get(f, 0.0))
         rows.append(row)
 
-    run_trial(cfg, hook)
+    res = run_trial(cfg, hook)
     arr = np.array(rows)
-    return {k: arr[:, i] for i, k in enumerate(SIGNALS)}, seen[0]
+    return {k: arr[:, i] for i, k in enumerate(SIGNALS)}, seen[0], res
 
 
 def _r(x: Any, nd: int = 3) -> float:

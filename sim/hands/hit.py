@@ -40,14 +40,14 @@ from sim.hand_spec import (
     FingerSensors,
     FingerSpec,
     HandSpec,
-    JointSpec,
     MotorSpec,
     PhalanxSpec,
     TransmissionFriction,
 )
 from sim.hands.entry import HandEntry
+from sim.hands.two_link import flex_joint, two_link_fingers
 from sim.objects import Grasp
-from sim.softhand import _thumb_frame, _yaw_axes
+from sim.softhand import _thumb_frame
 
 #: Maximum fingertip grasping force [N] (003 §II, from its ref [50]).
 TIP_FORCE_MAX = 12.0
@@ -136,26 +136,13 @@ def _motor(travel: float, stall_torque: float) -> MotorSpec:
     )
 
 
-def _flex(name: str, hi: float, c: float, t_limit: float) -> JointSpec:
-    """Flexion hinge whose free equilibrium c T / K reaches `hi` at T = t_limit (springs)."""
-    return JointSpec(name=name, kind="flex", range=(0.0, hi), stiffness=c * t_limit / hi)
-
-
 def hit_spec() -> HandSpec:
     """003's dexterous prosthetic hand (right hand), validated."""
-    fingers = []
-    for name, pos, yaw, (l1, l2), r in FINGERS:
-        mcp = _flex(f"{name}_mcp", MCP_HI, R_MCP, T_MCP)
-        pip = _flex(f"{name}_pip", PIP_HI, R_PIP, T_PIP)
-        phalanges = (
-            PhalanxSpec(l1, r, 0.018, (mcp,)),
-            PhalanxSpec(l2, r * 0.95, 0.016, (pip,)),
-        )
-        fingers.append(FingerSpec(name, pos, _yaw_axes(yaw), phalanges))
+    fingers = two_link_fingers(FINGERS, (MCP_HI, R_MCP, T_MCP), (PIP_HI, R_PIP, T_PIP))
     thumb_xyaxes, tm_axis, tm_angle = _thumb_frame()
-    tm = replace(_flex("thumb_tm", tm_angle, R_TM, 6.0), axis=tm_axis)
-    t_mcp = _flex("thumb_mcp", THUMB_MCP_HI, R_MCP, T_MCP)
-    t_ip = _flex("thumb_ip", THUMB_IP_HI, R_PIP, T_PIP)
+    tm = replace(flex_joint("thumb_tm", tm_angle, R_TM, 6.0), axis=tm_axis)
+    t_mcp = flex_joint("thumb_mcp", THUMB_MCP_HI, R_MCP, T_MCP)
+    t_ip = flex_joint("thumb_ip", THUMB_IP_HI, R_PIP, T_PIP)
     (a, b, c) = THUMB_LINKS
     thumb = FingerSpec(
         "thumb",

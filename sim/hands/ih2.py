@@ -40,15 +40,15 @@ from sim.hand_spec import (
     FingerSensors,
     FingerSpec,
     HandSpec,
-    JointSpec,
     MotorSpec,
     PhalanxSpec,
     TransmissionFriction,
 )
 from sim.hands.entry import HandEntry
+from sim.hands.two_link import flex_joint, two_link_fingers
 from sim.objects import Grasp
 from sim.sensors import SlidingFsr, SlidingFsrParams
-from sim.softhand import _thumb_frame, _yaw_axes
+from sim.softhand import _thumb_frame
 
 if TYPE_CHECKING:
     from sim.plant import Plant
@@ -74,11 +74,6 @@ def _motor(travel: float) -> MotorSpec:
         current_noise=0.005,
         range=(0.0, travel),
     )
-
-
-def _flex(name: str, hi: float, c: float, t_limit: float) -> JointSpec:
-    """Flexion hinge whose free equilibrium c T / K reaches `hi` at T = t_limit (springs)."""
-    return JointSpec(name=name, kind="flex", range=(0.0, hi), stiffness=c * t_limit / hi)
 
 
 # (name, base position [m], yaw [rad], proximal / distal lengths [m], radius [m])
@@ -115,19 +110,11 @@ SKIN_FRICTION = 1.0
 
 def ih2_spec() -> HandSpec:
     """The IH2 Azzurra description (right hand), validated."""
-    fingers = []
-    for name, pos, yaw, (l1, l2), r in _FINGERS:
-        mcp = _flex(f"{name}_mcp", _MCP_HI, R_MCP, T_MCP)
-        pip = _flex(f"{name}_pip", _PIP_HI, R_PIP, T_PIP)
-        phalanges = (
-            PhalanxSpec(l1, r, 0.018, (mcp,)),
-            PhalanxSpec(l2, r * 0.95, 0.016, (pip,)),
-        )
-        fingers.append(FingerSpec(name, pos, _yaw_axes(yaw), phalanges))
+    fingers = two_link_fingers(_FINGERS, (_MCP_HI, R_MCP, T_MCP), (_PIP_HI, R_PIP, T_PIP))
     thumb_xyaxes, tm_axis, tm_angle = _thumb_frame()
-    tm = replace(_flex("thumb_tm", tm_angle, 0.006, 6.0), axis=tm_axis)
-    t_mcp = _flex("thumb_mcp", 1.0, R_MCP, T_MCP)
-    t_ip = _flex("thumb_ip", 1.2, R_PIP, T_PIP)
+    tm = replace(flex_joint("thumb_tm", tm_angle, 0.006, 6.0), axis=tm_axis)
+    t_mcp = flex_joint("thumb_mcp", 1.0, R_MCP, T_MCP)
+    t_ip = flex_joint("thumb_ip", 1.2, R_PIP, T_PIP)
     thumb = FingerSpec(
         "thumb",
         THUMB_BASE,
