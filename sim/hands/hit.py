@@ -45,8 +45,8 @@ from sim.hand_spec import (
     TransmissionFriction,
 )
 from sim.hands.entry import HandEntry
+from sim.hands.ih2 import GRASPS as IH2_GRASPS
 from sim.hands.two_link import flex_joint, two_link_fingers
-from sim.objects import Grasp
 from sim.softhand import _thumb_frame
 
 #: Maximum fingertip grasping force [N] (003 §II, from its ref [50]).
@@ -203,13 +203,8 @@ HAND = HandEntry(
     "fingers, one motor each, + thumb A/A), three-axis tactile fingertips, 12 N, 80 deg/s (003)",
     build_spec=hit_spec,
     default_controller="sensorimotor",
-    grasps={
-        # the IH2's poses (the same palm, fingers and thumb base; docs/ih2.md): the soft ball
-        # from above 3 cm further back and 1 cm lower, the mug from the side 2 cm closer with
-        # the opposed thumb's tip on the mug's body across from the four fingertips
-        "soft_ball": Grasp("top", dx=-0.07, dz=-0.01),
-        "mug": Grasp("side", dx=-0.045, dy=-0.02),
-    },
+    # the IH2's poses (the same palm, fingers and thumb base; docs/ih2.md)
+    grasps=IH2_GRASPS,
     # eq 8's x: the tip's travel per motor radian once the cable is taken up (the statics'
     # ~44 mm/rad; SPOOL_RADIUS), not the controller's generic 40
     controller_params={"sensorimotor": {"tip_radius": 44.0}},

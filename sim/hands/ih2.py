@@ -171,23 +171,27 @@ def ih2_spec() -> HandSpec:
     return spec
 
 
+#: The IH2's grasp poses (``HandEntry.grasps``; 003's hand, of the same palm, fingers and
+#: thumb base, uses them too).
+GRASPS: dict[str, Grasp] = {
+    # the soft ball from above needs the palm 3 cm further back and 1 cm lower than the
+    # SoftHand's pose: the long two-phalanx fingers otherwise push it off the table
+    # (measured: with the object's own pose the ball falls; with this one it is lifted 15 cm)
+    "soft_ball": Grasp("top", dx=-0.07, dz=-0.01),
+    # the mug from the side with the palm 2 cm closer and 1.5 cm further past it than the
+    # object's own pose: the opposed thumb's tip then meets the mug's body across from the
+    # four fingertips (with the object's pose the fingers hook the handle and drag the mug
+    # 7 cm along the palm; docs/ih2.md, *The moved thumb*, *The mug after the lift*)
+    "mug": Grasp("side", dx=-0.045, dy=-0.02),
+}
+
 HAND = HandEntry(
     name="ih2",
     description="IH2 Azzurra: 11 joints, 5 motors (thumb F/E, index, middle, ring+little, "
     "thumb A/A), two-phalanx cable fingers, FSR thumb/index (002)",
     build_spec=ih2_spec,
     default_controller="position",
-    grasps={
-        # the soft ball from above needs the palm 3 cm further back and 1 cm lower than the
-        # SoftHand's pose: the long two-phalanx fingers otherwise push it off the table
-        # (measured: with the object's own pose the ball falls; with this one it is lifted 15 cm)
-        "soft_ball": Grasp("top", dx=-0.07, dz=-0.01),
-        # the mug from the side with the palm 2 cm closer and 1.5 cm further past it than the
-        # object's own pose: the opposed thumb's tip then meets the mug's body across from
-        # the four fingertips (with the object's pose the fingers hook the handle and drag the
-        # mug 7 cm along the palm; docs/ih2.md, *The moved thumb*, *The mug after the lift*)
-        "mug": Grasp("side", dx=-0.045, dy=-0.02),
-    },
+    grasps=GRASPS,
     sensors=lambda plant: PadSensors(plant),
 )
 
