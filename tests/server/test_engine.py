@@ -95,7 +95,14 @@ def test_injected_activations_drive_eq5_stiffness(
     fresh: EngineProc, fds: float, edc: float
 ) -> None:
     stream(fresh, fds, edc, 0.4)
+    # the timing statistics are refreshed in stages (server/engine_loop.py), so the first
+    # states after the stream starts may carry timing from before its first sample: keep
+    # streaming (bounded) until a state's timing has counted the samples' latency
+    t_end = time.monotonic() + 10.0
     s = fresh.client.state()
+    while (s is None or "emg_latency_n" not in s["timing"]) and time.monotonic() < t_end:
+        stream(fresh, fds, edc, 0.1)
+        s = fresh.client.state()
     assert s is not None
     assert s["emg"]["source"] == "external" and not s["emg"]["stale"]
     assert s["emg"]["fds"] == pytest.approx(fds) and s["emg"]["edc"] == pytest.approx(edc)
