@@ -1,12 +1,16 @@
 """A pinch whose closure presses the sensed tips into the block's face: the quick Fig. 8-10
 trials on one pinch pose (docs/slip_reflex.md "A pinch that presses into the face").
 
-``python -m server.experiments.slip_reflexes_pose_sweep [--pose=dx,dy,dz[,roll[,pitch]]] ...
-[--workers 2]`` runs, per ``--pose`` (default ``PINCH``), the quick run's Fig. 8-10 trials
+``python -m server.experiments.slip_reflexes_pose_sweep [--kind top|side]
+[--pose=dx,dy,dz[,roll[,pitch]]] ... [--half-size H ...] [--workers 2]`` runs, per ``--pose``
+(default ``PINCH``) and per ``--half-size``, the quick run's Fig. 8-10 trials
 (``slip_reflexes_sources.VARIANT_KEYS`` of ``slip_reflexes.trial_plan(True)``, the pinch's gain
-set) with that top grasp (``sim.objects.Grasp``: ``dx``, ``dy``, ``dz`` [m], ``roll``,
-``pitch`` [rad]) for the three blocks and the tied blocks alike (:data:`POSED_OBJECTS`: one
-pose, no per-surface poses), and prints one JSON line per pose: the experiment's Fig. 8-10
+set and I_FF) with that grasp of kind ``--kind`` (``sim.objects.Grasp``: ``dx``, ``dy``, ``dz``
+[m], ``roll``, ``pitch`` [rad], the last two top grasps only) for the three blocks and the tied
+blocks alike (:data:`POSED_OBJECTS`: one pose, no per-surface poses) and, with
+``--half-size H``, the three Fig. 10 blocks' common x/y half-size H [m] (their own 0.025 m;
+height and mass unchanged, the tied blocks unchanged; :func:`block_half_size`, in the probe's
+processes only), and prints one JSON line per pose and size: the experiment's Fig. 8-10
 claims (``slip_reflexes.pick_claims``, as ``slip_reflexes_sources.variant_claims``), the
 Fig. 8 / 9 / 10 numbers of ``slip_reflexes_sources.run_variant``, and, from the three Fig. 10
 Impedance trials recorded at 1 ms (``slip_reflexes_sources.record``'s signals, one run), the
@@ -24,11 +28,12 @@ use, F_t/F_n [-]; K paper Nm/rad.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import mujoco
@@ -46,8 +51,9 @@ from server.experiments.slip_reflexes_sources import (
 )
 from server.experiments.slip_trial import TrialConfig, run_trial, summarise
 from sim.control_loop import StepResult
+from sim.errors import ConfigError
 from sim.hands.softhand import PINCH
-from sim.objects import Grasp
+from sim.objects import GRASP_KINDS, OBJECTS, Grasp
 from sim.plant import Plant
 
 #: Objects whose pinch the swept pose replaces: the three Fig. 10 blocks and the Fig. 9 tied
@@ -55,6 +61,11 @@ from sim.plant import Plant
 POSED_OBJECTS = ("block_tape", "block_wood", "block_sandpaper", "tied_blocks")
 #: ``--pose`` fields, in order (``sim.objects.Grasp``'s; roll and pitch may be left off: 0).
 POSE_FIELDS = ("dx", "dy", "dz", "roll", "pitch")
+#: The three Fig. 10 blocks, whose common x/y half-size ``--half-size`` sets.
+SIZED_OBJECTS = tuple(SURFACES.values())
+#: ``--half-size`` range [m]: a block 3-9 cm across (the blocks' own 5 cm; the open hand's
+#: reach across the pinch bounds it above).
+HALF_SIZE_RANGE = (0.015, 0.045)
 #: The Fig. 10 Impedance trial of each surface (tape's is Fig. 8's), recorded at 1 ms.
 RECORDED = {
     "tape": "fig8/impedance",
@@ -80,9 +91,10 @@ class PosedTrial(TrialConfig):
         return {**super().grasps, **dict(self.poses)}
 
 
-def parse_pose(text: str) -> Grasp:
-    """``dx,dy,dz[,roll[,pitch]]`` ([m], [rad]) as a top :class:`Grasp`; ValueError naming the
-    field for a missing, extra or non-finite number (``Grasp`` checks the ranges:
+def parse_pose(text: str, kind: str = "top") -> Grasp:
+    """``dx,dy,dz[,roll[,pitch]]`` ([m], [rad]) as a :class:`Grasp` of `kind` (``top`` or
+    ``side``); ValueError naming the field for a missing, extra or non-finite number
+    (``Grasp`` checks the ranges and that roll and pitch are 0 for a side grasp:
     ``sim.errors.ConfigError``)."""
     parts = [p.strip() for p in text.split(",")]
     if not 3 <= len(parts) <= len(POSE_FIELDS):
@@ -98,7 +110,40 @@ def parse_pose(text: str) -> Grasp:
         if not math.isfinite(v):
             raise ValueError(f"--pose: {name} must be finite, got {p!r}")
         values[name] = v
-    return Grasp("top", **values)
+    return Grasp(kind, **values)
+
+
+def parse_half_size(text: str) -> float:
+    """``--half-size`` [m] as a float; ValueError naming the option and
+    :data:`HALF_SIZE_RANGE` when it is not a number in it."""
+    lo, hi = HALF_SIZE_RANGE
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and lo <= v <= hi):
+        raise ValueError(f"--half-size must be a number in [{lo}, {hi}] m, got {text!r}")
+    return v
+
+
+@contextlib.contextmanager
+def block_half_size(half: float | None) -> Iterator[None]:
+    """Within the block, the three Fig. 10 blocks (:data:`SIZED_OBJECTS`) of the object
+    catalogue (``sim.objects.OBJECTS``, this process only) have the x/y half-size `half` [m]
+    (height, mass, surface unchanged); None: their own. Restored on exit."""
+    if half is None:
+        yield
+        return
+    parse_half_size(repr(half))
+    saved = {n: OBJECTS[n] for n in SIZED_OBJECTS}
+    try:
+        for name, spec in saved.items():
+            (g,) = spec.geoms
+            sized = dataclasses.replace(g, size=(half, half, *g.size[2:]))
+            OBJECTS[name] = dataclasses.replace(spec, geoms=(sized,))
+        yield
+    finally:
+        OBJECTS.update(saved)
 
 
 def pose_plan(pose: Grasp) -> dict[str, PosedTrial]:
@@ -183,16 +228,20 @@ def hold_tips(
     return out
 
 
-def _job(item: tuple[str, TrialConfig]) -> tuple[str, dict[str, Any], dict[str, Any] | None]:
-    key, cfg = item
-    if key not in RECORDED.values():
-        return key, summarise(run_trial(cfg)), None
-    summary, rec, ix, forces = record_trial(cfg)
+def _job(
+    item: tuple[str, TrialConfig, float | None],
+) -> tuple[str, dict[str, Any], dict[str, Any] | None]:
+    key, cfg, half = item
+    with block_half_size(half):
+        if key not in RECORDED.values():
+            return key, summarise(run_trial(cfg)), None
+        summary, rec, ix, forces = record_trial(cfg)
     return key, summary, {**hold_tips(rec, ix), "forces": forces}
 
 
-def run_pose(pose: Grasp, workers: int = 2) -> dict[str, Any]:
-    """:func:`pose_plan` of `pose` on `workers` processes: the pose, the claims
+def run_pose(pose: Grasp, workers: int = 2, half_size: float | None = None) -> dict[str, Any]:
+    """:func:`pose_plan` of `pose` on `workers` processes, the blocks' half-size `half_size`
+    [m] (:func:`block_half_size`; None: their own): the pose, its kind, the half-size, the claims
     (``variant_claims``) and their count, the Fig. 8 / 9 / 10 numbers, per surface the hold's
     tips (:func:`hold_tips`) and, under ``forces``, each hand body's mean force on the block
     in the hold (:func:`object_forces`, block frame) [N], and the middle tip's slide in lift
@@ -203,7 +252,7 @@ def run_pose(pose: Grasp, workers: int = 2) -> dict[str, Any]:
     plan = pose_plan(pose)
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max(1, workers), mp_context=ctx) as ex:
-        done = list(ex.map(_job, plan.items()))
+        done = list(ex.map(_job, [(k, c, half_size) for k, c in plan.items()]))
     trials = {k: s for k, s, _ in done}
     tips = {s: next(t for k, _, t in done if k == RECORDED[s]) for s in SURFACES}
     claims = variant_claims(trials)
@@ -241,6 +290,8 @@ def run_pose(pose: Grasp, workers: int = 2) -> dict[str, Any]:
     fig9["delta_k_mean"] = trials["fig9/impedance"]["delta_k_mean"]
     return {
         "pose": {f: getattr(pose, f) for f in POSE_FIELDS},
+        "kind": pose.kind,
+        "half_size": half_size,
         "n_claims": sum(claims.values()),
         "claims": claims,
         "tips": tips,
@@ -284,7 +335,12 @@ def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> st
     the claims won and lost against `ref` (claim -> holds; None: none listed) by
     :data:`CLAIM_ABBREV`."""
     p = r["pose"]
-    pose = ", ".join(f"{p[f]:+.3g}" for f in POSE_FIELDS)
+    fields = POSE_FIELDS if r.get("kind", "top") == "top" else POSE_FIELDS[:3]
+    pose = ", ".join(f"{p[f]:+.3g}" for f in fields)
+    if r.get("kind", "top") != "top":
+        pose = f"{r['kind']} {pose}"
+    if r.get("half_size") is not None:
+        pose += f"; h {r['half_size'] * 1e3:.1f} mm"
     tips = r["tips"]
 
     def tip(f: str) -> str:
@@ -330,10 +386,22 @@ def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> st
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
+        "--kind",
+        choices=GRASP_KINDS,
+        default="top",
+        help="grasp kind of every --pose (side: dx,dy,dz only)",
+    )
+    ap.add_argument(
         "--pose",
         action="append",
-        type=parse_pose,
-        help="dx,dy,dz[,roll[,pitch]] [m, rad] of the top pinch (repeatable; default PINCH)",
+        help="dx,dy,dz[,roll[,pitch]] [m, rad] of the grasp (repeatable; default PINCH)",
+    )
+    ap.add_argument(
+        "--half-size",
+        action="append",
+        type=parse_half_size,
+        help=f"the three blocks' x/y half-size [m] in {list(HALF_SIZE_RANGE)} (repeatable; "
+        "default their own 0.025)",
     )
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument(
@@ -347,8 +415,15 @@ def main(argv: list[str] | None = None) -> int:
         for r in results:
             print(table_row(r, results[0]["claims"]))
         return 0
-    for pose in a.pose or [PINCH]:
-        print(json.dumps(run_pose(pose, a.workers)), flush=True)
+    try:
+        poses = [parse_pose(p, a.kind) for p in a.pose] if a.pose else [PINCH]
+    except (ValueError, ConfigError) as exc:
+        ap.error(str(exc))
+    if a.kind != "top" and not a.pose:
+        ap.error(f"--kind {a.kind} needs --pose (the default PINCH is a top grasp)")
+    for pose in poses:
+        for half in a.half_size or [None]:
+            print(json.dumps(run_pose(pose, a.workers, half)), flush=True)
     return 0
 
 

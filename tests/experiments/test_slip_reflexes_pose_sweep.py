@@ -1,6 +1,7 @@
-"""``slip_reflexes_pose_sweep``: its ``--pose`` parsing, the plan that puts one pose on the
-three blocks and the tied blocks alike, and the tips' hold means on a trace of known
-content (no trial is run), and the per-body contact forces on a block at rest."""
+"""``slip_reflexes_pose_sweep``: its ``--pose``, ``--kind`` and ``--half-size`` parsing, the
+plan that puts one pose (top or side) on the three blocks and the tied blocks alike, the
+blocks' half-size override, and the tips' hold means on a trace of known content (no trial is
+run), and the per-body contact forces on a block at rest (own size and resized)."""
 
 from __future__ import annotations
 
@@ -11,12 +12,16 @@ import pytest
 
 from server.experiments.slip_reflexes_pose_sweep import (
     POSED_OBJECTS,
+    SIZED_OBJECTS,
     PosedTrial,
+    block_half_size,
     hold_tips,
     main,
     object_forces,
+    parse_half_size,
     parse_pose,
     pose_plan,
+    table_row,
 )
 from server.experiments.slip_reflexes_sources import (
     PHASES,
@@ -27,7 +32,7 @@ from server.experiments.slip_reflexes_sources import (
 )
 from sim.errors import ConfigError
 from sim.hands.softhand import PINCH
-from sim.objects import Grasp
+from sim.objects import OBJECTS, Grasp, get_object
 from sim.plant import Plant
 from sim.scene import SceneConfig
 
@@ -60,10 +65,64 @@ def test_parse_pose_leaves_the_ranges_to_grasp() -> None:
         parse_pose("-0.07,0.01,0.03,0,2.0")
 
 
+def test_parse_pose_of_a_side_grasp_takes_no_roll_or_pitch() -> None:
+    g = parse_pose("-0.03,-0.02,0.01", "side")
+    assert g == Grasp("side", dx=-0.03, dy=-0.02, dz=0.01)
+    assert parse_pose("-0.03,-0.02,0.01,0,0", "side") == g
+    with pytest.raises(ConfigError, match="roll is for top grasps only"):
+        parse_pose("-0.03,-0.02,0.01,0.1", "side")
+    with pytest.raises(ConfigError, match="kind must be one of"):
+        parse_pose("-0.03,-0.02,0.01", "diagonal")
+
+
 def test_main_rejects_a_bad_pose_naming_it(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         main(["--pose", "-0.07,0.01"])
     assert "--pose" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--kind", "side", "--pose=-0.03,-0.02,0.01,0,0.2"])
+    assert "pitch is for top grasps only" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--kind", "side"])
+    assert "--kind side needs --pose" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--kind", "diagonal", "--pose=-0.03,-0.02,0.01"])
+    assert "--kind" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text", ["0.01", "0.05", "x", "nan", "inf"])
+def test_parse_half_size_names_the_option_and_range(text: str) -> None:
+    with pytest.raises(ValueError, match=r"--half-size must be a number in \[0.015, 0.045\] m"):
+        parse_half_size(text)
+
+
+def test_main_rejects_a_bad_half_size(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["--half-size", "0.1"])
+    assert "--half-size" in capsys.readouterr().err
+
+
+def test_block_half_size_resizes_the_three_blocks_only_and_restores_them() -> None:
+    own = {n: get_object(n) for n in (*SIZED_OBJECTS, "tied_blocks")}
+    with block_half_size(0.03):
+        for n in SIZED_OBJECTS:
+            spec = get_object(n)
+            assert spec.geoms[0].size == (0.03, 0.03, own[n].geoms[0].size[2])
+            assert (spec.mass, spec.rest_height, spec.surface) == (
+                own[n].mass,
+                own[n].rest_height,
+                own[n].surface,
+            )
+        assert get_object("tied_blocks") == own["tied_blocks"]
+    assert {n: OBJECTS[n] for n in own} == own
+    with pytest.raises(RuntimeError), block_half_size(0.02):
+        raise RuntimeError("a trial failed")
+    assert {n: OBJECTS[n] for n in own} == own
+    with block_half_size(None):
+        assert {n: OBJECTS[n] for n in own} == own
+    with pytest.raises(ValueError, match="--half-size"), block_half_size(0.08):
+        pass
+    assert {n: OBJECTS[n] for n in own} == own
 
 
 def test_pose_plan_puts_one_pose_on_every_block_and_keeps_the_rest() -> None:
@@ -84,6 +143,45 @@ def test_pose_plan_puts_one_pose_on_every_block_and_keeps_the_rest() -> None:
         base = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(ref[key])}
         assert base == {f.name: getattr(ref[key], f.name) for f in dataclasses.fields(ref[key])}
     assert objects == set(POSED_OBJECTS)
+
+
+def test_pose_plan_puts_a_side_pose_on_every_block() -> None:
+    pose = Grasp("side", dx=-0.02, dy=-0.025, dz=0.0)
+    for key, cfg in pose_plan(pose).items():
+        assert cfg.grasps[cfg.object_name] == pose, key
+        assert cfg.grasp == "pinch"  # the pinch's gain set and I_FF: only the pose changes
+
+
+def test_table_row_names_a_side_pose_and_its_half_size() -> None:
+    tips = {
+        s: {f: {"use": 1.0, "ft_fn": 0.5} for f in SENSED} for s in ("tape", "wood", "sandpaper")
+    }
+    f8 = {
+        "held_in_air": True,
+        "rel_disp_lift_hold_max_m": 0.002,
+        "slip_events_lift_hold": 0,
+    }
+    r = {
+        "pose": {"dx": -0.03, "dy": -0.02, "dz": 0.01, "roll": 0.0, "pitch": 0.0},
+        "kind": "side",
+        "half_size": 0.03,
+        "n_claims": 9,
+        "claims": {"fig8_baseline_loses_tape_block": True},
+        "tips": tips,
+        "fig8": {"pose": f8, "impedance": f8},
+        "fig9": {"impedance": True, "delta_k_mean": 3.0},
+        "fig10": {
+            "held_in_air": [True, True, False],
+            "middle_slide_lift_hold_m": [0.001, None, 0.002],
+            "delta_k_mean": [3.0, 2.0, 1.0],
+            "delta_q_mean_rad": [0.1, 0.05, 0.01],
+            "grip_mean_hold_n": [9.0, 7.0, 5.0],
+            "safety_margin": [0.2, 0.3, 0.4],
+        },
+    }
+    row = table_row(r, {"fig8_baseline_loses_tape_block": False})
+    assert row.startswith("| side -0.03, -0.02, +0.01; h 30.0 mm | **9** | 1.00, 0.50 / ")
+    assert "1.00 lost" in row and "| 8 base | — |" in row
 
 
 def test_hold_tips_means_over_the_hold_ticks_in_contact() -> None:
@@ -110,10 +208,20 @@ def test_hold_tips_means_over_the_hold_ticks_in_contact() -> None:
     assert hold_tips(rec, ix)["middle"]["use"] is None
 
 
-def test_object_forces_of_a_block_at_rest_carry_its_weight() -> None:
-    """A real plant: the wood block standing on the table, the hand away; the contact forces
-    on it, in its own frame, sum to its weight upwards (m g within 2 %, nothing sideways)."""
-    plant = Plant(SceneConfig(object_name="block_wood"))
+@pytest.mark.parametrize("half", [None, 0.035])
+def test_object_forces_of_a_block_at_rest_carry_its_weight(half: float | None) -> None:
+    """A real plant: the wood block standing on the table (its own size, and resized by
+    :func:`block_half_size`: the compiled box has the new half-size), the hand away; the
+    contact forces on it, in its own frame, sum to its weight upwards (m g within 2 %,
+    nothing sideways)."""
+    with block_half_size(half):
+        plant = Plant(SceneConfig(object_name="block_wood"))
+    geom = next(
+        g
+        for g in range(plant.model.ngeom)
+        if plant.model.geom_bodyid[g] == plant.model.body("object").id
+    )
+    assert plant.model.geom_size[geom][:2] == pytest.approx([half or 0.025] * 2)
     plant.step(500)
     forces = object_forces(plant)
     hand = [b for b in forces if b.startswith(("hand", "thumb", "index", "middle", "ring"))]
