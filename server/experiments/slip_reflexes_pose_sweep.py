@@ -1,5 +1,6 @@
 """A pinch whose closure presses the sensed tips into the block's face: the quick Fig. 8-10
-trials on one pinch pose (docs/slip_reflex.md "A pinch that presses into the face").
+trials on one grasp pose (docs/slip_reflex.md "A pinch that presses into the face", and "Side
+grasps and block size" for ``--kind side`` and ``--half-size``).
 
 ``python -m server.experiments.slip_reflexes_pose_sweep [--kind top|side]
 [--pose=dx,dy,dz[,roll[,pitch]]] ... [--half-size H ...] [--workers 2]`` runs, per ``--pose``
