@@ -10,8 +10,11 @@ force, "the tactile unit with the maximum normal force", §III-C1)::
 
     posture     theta_0,i = lo_i + c_i (hi_i - lo_i), c_i -> w_i (close) or 0 (open) at
                 closure_rate (the EMG classifier's grasp posture, §III-A; w_i = 1 for the
-                posture's fingers)
+                posture's fingers); under the reflex capped at theta_c,i + contact_margin
+                from the tip's first contact at the motor angle theta_c,i (reach-to-grasp)
     ratio       mu_i = f_shear,i / f_normal,i                                   (eq 7)
+                eq 6 reads mu_load,i = (f_shear,i - f_shear0,i)+ / f_normal,i, f_shear0 the
+                shear when the grip settled (settle_time after the probe)
     target      mu* = mu_s zeta_p                                               (eq 3)
     admittance  theta_adj,i = theta_0,i - f_normal,i / (K_i + s D)              (eq 4)
                 discretised exactly for a force held over the period T (zero-order hold):
@@ -39,8 +42,18 @@ What 003 leaves open and what we chose (the paper's words quoted):
   a finger below f_init raises K until it presses f_init, and the shear raises it beyond
   (f_normal -> max(f_init, f_shear / mu*)). Until the object is classified, f_init is 0 and K
   stays at ``k_init``.
-* eq 8's x is "the angle"; the classes are in N/mm: x is read as the fingertip travel,
-  motor angle times ``tip_radius`` [mm/rad].
+* eq 8's x is "the angle"; the classes are in N/mm: x is read as the fingertip travel, the
+  finger's summed joint angles times ``joint_radius`` [mm/rad] when the hand publishes them
+  (``ControlFrame.extra["joint_angle"]``, (5, 2) [rad], rows :data:`FINGERS`), else the motor
+  angle times ``tip_radius`` [mm/rad] (which reads the cable's compliance too).
+* How theta_0 evolves after contact 003 does not say: read as its reach-to-grasp, the
+  posture closes until the tip touches, then (under the reflex) stops ``contact_margin`` past
+  the motor angle of that contact, and eq 4's f/K sets the force; the cap is lifted when the
+  finger is free again. Under ``open_loop`` (M1, no tactile feedback) the posture runs on.
+* The shear eq 6 reads as load is the shear gained since the grip settled: a finger
+  curling onto an object slides its tip along it and reads a shear of the closing (the
+  fingers' kinematics, ratio ~0.5 on 003's hand), which is no load. The reference f_shear0
+  follows the reading for ``settle_time`` after the probe, then is kept.
 * eq 11-12: the detail coefficient is computed at every tick over the last 2^j ratio samples
   (an undecimated Haar transform, j = ``haar_level``), orthonormal scaling
   d_j = 2^(-j/2) (sum of the older half - sum of the newer half). 003 also feeds d^2 to "an
@@ -312,6 +325,11 @@ class SensorimotorController:
         self._slip_edge = [False] * n  # q rose this tick
         self._probe: list[list[float]] = [[0.0, 0.0, 0.0, 0.0, 0.0] for _ in range(n)]
         self._lost = [0.0] * n  # time without contact while gripping [s]
+        #: posture cap theta_c + contact_margin from the tip's first contact [rad] (None: none)
+        self._cap: list[float | None] = [None] * n
+        self._ft_ref = [0.0] * n  # shear reference: the shear at the grip's settling [N]
+        self._t_grip = [0.0] * n  # time in grip [s]
+        self._eff = [0] * n  # the effective tactile unit's row in FINGERS
         self._dk = 0.0
         self._dk_i = [0.0] * n
         self._t_slip = -math.inf
@@ -372,6 +390,7 @@ class SensorimotorController:
                 return self._fn[i], self._ft[i]
             if best is None or fn > best.fn:
                 best = TipContact(fn, ft)
+                self._eff[i] = FINGERS.index(f)
         if best is None:
             return 0.0, 0.0
         return best.fn, best.ft
@@ -389,6 +408,7 @@ class SensorimotorController:
         rate = p.closure_rate * dt
         target = 0.0 if mode == "open" else (None if mode == "hold" else self._intent_target)
         contacts = frame.tip_contact
+        joints = self._joints(frame.extra)
         a_v, a_mu = self._a_v, self._a_mu
         mu_star = ratio_target(p.mu_s, self.zeta)
         grip: list[int] = []
@@ -409,12 +429,14 @@ class SensorimotorController:
             self._mu[i] = mu
             if mode == "open":
                 continue
-            self._sense(i, qi, fn, mu)
+            self._sense(i, qi, self._travel(i, qi, joints), fn, ft, mu)
             if self._state[i] == GRIP and fn >= p.f_contact:
                 grip.append(i)
                 f_init = self._f_init[i]
-                # the f_init floor and the f_max ceiling of the normal force (docs)
-                mu_eff = min(max(mu, mu_star * f_init / fn), mu_star * p.f_max / fn, RATIO_MAX)
+                # eq 6 reads the shear gained since the grip settled (the kinematic shear of
+                # the closing is no load), with the f_init floor and the f_max ceiling (docs)
+                mu_load = max(ft - self._ft_ref[i], 0.0) / fn
+                mu_eff = min(max(mu_load, mu_star * f_init / fn), mu_star * p.f_max / fn, RATIO_MAX)
                 mu_f_old = self._mu_f[i]
                 mu_f = a_mu * mu_f_old + (1.0 - a_mu) * mu_eff
                 self._mu_f[i] = mu_f
@@ -428,7 +450,7 @@ class SensorimotorController:
             for i in grip:
                 # above f_max a finger follows its own eq 6 (negative under the ceiling),
                 # never the others' increase
-                step = self._dk_i[i] if self._fn[i] >= p.f_max else dk
+                step = min(self._dk_i[i], 0.0) if self._fn[i] >= p.f_max else dk
                 self._k[i] = min(max(self._k[i] + step, p.k_min), p.k_max)
             if any(self._slip_edge[i] for i in grip) and self._t_slip_ok(frame.t):
                 self.zeta = lowered_margin(self.zeta, p.zeta_step, p.zeta_min)
@@ -444,10 +466,37 @@ class SensorimotorController:
         self.slip_events += 1
         return True
 
-    def _sense(self, i: int, qi: float, fn: float, mu: float) -> None:
-        """Finger i's contact state: free -> probe at contact; the probe's n samples ->
-        eq 8-10 and the class -> grip; a grip without contact for ``release_time`` -> free.
-        The Haar detector (eq 11-12) runs while gripping in contact."""
+    def _joints(self, extra: Any) -> np.ndarray | None:
+        """The hand's joint angles (5, 2) [rad] from ``extra["joint_angle"]`` (rows
+        :data:`FINGERS`), or None when the hand publishes none or they are not finite
+        (``rejected_inputs`` counts a bad one; eq 8 then reads the motor angle)."""
+        a = extra.get("joint_angle") if hasattr(extra, "get") else None
+        if a is None:
+            return None
+        try:
+            arr = np.asarray(a, dtype=float).reshape(len(FINGERS), -1)
+        except (TypeError, ValueError):
+            arr = None
+        if arr is None or not np.all(np.isfinite(arr)):
+            self.rejected_inputs += 1
+            return None
+        return arr
+
+    def _travel(self, i: int, qi: float, joints: np.ndarray | None) -> float:
+        """eq 8's x of motor i [mm]: its effective finger's summed joint angles times
+        ``joint_radius`` when the hand publishes them, else the motor angle times
+        ``tip_radius`` (through the cable's compliance)."""
+        if joints is None:
+            return qi * self.params.tip_radius
+        return float(joints[self._eff[i]].sum()) * self.params.joint_radius
+
+    def _sense(self, i: int, qi: float, x: float, fn: float, ft: float, mu: float) -> None:
+        """Finger i's contact state: free -> probe at contact (the posture capped
+        ``contact_margin`` past the motor angle `qi` [rad] there); the probe's n samples of
+        force and travel `x` [mm] -> eq 8-10 and the class -> grip; the shear reference
+        follows the shear `ft` [N] for ``settle_time``; a grip without contact for
+        ``release_time`` -> free. The Haar detector (eq 11-12) runs while gripping in
+        contact."""
         p = self.params
         state = self._state[i]
         contact = fn >= p.f_contact
@@ -456,15 +505,18 @@ class SensorimotorController:
         if state == FREE:
             if contact:
                 self._state[i] = PROBE
-                self._probe[i] = [fn, qi * p.tip_radius, 0.0, 0.0, 0.0]
+                self._probe[i] = [fn, x, 0.0, 0.0, 0.0]
                 self._k[i] = p.k_init
+                if self._cap[i] is None:
+                    self._cap[i] = qi + p.contact_margin
         elif state == PROBE:
             if not contact:
                 self._state[i] = FREE
+                self._cap[i] = None  # a bounce: the next contact sets the cap
                 return
             pr = self._probe[i]
             pr[2] += fn
-            pr[3] += qi * p.tip_radius
+            pr[3] += x
             pr[4] += 1.0
             f_mean, x_mean = pr[2] / pr[4], pr[3] / pr[4]
             if pr[4] >= p.n_samples or f_mean - pr[0] >= p.probe_force:
@@ -475,11 +527,16 @@ class SensorimotorController:
                 self._f_init[i] = (p.f_init_soft, p.f_init_medium, p.f_init_hard)[cls - 1]
                 self._state[i] = GRIP
                 self._lost[i] = 0.0
+                self._t_grip[i] = 0.0
+                self._ft_ref[i] = ft
                 mu_star = ratio_target(p.mu_s, self.zeta)
-                self._mu_f[i] = min(max(mu, mu_star * self._f_init[i] / fn), RATIO_MAX)
+                self._mu_f[i] = min(max(0.0, mu_star * self._f_init[i] / fn), RATIO_MAX)
                 self._detectors[i].clear()
         elif contact:
             self._lost[i] = 0.0
+            if self._t_grip[i] < p.settle_time:
+                self._ft_ref[i] = ft  # the grip settles: its shear is the closing's
+            self._t_grip[i] += self.dt
             slip = self._detectors[i].push(mu)
             self._slip[i] = slip
             self._slip_edge[i] = slip and not was_slip  # the rising edge of q
@@ -488,6 +545,8 @@ class SensorimotorController:
             self._lost[i] += self.dt
             if self._lost[i] >= p.release_time:
                 self._state[i] = FREE
+                self._cap[i] = None  # the object is gone: the posture closes on
+                self._ft_ref[i] = 0.0
                 self._k[i] = p.k_init
                 self._cls[i] = 0
                 self._f_init[i] = 0.0
@@ -500,6 +559,9 @@ class SensorimotorController:
             lo, span = self._lo[i], self._span[i]
             o = self._override[i]
             theta0 = o if o is not None and self.mode != "open" else lo + self._c[i] * span
+            cap = self._cap[i]
+            if reflex and cap is not None and o is None:
+                theta0 = min(theta0, cap)  # reach-to-grasp: held near the contact angle
             if reflex and self.fingers[i]:
                 fn = self._fn[i] if self._state[i] != FREE else 0.0
                 self._y[i] = admittance_yield(self._y[i], fn, self._k[i], p.damping, dt)
@@ -515,9 +577,9 @@ class SensorimotorController:
     def telemetry(self) -> Telemetry:
         """mode; grasp; zeta_p and ratio_target [-]; delta_k (eq 13) [N/rad]; slip_events;
         per motor: ratio [-], k_virtual [N/rad], slip [0/1], slip_energy d^2 [-],
-        f_normal, f_shear, f_init [N], object_stiffness [N/mm] (1e9: the finger did not move),
-        stiffness_class (0 none, 1 soft, 2 medium, 3 hard), finger_state (0 free, 1 probe,
-        2 grip), motor_ref, motor_q [rad], current_cmd [A]."""
+        f_normal, f_shear, f_init, shear_ref [N], object_stiffness [N/mm] (1e9: the finger did
+        not move), stiffness_class (0 none, 1 soft, 2 medium, 3 hard), finger_state (0 free,
+        1 probe, 2 grip), motor_ref, motor_q [rad], current_cmd [A]."""
         return {
             "mode": self.mode,
             "grasp": self.grasp,
@@ -532,6 +594,7 @@ class SensorimotorController:
             "f_normal": list(self._fn),
             "f_shear": list(self._ft),
             "f_init": list(self._f_init),
+            "shear_ref": list(self._ft_ref),
             "object_stiffness": [min(k, 1e9) for k in self._k_obj],
             "stiffness_class": [float(c) for c in self._cls],
             "finger_state": [float(s) for s in self._state],
@@ -574,6 +637,7 @@ SPEC = ControllerSpec(
         _per_motor("f_normal", "N", "normal force of the effective tactile unit"),
         _per_motor("f_shear", "N", "shear force of the effective tactile unit"),
         _per_motor("f_init", "N", "initial grasping force of the object's class"),
+        _per_motor("shear_ref", "N", "shear at the grip's settling, not read as load (eq 6)"),
         _per_motor("object_stiffness", "N/mm", "object stiffness at contact (eq 8)"),
         _per_motor("stiffness_class", "-", "0 none, 1 soft, 2 medium, 3 hard"),
         _per_motor("finger_state", "-", "0 free, 1 probing, 2 gripping"),
@@ -606,7 +670,7 @@ SPEC = ControllerSpec(
         LawSpec(
             "stiffness",
             "ΔK_i = T·{k_p}·({k_s}·(μ_i − {mu_s}·ζ_p) + {k_sd}·dμ_i/dt),  "
-            "μ_i = min(max(f_t/f_n, {mu_s}·ζ_p·f_init/f_n), {mu_s}·ζ_p·{f_max}/f_n)",
+            "μ_i = min(max((f_t − f_t0)/f_n, {mu_s}·ζ_p·f_init/f_n), {mu_s}·ζ_p·{f_max}/f_n)",
             "delta_k",
             "N/rad",
             "003 eq 3, 6-7",

@@ -80,6 +80,16 @@ class SensorimotorParams:
     velocity_cutoff: Low-pass of the motor velocity estimate [Hz] (ours).
     release_time: A gripping finger that reads no contact for this long is free again [s]
         (ours: a bounce is not a release).
+    contact_margin: Under the reflex, a finger's posture theta_0 stops this far past the
+        motor angle at which its tip first touched [rad] (ours, where 003 is silent: the
+        reach-to-grasp closes until contact, then the force law acts through eq 4's f/K
+        instead of the posture running to the end of the travel; 100: never stops).
+    settle_time: After a finger's grip begins, its shear reference (the shear eq 6 does not
+        read as load) follows the reading this long [s] and is then kept (ours: a finger
+        curling onto an object slides its tip along it; that kinematic shear is no load).
+    joint_radius: Fingertip travel per radian of the finger's summed joint angles [mm/rad],
+        eq 8's x when the hand publishes its joint angles (``ControlFrame.extra``
+        ``joint_angle``; ours: the hand's geometry).
     """
 
     mu_s: float = 0.4
@@ -112,6 +122,9 @@ class SensorimotorParams:
     ratio_cutoff: float = 20.0
     velocity_cutoff: float = 50.0
     release_time: float = 0.05
+    contact_margin: float = 1.0
+    settle_time: float = 0.05
+    joint_radius: float = 60.0
 
     def validate(self) -> None:
         """ParameterError naming the first field out of its range, or a pair out of order."""
@@ -165,6 +178,11 @@ PARAMS = (
     ParamSpec("ratio_cutoff", _D.ratio_cutoff, 0.1, 1000.0, "Hz", "eq 6 ratio filter", False),
     ParamSpec("velocity_cutoff", _D.velocity_cutoff, 1.0, 1000.0, "Hz", "velocity filter", False),
     ParamSpec("release_time", _D.release_time, 0.0, 5.0, "s", "no contact -> free", False),
+    ParamSpec("contact_margin", _D.contact_margin, 0.0, 100.0, "rad", "posture past the contact"),
+    ParamSpec("settle_time", _D.settle_time, 0.0, 5.0, "s", "shear reference window", False),
+    ParamSpec(
+        "joint_radius", _D.joint_radius, 1.0, 1000.0, "mm/rad", "tip travel per joint rad", False
+    ),
 )
 #: Flat names a ``set_params`` may change.
 PARAM_NAMES = tuple(f.name for f in fields(SensorimotorParams))

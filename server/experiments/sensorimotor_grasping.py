@@ -51,6 +51,9 @@ OBJECTS: tuple[str, ...] = ("paper_cup", "egg", "orange", "soft_ball")
 #: close as the Fig. 6/7 trials' (asserted there), and the suite's time is bounded.
 QUICK_OBJECTS: tuple[str, ...] = ("soft_ball",)
 TRIALS, QUICK_TRIALS = 10, 1
+#: ``--trials``: Experiment I trials per object and mode of the full run (003: 10; fewer when
+#: the machine is shared, said in the README's table heading).
+OPTIONS = {"trials": (str(TRIALS), "5", "3")}
 #: 003 Fig. 8 success [%] (M1, M3); the foam's 60 -> 96 % is 003 §V's text.
 PAPER = {
     "paper_cup": (71.0, 97.0),
@@ -78,11 +81,17 @@ def _job(args: tuple[str, ...]) -> PickTrial | LoadTrial:
 
 
 def run(
-    quick: bool = False, progress: Progress | None = None, workers: int = 2
+    quick: bool = False,
+    progress: Progress | None = None,
+    workers: int = 2,
+    trials: str = str(TRIALS),
 ) -> SensorimotorGraspingResult:
     """Fig. 6 under both modes (quick: M3 only), Fig. 7 under M3 and Experiment I
-    (``OBJECTS`` x ``TRIALS``, or the quick subset), `workers` trials in parallel."""
-    objs, n = (QUICK_OBJECTS, QUICK_TRIALS) if quick else (OBJECTS, TRIALS)
+    (``OBJECTS`` x `trials` (``OPTIONS``), or the quick subset), `workers` trials in
+    parallel."""
+    if trials not in OPTIONS["trials"]:
+        raise ValueError(f"trials: got {trials!r}; allowed {list(OPTIONS['trials'])}")
+    objs, n = (QUICK_OBJECTS, QUICK_TRIALS) if quick else (OBJECTS, int(trials))
     # the quick run leaves out M1's pour (Fig. 6's comparison; ~15 s CPU)
     jobs: list[tuple[str, ...]] = [
         ("load", "pour", m) for m in MODES if not quick or m != "open_loop"

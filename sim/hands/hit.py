@@ -33,7 +33,11 @@ are kept for the vibrotactile feedback (not in 003).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from sim.hand_spec import (
     ActuationGroupSpec,
@@ -47,7 +51,12 @@ from sim.hand_spec import (
 from sim.hands.entry import HandEntry
 from sim.hands.ih2 import GRASPS as IH2_GRASPS
 from sim.hands.two_link import flex_joint, two_link_fingers
+from sim.objects import Grasp
 from sim.softhand import _thumb_frame
+
+if TYPE_CHECKING:  # the plant builds the sensors; not imported at run time
+    from sim.plant import Plant
+    from sim.sensors import SensorFrame
 
 #: Maximum fingertip grasping force [N] (003 §II, from its ref [50]).
 TIP_FORCE_MAX = 12.0
@@ -197,15 +206,74 @@ def hit_spec() -> HandSpec:
     return spec
 
 
+#: The joints of ``ControlFrame.extra["joint_angle"]``, row per finger (the sensorimotor
+#: controller's ``FINGERS`` order), columns (proximal, distal) flexion.
+JOINT_ROWS = (
+    ("thumb_mcp", "thumb_ip"),
+    ("index_mcp", "index_pip"),
+    ("middle_mcp", "middle_pip"),
+    ("ring_mcp", "ring_pip"),
+    ("little_mcp", "little_pip"),
+)
+
+
+class JointSensors:
+    """The fingers' joint angle sensors (``sim.hand_extensions.HandSensors``): channel
+    ``joint_angle`` (5, 2) [rad], rows :data:`JOINT_ROWS` (thumb MCP, IP; each long finger's
+    MCP, PIP), flexion positive from the extended finger; the thumb's TM (ab/adduction) is
+    its motor's. What eq 8 of the sensorimotor controller reads as the fingertip's travel
+    (through the motor angle it would read the cable's stretch: docs/hit_hand.md).
+
+    003 names no joint sensor of its hand; ours: a joint angle sensor (a Hall or
+    potentiometer in each joint, as prosthetic fingers carry) of 12 bits per revolution,
+    noise-free.
+
+    Args:
+        plant: The built plant of :func:`hit_spec`.
+    """
+
+    #: Resolution of each joint angle [rad] (12 bits per revolution).
+    STEP = 2.0 * math.pi / 4096
+
+    def __init__(self, plant: Plant) -> None:
+        m = plant.model
+        self._data = plant.data
+        self._adr = np.array(
+            [[int(m.jnt_qposadr[m.joint(j).id]) for j in row] for row in JOINT_ROWS]
+        )
+
+    @property
+    def channels(self) -> Mapping[str, str]:
+        return {"joint_angle": "rad"}
+
+    def reset(self) -> None:
+        """No state."""
+
+    def read_extra(self, frame: SensorFrame) -> Mapping[str, np.ndarray]:
+        q = self._data.qpos[self._adr]
+        return {"joint_angle": np.round(q / self.STEP) * self.STEP}
+
+
+#: 003's hand's own grasp poses: the IH2's (the same palm, fingers and thumb base:
+#: ``sim.hands.ih2.GRASPS``, the mug and the soft ball), and the paper cup's, found by a sweep
+#: of the side pose under the sensorimotor controller's tripod (docs/hit_hand.md, "Grasp
+#: poses"): the palm 1.5 cm further out than the library's pose (dy +0.015) and 1 cm less
+#: far past the cup (dx -0.045 instead of -0.055), so that the thumb's, the index's and the
+#: middle finger's tips close on the cup and the palm does not touch it.
+GRASPS: dict[str, Grasp] = {
+    **IH2_GRASPS,
+    "paper_cup": Grasp("side", dx=-0.045, dy=0.015, dz=0.005),
+}
+
 HAND = HandEntry(
     name="hit_dexterous",
     description="003's dexterous prosthetic hand: 11 joints, 6 motors (five two-link cable "
     "fingers, one motor each, + thumb A/A), three-axis tactile fingertips, 12 N, 80 deg/s (003)",
     build_spec=hit_spec,
     default_controller="sensorimotor",
-    # the IH2's poses (the same palm, fingers and thumb base; docs/ih2.md)
-    grasps=IH2_GRASPS,
+    grasps=GRASPS,
     # eq 8's x: the tip's travel per motor radian once the cable is taken up (the statics'
     # ~44 mm/rad; SPOOL_RADIUS), not the controller's generic 40
-    controller_params={"sensorimotor": {"tip_radius": 44.0}},
+    controller_params={"sensorimotor": {"tip_radius": 44.0, "contact_margin": 2.0}},
+    sensors=JointSensors,
 )

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -247,7 +248,10 @@ def test_k_rises_while_the_ratio_exceeds_the_target_then_holds_it(zeta, target) 
 
 
 def _gripped(p: SensorimotorParams | None = None, fn: float = 2.0) -> SensorimotorController:
-    """A controller whose three fingers grip at fixed angles, each reading `fn` [N]."""
+    """A controller whose three fingers grip at fixed angles, each reading `fn` [N] and a
+    shear 0.3 `fn`, which is their shear reference (``settle_time`` 0: taken at the probe's
+    end)."""
+    p = replace(p or SensorimotorParams(), settle_time=0.0)
     c = SensorimotorController(limits(), p, dt=DT)
     c.reset(frame(0.0, [0.7] * 3))
     tc = {f: TipContact(fn, 0.3 * fn) for f in NAMES}
@@ -287,12 +291,13 @@ def test_a_smooth_load_ramp_is_no_slip() -> None:
 
 
 def test_eq13_every_finger_steps_its_stiffness_by_the_largest_increment() -> None:
-    """The thumb's ratio is over the target, the index's on it: both K rise by the thumb's dK."""
+    """The thumb's load ratio (its shear over the settled 1.2 N, per normal) is over the
+    target, the index's on it: both K rise by the thumb's dK."""
     p = SensorimotorParams(k_sd=0.0, ratio_cutoff=1000.0, f_init_hard=2.5)
-    c = _gripped(p, fn=4.0)  # hard (nothing moved): the floor 0.32 * 2.5 / 4 = 0.2 < 0.3
+    c = _gripped(p, fn=4.0)  # hard (nothing moved): the floor 0.32 * 2.5 / 4 = 0.2
     k_before = list(c.telemetry()["k_virtual"])
-    tc = {"thumb": TipContact(4.0, 2.0), "index": TipContact(4.0, 1.28)}
-    tc["middle"] = TipContact(4.0, 1.28)
+    tc = {"thumb": TipContact(4.0, 1.2 + 2.0), "index": TipContact(4.0, 1.2 + 1.28)}
+    tc["middle"] = TipContact(4.0, 1.2 + 1.28)
     c.tick(frame(0.05, [0.7] * 3, tc))
     tel = c.telemetry()
     steps = [a - b for a, b in zip(tel["k_virtual"], k_before, strict=True)]
@@ -300,7 +305,7 @@ def test_eq13_every_finger_steps_its_stiffness_by_the_largest_increment() -> Non
     assert steps[1] == pytest.approx(steps[0]) and steps[2] == pytest.approx(steps[0])
     # the thumb's own eq 6 increment on its filtered ratio (filter: a = exp(-2 pi 1000 T))
     a = math.exp(-2.0 * math.pi * 1000.0 * DT)
-    mu_f = a * 0.3 + (1 - a) * 0.5
+    mu_f = a * 0.2 + (1 - a) * 0.5  # from the floor's 0.2 (no load before)
     assert tel["delta_k"] == pytest.approx(DT * 300.0 * (mu_f - 0.32), rel=1e-6)
 
 
@@ -528,7 +533,8 @@ def test_f_max_is_a_ceiling_of_the_normal_force() -> None:
     """A finger pressing more than f_max is brought back to it by its own eq 6 (sim/hands/
     hit.py's mug: the tips at their friction cone pressed 14-15 N, above 003's 12 N, while K
     only stopped growing). Here a 2 N shear holds the grip at 2 / 0.32 = 6.25 N; f_max lowered
-    to 4 N mid-grip brings every finger to 4 N (K only frozen would keep 6.25 N)."""
+    to 4 N mid-grip brings every finger to 4 N (K only frozen would keep 6.25 N). The shear
+    is a load: it rises over 0.5 s from 1 s after the close, once the grip has settled."""
     c = SensorimotorController(limits(), dt=DT)
     th = np.zeros(3)
     c.reset(frame(0.0, th))
@@ -539,7 +545,8 @@ def test_f_max_is_a_ceiling_of_the_normal_force() -> None:
         if k == 3000:
             c.set_params(f_max=4.0)
         fn = 5.0 * TIP_MM * np.maximum(th - THETA_C, 0.0)
-        tc = {f: TipContact(float(fn[i]), 2.0 if fn[i] > 0.0 else 0.0) for i, f in enumerate(NAMES)}
+        ft = min(max(t - 1.0, 0.0) * 4.0, 2.0)  # a load ramp: no slip (a step would be one)
+        tc = {f: TipContact(float(fn[i]), ft if fn[i] > 0.0 else 0.0) for i, f in enumerate(NAMES)}
         cmd = c.tick(frame(t, th, tc, close)).motor_current
         th = np.clip(th + DT / B * (cmd - LEVER * fn), 0.0, TRAVEL)
         fns.append(fn.copy())
@@ -548,3 +555,77 @@ def test_f_max_is_a_ceiling_of_the_normal_force() -> None:
     np.testing.assert_allclose(f[2500:3000].mean(axis=0), target, rtol=0.03)
     np.testing.assert_allclose(f[-500:].mean(axis=0), 4.0, atol=0.1)
     assert f[-500:].max() < 4.2
+
+
+# --------------------------------------------------------------------------- the choices
+def test_the_posture_stops_contact_margin_past_the_contact_under_the_reflex_only() -> None:
+    """003's reach-to-grasp: the posture closes until the tip touches (THETA_C), then holds
+    contact_margin past it; eq 4's f/K sets the force. Position control (M1) closes to the
+    travel's end. Once the object is gone (no contact for release_time) the posture closes on."""
+    p = SensorimotorParams(contact_margin=0.2)
+    c, log, th = spring_grasp("sensorimotor", k_obj=5.0, seconds=3.5, params=p)
+    _, log_p, th_p = spring_grasp("open_loop", k_obj=5.0, seconds=2.5, params=p)
+    p_u = replace(p, contact_margin=100.0)
+    _, log_u, _ = spring_grasp("sensorimotor", k_obj=5.0, seconds=2.5, params=p_u)
+    # the contact's motor angle is THETA_C within one tick's motion (1 mrad)
+    assert max(t["motor_ref"][0] for t in log) <= THETA_C + 0.2 + 1e-3
+    # uncapped, the reference overshoots it (the posture runs on; K falls to the 2 N)
+    assert max(t["motor_ref"][0] for t in log_u) > THETA_C + 0.2 + 0.01
+    assert log_p[-1]["motor_ref"][0] == pytest.approx(TRAVEL)
+    # medium: f_init 2 N, approached from below (near the cap's bound 200 N/rad * 0.2 rad over
+    # 1 + 200 * LEVER / track_stiffness: 2.35 N, eq 4's loop gain is low)
+    assert 1.8 <= log[-1]["f_normal"][0] <= 2.04
+    # the object removed: the finger is free after release_time, the cap lifted
+    for k in range(500):
+        c.tick(frame(3.5 + k * DT, th, {f: TipContact(0.0, 0.0) for f in NAMES}))
+    tel = c.telemetry()
+    fs, ref = tel["finger_state"], tel["motor_ref"]
+    assert isinstance(fs, list) and isinstance(ref, list)
+    assert fs[0] == 0 and ref[0] == pytest.approx(TRAVEL)
+
+
+def test_the_shear_at_the_grip_settling_is_no_load_a_later_shear_is() -> None:
+    """A 1 N shear from the first contact (a finger sliding its tip along the object as it
+    curls) leaves the grip at the class force (medium: 2 N; read as load it would be
+    1 / 0.32 = 3.1 N); 1 N more, ramped in after the grip settled, holds 1 / 0.32 over it."""
+    c, log, _ = spring_grasp(
+        k_obj=5.0,
+        shear=lambda t: 1.0 + min(max(t - 2.0, 0.0) * 2.0, 1.0),
+        seconds=4.5,
+    )
+    at2 = log[1999]
+    assert at2["shear_ref"][0] == pytest.approx(1.0)
+    assert at2["f_normal"][0] == pytest.approx(2.0, rel=0.02)
+    assert log[-1]["f_normal"][0] == pytest.approx(1.0 / 0.32, rel=0.02)
+
+
+def _probe_class(extra: dict) -> float:
+    """One finger touched at 0.7 rad, its force rising 0 -> 2 N over the probe while the motor
+    turns 0.05 rad (the cable stretching); `extra` the hand's sensors. Its class."""
+    c = SensorimotorController(limits(), dt=DT)
+    c.reset(frame(0.0, [0.7] * 3))
+    for k in range(30):
+        q = np.full(3, 0.7 + 0.05 * k / 30)
+        tc = {"thumb": TipContact(0.1 + 0.07 * k, 0.0)}
+        c.tick(
+            ControlFrame(
+                t=k * DT,
+                dt=DT,
+                motor_angle=q,
+                motor_current=np.zeros(3),
+                tip_contact=tc,
+                extra=extra,
+            )
+        )
+    cls = c.telemetry()["stiffness_class"]
+    assert isinstance(cls, list)
+    return float(cls[0])
+
+
+def test_eq8_reads_the_published_joint_angles_not_the_cable() -> None:
+    """Through the motor angle the stretching cable reads as travel: 0.6 N over 2 mm, soft.
+    With the hand's joint angles (``extra["joint_angle"]``) still, nothing yielded: hard.
+    Joint angles that are not finite are rejected and eq 8 falls back to the motor angle."""
+    assert _probe_class({}) == 1
+    assert _probe_class({"joint_angle": np.full((5, 2), 0.4)}) == 3
+    assert _probe_class({"joint_angle": np.full((5, 2), np.nan)}) == 1

@@ -20,6 +20,7 @@ from sim.adapters import actuator_limits, control_frame
 from sim.hands import get_hand, hand_names
 from sim.hands.hit import (
     FE_CLOSE_DELAY,
+    JOINT_ROWS,
     JOINT_SPEED,
     MCP_HI,
     PIP_HI,
@@ -28,6 +29,7 @@ from sim.hands.hit import (
     SPOOL_RADIUS,
     STALL_TORQUE,
     TIP_FORCE_MAX,
+    JointSensors,
 )
 from sim.plant import Plant
 from sim.scene import SceneConfig
@@ -299,3 +301,26 @@ def test_mass_added_to_the_object_keeps_the_scene_where_it_is() -> None:
     np.testing.assert_array_equal(d.qpos, q)
     np.testing.assert_array_equal(d.qvel, v)
     assert d.time == t
+
+
+def test_the_hand_publishes_its_joint_angles_for_eq_8() -> None:
+    """The hand's sensors hook fills ``ControlFrame.extra["joint_angle"]`` (5, 2) [rad]: rows
+    thumb ... little, columns proximal, distal flexion (``sim.hands.hit.JOINT_ROWS``), each
+    the joint's angle within its 12-bit step, and ``info`` names the channel and its unit."""
+    entry = get_hand(HAND)
+    plant = Plant(SceneConfig(object_name="soft_ball", hand=entry.spec))
+    plant.reset()
+    plant.step(300)  # the fingers sag off their stops under gravity
+    frame = control_frame(plant, plant.read_sensors())
+    a = frame.extra["joint_angle"]
+    assert a.shape == (5, 2)
+    m = plant.model
+    want = np.array(
+        [[plant.data.qpos[m.jnt_qposadr[m.joint(j).id]] for j in r] for r in JOINT_ROWS]
+    )
+    np.testing.assert_allclose(a, want, atol=JointSensors.STEP / 2 + 1e-12)
+    assert np.any(np.abs(want) > JointSensors.STEP)  # not all at zero: the test can fail
+    assert plant.hand_sensors is not None and dict(plant.hand_sensors.channels) == {
+        "joint_angle": "rad"
+    }
+    assert "extra" in entry.provides
