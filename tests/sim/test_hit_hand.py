@@ -257,9 +257,9 @@ def test_the_object_is_lifted_and_held_2_s_after_lift_and_hold(mug_pick: dict) -
 
 def test_the_sensorimotor_reflex_grips_with_the_long_fingers(mug_pick: dict) -> None:
     """Through the hold after the protocol the four long fingers' tips are in eq 8-13's grip
-    state (2) on the object (the thumb A/A is position controlled: no tactile unit). Their
-    tips sit at their friction cone (ratio ~0.6 at any force: the fingers' wrap, not the load),
-    so eq 6 asks for more than f_max and the grip is the hand's force capacity: each tip's
+    state (2) on the object (the thumb A/A is position controlled: no tactile unit). The
+    350 g mug's load (eq 6 reads the shear gained since the grip settled, docs/sensorimotor.md)
+    asks for more than f_max and the grip is the hand's force capacity: each tip's
     mean over the hold within STALL_SPREAD of the blocked tip's 12 N (measured 10.7-14.1 N),
     never the runaway of K only frozen above f_max (docs/hit_hand.md, "The mug")."""
     states = mug_pick["states"]
