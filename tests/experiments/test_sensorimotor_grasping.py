@@ -166,13 +166,13 @@ def test_the_claims_follow_from_the_numbers(quick: dict[str, Any]) -> None:
 
 
 def test_the_measured_reasons_of_what_does_not_reproduce(quick: dict[str, Any]) -> None:
-    """003's paper cup does not reproduce on this hand, and the run says why: the tripod from
-    the side pose presses the 4.8 g cup past its 10 N crush force while it still stands on the
-    table (docs/experiments/sensorimotor-grasping/README.md: the tips' ratio on the standing
-    cup is the fingers' kinematics, ~0.5 > μ_s ζ_p, so eq 6 raises K to the f_max ceiling; the
-    palm and the thumb's proximal phalanges, unsensed, add the rest). The quick run checks it
-    on the Fig. 6-7 trials' close under M3 (the full run's cup picks show M1 and M3 alike);
-    their claims are False for that reason."""
+    """003's paper cup does not reproduce on this hand, and the run says why: even from 003's
+    hand's own side pose (the tips, not the palm, on the cup) and with the tips held near
+    their contact at the soft class's 1 N, the tripod presses the 4.8 g cup past its 10 N
+    crush force while it still stands on the table: the thumb's proximal phalanx, which
+    carries no tactile unit, pushed by the thumb A/A (position only, at its stall), takes the
+    rest (docs/experiments/sensorimotor-grasping/README.md). The quick run checks it on the
+    Fig. 6-7 trials' close under M3; their claims are False for that reason."""
     for key, f in quick["fig6_fig7"].items():
         assert f["peak_before_load_n"] > _fragility("paper_cup"), (key, f)
         if not f["lifted_at_load"]:
@@ -185,6 +185,20 @@ def test_the_foam_ball_is_lifted_under_both_modes(quick: dict[str, Any]) -> None
     ball = [t for t in quick["trials"] if t["object"] == "soft_ball"]
     assert {t["mode"] for t in ball} == {"open_loop", "sensorimotor"}
     assert all(t["lifted"] for t in ball), ball
+
+
+def test_m3_lifts_the_foam_ball_without_denting_it_m1_dents_it(quick: dict[str, Any]) -> None:
+    """003's point on its foam: with θ_0 held near the contact angle and eq 6 reading only
+    the load's shear (docs/sensorimotor.md), M3 grips the ball lightly enough to keep within
+    the dent limit (5 % of its 70 mm: 3.5 mm; measured 3.2 mm) where M1, at the current
+    limit, dents it (measured 5.8 mm); both lift and replace it."""
+    ball = {t["mode"]: t for t in quick["trials"] if t["object"] == "soft_ball"}
+    m1, m3 = ball["open_loop"], ball["sensorimotor"]
+    assert m3["success"] and m3["reason"] == "ok", m3
+    assert m1["reason"] == "deformed" and m1["lifted"] and m1["replaced"], m1
+    assert m3["dent_mm"] < DENT_SHARE * 70.0 < m1["dent_mm"]
+    assert m3["peak_grip_n"] < 0.75 * m1["peak_grip_n"]
+    assert quick["claims"]["m3_higher_overall"]
 
 
 def test_m3_is_not_below_m1_on_any_object(quick: dict[str, Any]) -> None:
