@@ -51,6 +51,9 @@ OBJECTS: tuple[str, ...] = ("paper_cup", "egg", "orange", "soft_ball")
 #: close as the Fig. 6/7 trials' (asserted there), and the suite's time is bounded.
 QUICK_OBJECTS: tuple[str, ...] = ("soft_ball",)
 TRIALS, QUICK_TRIALS = 10, 1
+#: ``--trials``: Experiment I trials per object and mode of the full run (003: 10; fewer when
+#: the machine is shared, said in the README's table heading).
+OPTIONS = {"trials": (str(TRIALS), "5", "3")}
 #: 003 Fig. 8 success [%] (M1, M3); the foam's 60 -> 96 % is 003 §V's text.
 PAPER = {
     "paper_cup": (71.0, 97.0),
@@ -78,11 +81,17 @@ def _job(args: tuple[str, ...]) -> PickTrial | LoadTrial:
 
 
 def run(
-    quick: bool = False, progress: Progress | None = None, workers: int = 2
+    quick: bool = False,
+    progress: Progress | None = None,
+    workers: int = 2,
+    trials: str = str(TRIALS),
 ) -> SensorimotorGraspingResult:
     """Fig. 6 under both modes (quick: M3 only), Fig. 7 under M3 and Experiment I
-    (``OBJECTS`` x ``TRIALS``, or the quick subset), `workers` trials in parallel."""
-    objs, n = (QUICK_OBJECTS, QUICK_TRIALS) if quick else (OBJECTS, TRIALS)
+    (``OBJECTS`` x `trials` (``OPTIONS``), or the quick subset), `workers` trials in
+    parallel."""
+    if trials not in OPTIONS["trials"]:
+        raise ValueError(f"trials: got {trials!r}; allowed {list(OPTIONS['trials'])}")
+    objs, n = (QUICK_OBJECTS, QUICK_TRIALS) if quick else (OBJECTS, int(trials))
     # the quick run leaves out M1's pour (Fig. 6's comparison; ~15 s CPU)
     jobs: list[tuple[str, ...]] = [
         ("load", "pour", m) for m in MODES if not quick or m != "open_loop"
@@ -359,39 +368,43 @@ def _reading(s: dict[str, Any]) -> str:
 
 #: Trial fields whose medians :func:`_reading` reports.
 MEDIANS = ("peak_close_n", "peak_grip_n", "dent_mm")
-#: The measured reasons behind the table above (the full run of 2026-12-17; docs/sensorimotor.md,
-#: *Experiment*, has the probes).
+#: The measured reasons behind the table above (sm03d's quick run of 2026-12-17 and its probes;
+#: docs/sensorimotor.md, *What 003 leaves open*, docs/hit_hand.md, *Grasp poses*).
 READING = (
-    "003's results do not reproduce on this hand: no object is picked, lifted and replaced "
-    "within the verdicts under either mode. The reasons, measured:\n\n"
-    "1. **M3 commands what M1 commands.** The posture θ_0 runs to each motor's full travel "
-    "(~6.5 rad), the fingers stop on the object at ~3.8 rad; eq 4's yield f/K is a few "
-    "tenths of a radian once K has risen, so the inner loop's error stays ~2.5 rad and both "
-    "modes sit at the current limit. K rises because on a standing object the tips' "
-    "shear/normal ratio is the fingers' kinematics (a finger curling onto a cylinder slides "
-    "its tip along it: thumb and middle ~0.5, above μ_s ζ_p = 0.32) before any load, and eq 6 "
-    "drives the force to the f_max ceiling (12 N, the stall force). On the cup and the orange "
-    "the two modes' peak grips agree to the newton; Fig. 6-7's forces agree to the digit.\n"
-    "2. **The paper cup is crushed while it still stands on the table** (median peak grip "
-    "48 N in the closing against its 10 N): the three tips ~9-11 N each, and the palm and the "
-    "thumb's proximal phalanges, which carry no tactile unit, ~17 N more (one M3 close: 46.7 "
-    "N). With eq 6 only lowering K (what-if: μ_s 2, k_min 0.05) the tips press 3.1-3.7 N and "
-    "the cup still takes 21.6 N: the tripod from the side pose loads it through unsensed "
-    "links, which no tactile law can yield.\n"
-    "3. **The egg and the orange are not lifted.** The egg's top pose (the library's, dx -8 "
-    "cm) closes the tripod's tips on the table beside the egg (they read ~5.6 N, the egg's grip 0; "
-    "peak 1.1 N) and pushes it away; the orange's side pose (the library's) does not wrap it and "
-    "it is squeezed past its 60 N (median 67 N) on the table. 003's hand has its own grasp "
-    "poses only for the mug and the soft ball (docs/hit_hand.md).\n"
-    "4. **The soft ball is lifted every time and set down (18 of the 19 it kept) but dented "
-    "past the limit**: the power wrap at "
-    "the current limit presses 4.7 mm (M3) and 5.6 mm (M1) into a 70 mm foam ball (limit 3.5 "
-    "mm); M3 presses less (peak 120 vs 138 N), not little enough.\n"
-    "5. **Fig. 6-7**: the empty cup (4.8 g, crushed in the close) is lifted; the rice and the "
-    "weights pull it out of the grasp under both modes (the first 50 g within 0.1 s). Under "
-    "M3 the Haar detector flags slips: ζ_p steps 0.8 -> 0.7 as the lift starts (the tips "
-    "slide: their sum falls from 30 to 10 N) and 0.7 -> 0.6 as the cup falls, then returns to "
-    "0.8 with every finger free; the grip, already at the current limit, does not rise. So "
-    "`fig7_slip_lowers_zeta` holds by its letter on a cup that is lost; "
-    "`m3_at_least_m1_on_every_object` holds only as 0 % = 0 %.\n"
+    "With θ_0 held near the contact angle and eq 6 reading the shear gained since the grip "
+    "settled (docs/sensorimotor.md; before, M3 commanded what M1 did and every object "
+    "failed under both modes), M3 and M1 part:\n\n"
+    "1. **The foam ball: M3 succeeds where M1 dents it** (003's point). M3's fingers stop "
+    "`contact_margin` (2 rad on this hand) past their contact and K sets the force: peak "
+    "grip 64.6 N, dent 3.2 mm, within the 3.5 mm limit; M1 closes to the travel's end at "
+    "the current limit: 136.5 N, 5.8 mm (the same pick, seed 0). The earlier full run "
+    "(before these changes) had M3 4.7 mm, M1 5.6 mm, 0 % both.\n"
+    "2. **The paper cup is still crushed on the table**, now from 003's hand's own side "
+    "pose (sim/hands/hit.py `GRASPS`: the palm clear of the cup; the tips read 1-3 N, the "
+    "soft class's 1 N and the closing's kinematic shear no longer driving K up): peak grip "
+    "25.8 N before the lift against its 10 N, because the thumb's proximal phalanx, which "
+    "carries no tactile unit, takes ~6 N of it (pose probe), pushed by the thumb A/A "
+    "(position only, closed to its travel at its 0.45 Nm stall in every grasp); in the pose "
+    "probe the cup was lifted and kept 12.5 cm, crushed by the verdict. No tactile law acts "
+    "on an unsensed link (003 §VI: power grasping without effective tactile unit contacts "
+    "is not considered).\n"
+    "3. **Fig. 6-7**: the crushed cup is lifted (both loads) and lost under the rice and "
+    "the first 50 g: the tips' grip at the load is ~1 N (shear 0.46 N, ratio 0.14 over μ_s "
+    "ζ_p); the normal force follows the shear (corr 0.99) but the ratio stays over the "
+    "target and the cup is not held at the end. Under the rice one slip is flagged (ζ_p 0.8 "
+    "-> 0.7); under the weights none before the cup is gone (`fig7_slip_lowers_zeta` False; "
+    "before, it held by its letter on a cup the grip at the current limit lost too).\n"
+    "4. **The egg and the orange are not in the quick run**; no pose of this hand lifted "
+    "them in sm03d's sweep (docs/hit_hand.md, *Grasp poses*): from above the thumb, ~50 mm "
+    "out of the palm, or the tripod's tips meet the table beside the 44 mm egg, or the "
+    "index and middle press it onto the table (25-68 N); from the side the open little "
+    "finger meets the table; the orange from above is held by its top (tips 1-5 N, the "
+    "thumb's proximal phalanx ~8 N) and not lifted.\n"
+    "5. **The full run (10 trials per object and mode) was not regenerated**: on the shared "
+    "machine (load average 8-12 on 2 cores) a pick trial took ~140 s wall per worker; the "
+    "run was stopped at 16 of its 43 jobs (1531 s). The table above is the quick run (the "
+    "ball, one trial per mode; Fig. 6-7 under M3; `teleimpedance experiment "
+    "sensorimotor-grasping --quick`, 266 s wall on 2 workers), so `m3_higher_overall` and "
+    "`m3_overall_near_003` stand on the ball's two trials alone; `--trials 5` or `3` "
+    "shortens the full run.\n"
 )
