@@ -75,19 +75,21 @@ def test_parse_pose_of_a_side_grasp_takes_no_roll_or_pitch() -> None:
         parse_pose("-0.03,-0.02,0.01", "diagonal")
 
 
-def test_main_rejects_a_bad_pose_naming_it(capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--pose", "-0.07,0.01"], "--pose"),
+        (["--kind", "side", "--pose=-0.03,-0.02,0.01,0,0.2"], "pitch is for top grasps only"),
+        (["--kind", "side"], "--kind side needs --pose"),
+        (["--kind", "diagonal", "--pose=-0.03,-0.02,0.01"], "--kind"),
+    ],
+)
+def test_main_rejects_a_bad_pose_naming_it(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     with pytest.raises(SystemExit):
-        main(["--pose", "-0.07,0.01"])
-    assert "--pose" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["--kind", "side", "--pose=-0.03,-0.02,0.01,0,0.2"])
-    assert "pitch is for top grasps only" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["--kind", "side"])
-    assert "--kind side needs --pose" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["--kind", "diagonal", "--pose=-0.03,-0.02,0.01"])
-    assert "--kind" in capsys.readouterr().err
+        main(argv)
+    assert message in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("text", ["0.01", "0.05", "x", "nan", "inf"])
