@@ -363,7 +363,7 @@ def _reading(s: dict[str, Any]) -> str:
                 f"{med['peak_close_n']:.1f} | {med['peak_grip_n']:.1f} | {spec.fragility:g} | "
                 f"{med['dent_mm']:.1f} ({DENT_SHARE * width * 1e3:.1f}) |"
             )
-    return "\n".join(lines) + "\n\n" + READING
+    return "\n".join(lines) + "\n\n" + READING + (QUICK_READING if s["quick"] else "")
 
 
 #: Trial fields whose medians :func:`_reading` reports.
@@ -394,17 +394,25 @@ READING = (
     "target and the cup is not held at the end. Under the rice one slip is flagged (ζ_p 0.8 "
     "-> 0.7); under the weights none before the cup is gone (`fig7_slip_lowers_zeta` False; "
     "before, it held by its letter on a cup the grip at the current limit lost too).\n"
-    "4. **The egg and the orange are not in the quick run**; no pose of this hand lifted "
+    "4. **The egg and the orange** (not in the quick run): no pose of this hand lifted "
     "them in sm03d's sweep (docs/hit_hand.md, *Grasp poses*): from above the thumb, ~50 mm "
     "out of the palm, or the tripod's tips meet the table beside the 44 mm egg, or the "
     "index and middle press it onto the table (25-68 N); from the side the open little "
     "finger meets the table; the orange from above is held by its top (tips 1-5 N, the "
     "thumb's proximal phalanx ~8 N) and not lifted.\n"
-    "5. **The full run (10 trials per object and mode) was not regenerated**: on the shared "
+)
+#: What a quick run's README says of the full run (only a quick run's README carries it).
+QUICK_READING = (
+    "5. **This README is the quick run**; the full run (10 trials per object and mode) was "
+    "not regenerated after sm03d's changes: on the shared "
     "machine (load average 8-12 on 2 cores) a pick trial took ~140 s wall per worker; the "
     "run was stopped at 16 of its 43 jobs (1531 s). The table above is the quick run (the "
     "ball, one trial per mode; Fig. 6-7 under M3; `teleimpedance experiment "
     "sensorimotor-grasping --quick`, 266 s wall on 2 workers), so `m3_higher_overall` and "
     "`m3_overall_near_003` stand on the ball's two trials alone; `--trials 5` or `3` "
-    "shortens the full run.\n"
+    "shortens the full run. On 2026-12-17 the machine ran ~6x slower than when "
+    "benchmarked (a bare `mj_step` of the SoftHand scene 280-330 µs, docs/benchmarks.md "
+    "51.7 µs), so the lead did not run it either: `teleimpedance experiment "
+    "sensorimotor-grasping --out docs/experiments/sensorimotor-grasping` on a quiet machine "
+    "is the next step.\n"
 )
