@@ -98,7 +98,8 @@ def test_export_csv_downloads_the_shown_window_with_markers(page, running: Runni
     _show(running, "Operator")
     client.put("reset", {})  # a marked event; the window restarts at the engine's t = 0
     assert wait_for(lambda: "reset" in plots.events_md.content, 10), plots.events_md.content
-    assert wait_for(lambda: (plots.buffer.last_t or 0) > 10.5, 30, 0.2)  # a full window
+    # a full window: 10.5 s of the engine's time, which on a slow host runs below real time
+    assert wait_for(lambda: (plots.buffer.last_t or 0) > 10.5, 120, 0.2)
     client.put("emg", {"fds": 1.5, "edc": 0.0, "source": "synthetic"})  # refused: marked
     assert wait_for(lambda: "rejected" in plots.events_md.content, 10), plots.events_md.content
     with page.expect_download(timeout=PAGE_TIMEOUT_MS) as dl:
