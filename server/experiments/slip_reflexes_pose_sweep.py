@@ -114,17 +114,22 @@ def parse_pose(text: str, kind: str = "top") -> Grasp:
     return Grasp(kind, **values)
 
 
-def parse_half_size(text: str) -> float:
-    """``--half-size`` [m] as a float; ValueError naming the option and
-    :data:`HALF_SIZE_RANGE` when it is not a number in it."""
+def check_half_size(v: float, given: object) -> float:
+    """`v` [m] if it is a finite number in :data:`HALF_SIZE_RANGE`, else ValueError naming
+    ``--half-size``, the range and what was `given`."""
     lo, hi = HALF_SIZE_RANGE
+    if not (math.isfinite(v) and lo <= v <= hi):
+        raise ValueError(f"--half-size must be a number in [{lo}, {hi}] m, got {given!r}")
+    return v
+
+
+def parse_half_size(text: str) -> float:
+    """``--half-size`` [m] as a float (:func:`check_half_size`)."""
     try:
         v = float(text)
     except ValueError:
         v = math.nan
-    if not (math.isfinite(v) and lo <= v <= hi):
-        raise ValueError(f"--half-size must be a number in [{lo}, {hi}] m, got {text!r}")
-    return v
+    return check_half_size(v, text)
 
 
 @contextlib.contextmanager
@@ -135,7 +140,7 @@ def block_half_size(half: float | None) -> Iterator[None]:
     if half is None:
         yield
         return
-    parse_half_size(repr(half))
+    check_half_size(half, half)
     saved = {n: OBJECTS[n] for n in SIZED_OBJECTS}
     try:
         for name, spec in saved.items():
@@ -336,10 +341,10 @@ def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> st
     the claims won and lost against `ref` (claim -> holds; None: none listed) by
     :data:`CLAIM_ABBREV`."""
     p = r["pose"]
-    fields = POSE_FIELDS if r.get("kind", "top") == "top" else POSE_FIELDS[:3]
-    pose = ", ".join(f"{p[f]:+.3g}" for f in fields)
-    if r.get("kind", "top") != "top":
-        pose = f"{r['kind']} {pose}"
+    kind = r.get("kind", "top")
+    pose = ", ".join(f"{p[f]:+.3g}" for f in (POSE_FIELDS if kind == "top" else POSE_FIELDS[:3]))
+    if kind != "top":
+        pose = f"{kind} {pose}"
     if r.get("half_size") is not None:
         pose += f"; h {r['half_size'] * 1e3:.1f} mm"
     tips = r["tips"]
