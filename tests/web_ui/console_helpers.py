@@ -23,8 +23,11 @@ def info_for(hand: str, controller: str | None = None) -> dict[str, Any]:
     return {"hand": entry.as_dict(), "controller": spec.as_dict()}
 
 
-def wait_for(pred, timeout: float = 5.0, every: float = 0.02):
-    """Poll `pred` until it returns a truthy value (returned) or `timeout` [s] (None)."""
+def wait_for(pred, timeout: float = 20.0, every: float = 0.02):
+    """Poll `pred` until it returns a truthy value (returned) or `timeout` [s] (None).
+
+    The default is long because it costs nothing when `pred` comes true: the CI host has run
+    the engine at RTF 0.64 and the console's mirror of a REST change took over 5 s there."""
     t_end = time.monotonic() + timeout
     while time.monotonic() < t_end:
         got = pred()

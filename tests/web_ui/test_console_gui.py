@@ -18,7 +18,7 @@ def test_scene_built_from_engine_model_and_follows_viz(running: RunningConsole):
     info = running.client.info()
     assert c.replica is not None and c.replica.nq == info["model"]["nq"]
     assert c.view is not None and c.view.geometry.num_instances > 20
-    assert wait_for(lambda: c.frames > 30, 5.0)
+    assert wait_for(lambda: c.frames > 30)
     got = c._viz  # newest viz the console received
     assert got is not None
     # the replica is posed from the engine's qpos (some frame of the last 0.1 s)
@@ -65,7 +65,7 @@ def test_mode_and_haptics_and_gain(running: RunningConsole):
     ctl.gains["k_stiff"].handle.value = 30.0
     assert state_of(running, lambda s: abs((s["controller"]["stiffness"] or 0) - 30.0) < 1.0)
     ctl.controller.haptics.value = "off"
-    assert wait_for(lambda: sender.accepted >= accepted + 2, 3.0)
+    assert wait_for(lambda: sender.accepted >= accepted + 2)
     ctl.controller.haptics.value = "full"
     ctl.gains["k_stiff"].handle.value = 40.0
     ctl.controller.mode.value = "teleimpedance"
@@ -84,9 +84,9 @@ def test_haptic_gains_and_calibration_reach_the_engine(running: RunningConsole):
     assert wait_event(client, lambda e: e.get("type") == "emg_calibration") is not None
     assert wait_for(lambda: "s left" in ctl.emg.calibration.content, 10.0)  # the countdown
     client.put("controller", {"haptics": "half"})  # set elsewhere: mirrored into the control
-    assert wait_for(lambda: ctl.controller.haptics.value == "half", 3.0)
+    assert wait_for(lambda: ctl.controller.haptics.value == "half")
     client.put("controller", {"haptics": "full"})
-    assert wait_for(lambda: ctl.controller.haptics.value == "full", 3.0)
+    assert wait_for(lambda: ctl.controller.haptics.value == "full")
 
 
 def test_out_of_range_value_refused_at_the_control(running: RunningConsole):
@@ -134,7 +134,7 @@ def test_engine_rejection_shows_its_reason(running: RunningConsole):
     c = running.console
     rejected = c.sender.rejected
     assert c.sender.send("controller", {"params": {"no_such_gain": 1.0}})  # schema-valid
-    assert wait_for(lambda: c.sender.rejected > rejected, 3.0)
+    assert wait_for(lambda: c.sender.rejected > rejected)
     assert "Rejected by the engine" in c.message.content
     assert "no_such_gain" in c.message.content
 
@@ -160,10 +160,8 @@ def test_values_set_elsewhere_show_in_the_controls(running: RunningConsole):
     ctl = running.console.controls
     running.client.put("emg", {"fds": 0.25, "edc": 0.5, "source": "synthetic"})
     running.client.put("controller", {"mode": "compliant"})
-    assert wait_for(
-        lambda: ctl.emg.fds.handle.value == 0.25 and ctl.emg.edc.handle.value == 0.5, 5.0
-    )
-    assert wait_for(lambda: ctl.controller.mode.value == "compliant", 5.0)
+    assert wait_for(lambda: ctl.emg.fds.handle.value == 0.25 and ctl.emg.edc.handle.value == 0.5)
+    assert wait_for(lambda: ctl.controller.mode.value == "compliant")
     running.client.put("emg", {"fds": 0.0, "edc": 0.0, "source": "synthetic"})
     running.client.put("controller", {"mode": "teleimpedance"})
     assert wait_for(
@@ -199,7 +197,7 @@ def test_object_picker_labels_from_the_engines_library(running: RunningConsole):
     assert state_of(running, lambda s: s["object"]["name"] == "egg", 20.0)
     assert wait_for(lambda: "breaks above 15 N" in sc.object_info.content, 20.0)
     status = running.console.controls.controller.status
-    assert wait_for(lambda: "mode: teleimpedance" in status.content, 5.0), status.content
+    assert wait_for(lambda: "mode: teleimpedance" in status.content), status.content
     sc.select(info["model"]["object"])
     assert state_of(running, lambda s: s["object"]["name"] == info["model"]["object"], 20.0)
 
@@ -215,7 +213,7 @@ def test_engine_down_then_back(tmp_path):
         assert wait_for(up, 20.0)
         e.proc.kill()
         e.proc.wait()
-        assert wait_for(lambda: "ENGINE DOWN" in rc.console.status.content, 5.0)
+        assert wait_for(lambda: "ENGINE DOWN" in rc.console.status.content)
         assert not rc.console.controls.emg.fds.handle.disabled
         rc.console.controls.emg.fds.handle.value = 0.3  # not sent while down, and says so
         assert "engine is down" in rc.console.message.content

@@ -73,7 +73,7 @@ def test_typed_1e1_reaches_the_engine_as_10(page: Page, serve: Serve):
     box.fill("1e1")
     got = wait_for(lambda: params(serve).get("observer_cutoff") == 10.0, 20.0, every=0.25)
     assert got, f"engine params {params(serve)}"
-    assert wait_for(lambda: box.input_value() == "10", 10.0, every=0.25), box.input_value()
+    assert wait_for(lambda: box.input_value() == "10", 30.0, every=0.25), box.input_value()
 
 
 def test_typed_2_5e1_is_the_stiffness_of_mode_stiff(page: Page, serve: Serve):
