@@ -226,6 +226,10 @@ def profile(
         session.apply(EmgActivations(fds=0.8, edc=0.2, source="synthetic"))
         for _ in range(int(1.3 / session.control_dt)):  # close on the mug
             session.tick()
+        for _ in range(int(6.0 / session.control_dt)):  # and lift it, on sim time: the run
+            if session.plant.object_status().lifted:  # below is timed by the wall clock,
+                break  # which a slow host turns into less sim time
+            session.tick()
     elif scene != "free":
         raise ValueError(f"scene must be 'free' or 'grasp', got {scene!r}")
     inst, ep = f"tickprof{os.getpid()}", f"tcp/127.0.0.1:{free_port()}"
