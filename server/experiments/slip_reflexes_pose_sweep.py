@@ -1,23 +1,29 @@
 """A pinch whose closure presses the sensed tips into the block's face: the quick Fig. 8-10
-trials on one grasp pose (docs/slip_reflex.md "A pinch that presses into the face", and "Side
-grasps and block size" for ``--kind side`` and ``--half-size``).
+trials on one grasp pose (docs/slip_reflex.md "A pinch that presses into the face", "Side
+grasps and block size" for ``--kind side`` and ``--half-size``, and "Closure shares" for
+``--thumb-share`` and ``--distal-share``).
 
 ``python -m server.experiments.slip_reflexes_pose_sweep [--kind top|side]
-[--pose=dx,dy,dz[,roll[,pitch]]] ... [--half-size H ...] [--workers 2]`` runs, per ``--pose``
-(default ``PINCH``) and per ``--half-size``, the quick run's Fig. 8-10 trials
+[--pose=dx,dy,dz[,roll[,pitch]]] ... [--half-size H ...] [--thumb-share S ...]
+[--distal-share D ...] [--workers 2]`` runs, per ``--pose`` (default ``PINCH``), per
+``--half-size`` and per closure share (every combination), the quick run's Fig. 8-10 trials
 (``slip_reflexes_sources.VARIANT_KEYS`` of ``slip_reflexes.trial_plan(True)``, the pinch's gain
 set and I_FF) with that grasp of kind ``--kind`` (``sim.objects.Grasp``: ``dx``, ``dy``, ``dz``
 [m], ``roll``, ``pitch`` [rad], the last two top grasps only) for the three blocks and the tied
 blocks alike (:data:`POSED_OBJECTS`: one pose, no per-surface poses) and, with
 ``--half-size H``, the three Fig. 10 blocks' common x/y half-size H [m] (their own 0.025 m;
 height and mass unchanged, the tied blocks unchanged; :func:`block_half_size`, in the probe's
-processes only), and prints one JSON line per pose and size: the experiment's Fig. 8-10
-claims (``slip_reflexes.pick_claims``, as ``slip_reflexes_sources.variant_claims``), the
-Fig. 8 / 9 / 10 numbers of ``slip_reflexes_sources.run_variant``, and, from the three Fig. 10
-Impedance trials recorded at 1 ms (``slip_reflexes_sources.record``'s signals, one run), the
-thumb's and middle tip's hold ``use`` = (|F_t|/mu_T + |tau|/mu_R)/F_n, F_t/F_n and F_n per
-surface, each hand body's mean force on the block over the hold in the block's frame (which
-tips carry the weight), and the middle tip's slide against the block
+processes only), with ``--thumb-share S`` / ``--distal-share D`` a SoftHand whose synergy's
+tendon moment arms are S times their own on the thumb's three joints and D times on the long
+fingers' PIP and DIP (ligament stiffnesses unchanged; :func:`closure_shares`, the trials'
+plants in the probe's processes only; the default hand is unchanged), and prints one JSON
+line per pose, size and share: the experiment's Fig. 8-10 claims (``slip_reflexes.pick_claims``,
+as ``slip_reflexes_sources.variant_claims``), the Fig. 8 / 9 / 10 numbers of
+``slip_reflexes_sources.run_variant``, and, from the three Fig. 10 Impedance trials recorded
+at 1 ms (``slip_reflexes_sources.record``'s signals, one run), the thumb's and middle tip's
+hold ``use`` = (|F_t|/mu_T + |tau|/mu_R)/F_n, F_t/F_n and F_n per surface, each hand body's
+mean force on the block over the hold in the block's frame (which tips carry the weight) and
+the two sensed tips' share of it, and the middle tip's slide against the block
 (``pad_slip_lift_hold_max_m``). Write
 ``--pose=-0.07,...`` (with ``=``: argparse reads a leading ``-`` as an option).
 ``--table FILE`` prints those JSON lines as the doc's markdown rows instead.
@@ -31,6 +37,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import itertools
 import json
 import math
 import sys
@@ -41,6 +48,7 @@ import mujoco
 import numpy as np
 
 from controllers.slip_reflex import SlipReflexController
+from server.experiments import slip_trial
 from server.experiments.slip_reflexes import SURFACES
 from server.experiments.slip_reflexes_sources import (
     PHASES,
@@ -53,9 +61,12 @@ from server.experiments.slip_reflexes_sources import (
 from server.experiments.slip_trial import TrialConfig, run_trial, summarise
 from sim.control_loop import StepResult
 from sim.errors import ConfigError
+from sim.hand_spec import HandSpec
 from sim.hands.softhand import PINCH
 from sim.objects import GRASP_KINDS, OBJECTS, Grasp
 from sim.plant import Plant
+from sim.scene import SceneConfig
+from sim.softhand import softhand_spec
 
 #: Objects whose pinch the swept pose replaces: the three Fig. 10 blocks and the Fig. 9 tied
 #: blocks, alike.
@@ -67,6 +78,19 @@ SIZED_OBJECTS = tuple(SURFACES.values())
 #: ``--half-size`` range [m]: a block 3-9 cm across (the blocks' own 5 cm; the open hand's
 #: reach across the pinch bounds it above).
 HALF_SIZE_RANGE = (0.015, 0.045)
+#: ``--thumb-share`` and ``--distal-share`` range [-]: the scaled joints' tendon moment arms
+#: from half to twice their own (``sim/softhand.py`` ``_THUMB``, ``_FLEX``).
+SHARE_RANGE = (0.5, 2.0)
+#: The joints whose synergy coefficient ``--thumb-share`` scales: the thumb's three.
+THUMB_JOINTS = ("thumb_cmc", "thumb_mcp", "thumb_ip")
+#: The joints whose synergy coefficient ``--distal-share`` scales: the long fingers' PIP and
+#: DIP (their MCP and ab/adduction keep theirs, so D is the distal joints' share relative
+#: to the proximal one).
+DISTAL_JOINTS = tuple(
+    f"{f}_{j}" for f in ("index", "middle", "ring", "little") for j in ("pip", "dip")
+)
+#: The bodies of the two sensed (F/T) tips in :func:`object_forces`.
+SENSED_BODIES = tuple(f"{f}_tip" for f in SENSED)
 #: The Fig. 10 Impedance trial of each surface (tape's is Fig. 8's), recorded at 1 ms.
 RECORDED = {
     "tape": "fig8/impedance",
@@ -152,6 +176,77 @@ def block_half_size(half: float | None) -> Iterator[None]:
         OBJECTS.update(saved)
 
 
+def check_share(v: float, given: object, option: str) -> float:
+    """`v` [-] if it is a finite number in :data:`SHARE_RANGE`, else ValueError naming
+    `option` (``--thumb-share`` or ``--distal-share``), the range and what was `given`."""
+    lo, hi = SHARE_RANGE
+    if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
+        raise ValueError(f"{option} must be a number in [{lo}, {hi}], got {given!r}")
+    return float(v)
+
+
+def _share_parser(option: str) -> Any:
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        try:
+            return check_share(v, text, option)
+        except ValueError as exc:  # argparse prints this one's message as it is
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
+
+
+#: ``--thumb-share`` and ``--distal-share`` as floats (:func:`check_share`;
+#: ``argparse.ArgumentTypeError`` with its message).
+parse_thumb_share = _share_parser("--thumb-share")
+parse_distal_share = _share_parser("--distal-share")
+
+
+def shared_spec(thumb: float = 1.0, distal: float = 1.0) -> HandSpec:
+    """The SoftHand (``sim.softhand.softhand_spec``) whose synergy's tendon moment arms
+    (``ActuationGroupSpec.coefficients``) are `thumb` times their own on the thumb's joints
+    (:data:`THUMB_JOINTS`) and `distal` times on the long fingers' PIP and DIP
+    (:data:`DISTAL_JOINTS`), each in :data:`SHARE_RANGE` (ValueError naming the option).
+    The ligament stiffnesses stay, so a scaled joint's free angle c T / K scales too: it
+    reaches its limit at its own tension over the share."""
+    scale = {j: check_share(thumb, thumb, "--thumb-share") for j in THUMB_JOINTS}
+    scale |= {j: check_share(distal, distal, "--distal-share") for j in DISTAL_JOINTS}
+    spec = softhand_spec()
+    (group,) = spec.actuation
+    coefficients = {j: c * scale.get(j, 1.0) for j, c in group.coefficients.items()}
+    shared = dataclasses.replace(
+        spec, actuation=(dataclasses.replace(group, coefficients=coefficients),)
+    )
+    shared.validate()
+    return shared
+
+
+@contextlib.contextmanager
+def closure_shares(thumb: float = 1.0, distal: float = 1.0) -> Iterator[None]:
+    """Within the block, every trial's plant (``slip_trial.run_trial``'s ``SceneConfig``, this
+    process only) is built on :func:`shared_spec` (`thumb`, `distal`) instead of the default
+    SoftHand; both 1: unchanged. Restored on exit. ``sim/softhand.py``, the hand registry
+    and every other ``SceneConfig`` keep the default hand."""
+    spec = shared_spec(thumb, distal)
+    if thumb == 1.0 and distal == 1.0:
+        yield
+        return
+
+    @dataclasses.dataclass(frozen=True)
+    class SharedScene(SceneConfig):
+        hand: HandSpec = dataclasses.field(default_factory=lambda: spec)
+
+    saved = slip_trial.SceneConfig
+    slip_trial.SceneConfig = SharedScene  # type: ignore[misc]
+    try:
+        yield
+    finally:
+        slip_trial.SceneConfig = saved  # type: ignore[misc]
+
+
 def pose_plan(pose: Grasp) -> dict[str, PosedTrial]:
     """The quick Fig. 8-10 trials (``slip_reflexes_sources.variant_plan`` without extra
     gains) with `pose` for every object of :data:`POSED_OBJECTS`."""
@@ -234,33 +329,57 @@ def hold_tips(
     return out
 
 
-def _job(
-    item: tuple[str, TrialConfig, float | None],
-) -> tuple[str, dict[str, Any], dict[str, Any] | None]:
-    key, cfg, half = item
-    with block_half_size(half):
+#: One job of :func:`run_pose`: trial key, its config, the blocks' half-size [m] (None: their
+#: own) and the thumb and distal closure shares (:func:`closure_shares`).
+Job = tuple[str, TrialConfig, float | None, float, float]
+
+
+def _job(item: Job) -> tuple[str, dict[str, Any], dict[str, Any] | None]:
+    key, cfg, half, thumb, distal = item
+    with block_half_size(half), closure_shares(thumb, distal):
         if key not in RECORDED.values():
             return key, summarise(run_trial(cfg)), None
         summary, rec, ix, forces = record_trial(cfg)
     return key, summary, {**hold_tips(rec, ix), "forces": forces}
 
 
-def run_pose(pose: Grasp, workers: int = 2, half_size: float | None = None) -> dict[str, Any]:
+def sensed_share(forces: Mapping[str, Any]) -> float:
+    """The two sensed tips' (:data:`SENSED_BODIES`) share of the summed |force| [-] of every
+    hand body on the block (`forces`: body -> force (3,) [N], :func:`object_forces`' means);
+    0 when no hand body touches it."""
+    norms = {b: float(np.linalg.norm(f)) for b, f in forces.items()}
+    total = sum(norms.values())
+    return sum(norms.get(b, 0.0) for b in SENSED_BODIES) / total if total > 0 else 0.0
+
+
+def run_pose(
+    pose: Grasp,
+    workers: int = 2,
+    half_size: float | None = None,
+    thumb_share: float = 1.0,
+    distal_share: float = 1.0,
+) -> dict[str, Any]:
     """:func:`pose_plan` of `pose` on `workers` processes, the blocks' half-size `half_size`
-    [m] (:func:`block_half_size`; None: their own): the pose, its kind, the half-size, the claims
-    (``variant_claims``) and their count, the Fig. 8 / 9 / 10 numbers, per surface the hold's
-    tips (:func:`hold_tips`) and, under ``forces``, each hand body's mean force on the block
-    in the hold (:func:`object_forces`, block frame) [N], and the middle tip's slide in lift
-    and hold and to the end [m]."""
+    [m] (:func:`block_half_size`; None: their own) and the hand's closure shares
+    `thumb_share`, `distal_share` (:func:`closure_shares`; 1: the SoftHand's own): the pose,
+    its kind, the half-size, the shares, the claims (``variant_claims``) and their count, the
+    Fig. 8 / 9 / 10 numbers, per surface the hold's tips (:func:`hold_tips`) and, under
+    ``forces``, each hand body's mean force on the block in the hold (:func:`object_forces`,
+    block frame) [N] and, under ``sensed_share``, the sensed tips' share of it
+    (:func:`sensed_share`), and the middle tip's slide in lift and hold and to the end [m]."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     plan = pose_plan(pose)
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max(1, workers), mp_context=ctx) as ex:
-        done = list(ex.map(_job, [(k, c, half_size) for k, c in plan.items()]))
+        jobs = [(k, c, half_size, thumb_share, distal_share) for k, c in plan.items()]
+        done = list(ex.map(_job, jobs))
     trials = {k: s for k, s, _ in done}
     tips = {s: next(t for k, _, t in done if k == RECORDED[s]) for s in SURFACES}
+    for t in tips.values():
+        if t is not None:
+            t["sensed_share"] = round(sensed_share(t["forces"]), 3)
     claims = variant_claims(trials)
     sur = {s: trials[RECORDED[s]] for s in SURFACES}
     fig10 = {
@@ -298,6 +417,8 @@ def run_pose(pose: Grasp, workers: int = 2, half_size: float | None = None) -> d
         "pose": {f: getattr(pose, f) for f in POSE_FIELDS},
         "kind": pose.kind,
         "half_size": half_size,
+        "thumb_share": thumb_share,
+        "distal_share": distal_share,
         "n_claims": sum(claims.values()),
         "claims": claims,
         "tips": tips,
@@ -347,6 +468,9 @@ def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> st
         pose = f"{kind} {pose}"
     if r.get("half_size") is not None:
         pose += f"; h {r['half_size'] * 1e3:.1f} mm"
+    for key, name in (("thumb_share", "thumb"), ("distal_share", "distal")):
+        if r.get(key, 1.0) != 1.0:
+            pose += f"; {name} ×{r[key]:g}"
     tips = r["tips"]
 
     def tip(f: str) -> str:
@@ -376,6 +500,7 @@ def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> st
         " / ".join(_f(x, nd=3) for x in t10["delta_q_mean_rad"]),
         " / ".join(_f(x, nd=1) for x in t10["grip_mean_hold_n"]),
         " / ".join(_f(x, 100, 0) for x in t10["safety_margin"]) + " %",
+        " / ".join(_f(tips[s].get("sensed_share"), 100, 0) for s in SURFACES) + " %",
         f"{f8m('pose')} / {f8m('impedance')}",
         f"{'held' if r['fig9']['impedance'] else 'lost'}, {_f(r['fig9']['delta_k_mean'])}",
     ]
@@ -409,6 +534,21 @@ def main(argv: list[str] | None = None) -> int:
         help=f"the three blocks' x/y half-size [m] in {list(HALF_SIZE_RANGE)} (repeatable; "
         "default their own 0.025)",
     )
+    lo, hi = SHARE_RANGE
+    ap.add_argument(
+        "--thumb-share",
+        action="append",
+        type=parse_thumb_share,
+        help=f"scale of the thumb joints' tendon moment arms in [{lo}, {hi}] (repeatable; "
+        "default 1: the SoftHand's own)",
+    )
+    ap.add_argument(
+        "--distal-share",
+        action="append",
+        type=parse_distal_share,
+        help=f"scale of the long fingers' PIP and DIP tendon moment arms in [{lo}, {hi}] "
+        "(repeatable; default 1: the SoftHand's own)",
+    )
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument(
         "--table",
@@ -427,9 +567,11 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(str(exc))
     if a.kind != "top" and not a.pose:
         ap.error(f"--kind {a.kind} needs --pose (the default PINCH is a top grasp)")
-    for pose in poses:
-        for half in a.half_size or [None]:
-            print(json.dumps(run_pose(pose, a.workers, half)), flush=True)
+    grid = itertools.product(
+        poses, a.half_size or [None], a.thumb_share or [1.0], a.distal_share or [1.0]
+    )
+    for pose, half, thumb, distal in grid:
+        print(json.dumps(run_pose(pose, a.workers, half, thumb, distal)), flush=True)
     return 0
 
 

@@ -1,26 +1,37 @@
-"""``slip_reflexes_pose_sweep``: its ``--pose``, ``--kind`` and ``--half-size`` parsing, the
-plan that puts one pose (top or side) on the three blocks and the tied blocks alike, the
-blocks' half-size override, and the tips' hold means on a trace of known content (no trial is
-run), and the per-body contact forces on a block at rest (own size and resized)."""
+"""``slip_reflexes_pose_sweep``: its ``--pose``, ``--kind``, ``--half-size``,
+``--thumb-share`` and ``--distal-share`` parsing, the plan that puts one pose (top or side) on
+the three blocks and the tied blocks alike, the blocks' half-size override, the closure-share
+override of the trials' hand (and the compiled tendon it gives), and the tips' hold means on
+a trace of known content (no trial is run), and the per-body contact forces on a block at
+rest (own size and resized)."""
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 
 import numpy as np
 import pytest
 
+from server.experiments import slip_trial
 from server.experiments.slip_reflexes_pose_sweep import (
+    DISTAL_JOINTS,
     POSED_OBJECTS,
     SIZED_OBJECTS,
+    THUMB_JOINTS,
     PosedTrial,
     block_half_size,
+    closure_shares,
     hold_tips,
     main,
     object_forces,
+    parse_distal_share,
     parse_half_size,
     parse_pose,
+    parse_thumb_share,
     pose_plan,
+    sensed_share,
+    shared_spec,
     table_row,
 )
 from server.experiments.slip_reflexes_sources import (
@@ -35,6 +46,7 @@ from sim.hands.softhand import PINCH
 from sim.objects import OBJECTS, Grasp, get_object
 from sim.plant import Plant
 from sim.scene import SceneConfig
+from sim.softhand import softhand_spec
 
 
 def test_parse_pose_reads_three_to_five_fields() -> None:
@@ -127,6 +139,105 @@ def test_block_half_size_resizes_the_three_blocks_only_and_restores_them() -> No
     assert {n: OBJECTS[n] for n in own} == own
 
 
+@pytest.mark.parametrize("text", ["0.49", "2.01", "x", "nan", "inf", "-1"])
+@pytest.mark.parametrize(
+    ("parse", "option"),
+    [(parse_thumb_share, "--thumb-share"), (parse_distal_share, "--distal-share")],
+)
+def test_parse_share_names_the_option_and_range(text: str, parse: object, option: str) -> None:
+    assert callable(parse)
+    with pytest.raises(argparse.ArgumentTypeError, match=rf"{option} must be a number in "):
+        parse(text)
+    with pytest.raises(argparse.ArgumentTypeError, match=r"in \[0.5, 2.0\], got"):
+        parse(text)
+
+
+def test_parse_share_reads_the_range_ends() -> None:
+    assert (parse_thumb_share("0.5"), parse_distal_share("2")) == (0.5, 2.0)
+
+
+@pytest.mark.parametrize("option", ["--thumb-share", "--distal-share"])
+def test_main_rejects_a_bad_share_naming_it_and_the_range(
+    option: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit):
+        main([option, "3"])
+    err = capsys.readouterr().err
+    assert f"{option} must be a number in [0.5, 2.0], got '3'" in err
+
+
+def test_shared_spec_scales_only_the_named_moment_arms() -> None:
+    own = softhand_spec()
+    spec = shared_spec(1.4, 0.5)
+    (g0,), (g1,) = own.actuation, spec.actuation
+    assert set(g1.coefficients) == set(g0.coefficients)
+    for j, c in g0.coefficients.items():
+        scale = 1.4 if j in THUMB_JOINTS else 0.5 if j in DISTAL_JOINTS else 1.0
+        assert g1.coefficients[j] == pytest.approx(scale * c), j
+    assert {j for j in g0.coefficients if j.endswith(("_mcp", "_abd"))} - set(THUMB_JOINTS)
+    # the ligaments, the geometry and the motor are the SoftHand's
+    assert spec.joints == own.joints and spec.fingers == own.fingers
+    assert dataclasses.replace(g1, coefficients=g0.coefficients) == g0
+    assert shared_spec() == own
+    with pytest.raises(ValueError, match=r"--distal-share must be a number in \[0.5, 2.0\]"):
+        shared_spec(1.0, 2.5)
+
+
+def test_closure_shares_patches_the_trials_scene_and_restores_it() -> None:
+    own = slip_trial.SceneConfig
+    with closure_shares(0.7, 1.5):
+        hand = slip_trial.SceneConfig(object_name="block_wood").hand
+        assert hand == shared_spec(0.7, 1.5)
+        # a scene built elsewhere keeps the default hand
+        assert SceneConfig(object_name="block_wood").hand == softhand_spec()
+    assert slip_trial.SceneConfig is own
+    with pytest.raises(RuntimeError), closure_shares(1.2, 1.0):
+        raise RuntimeError("a trial failed")
+    assert slip_trial.SceneConfig is own
+    with closure_shares():
+        assert slip_trial.SceneConfig is own
+    with pytest.raises(ValueError, match="--thumb-share"), closure_shares(0.2, 1.0):
+        pass
+    assert slip_trial.SceneConfig is own
+
+
+def test_closure_shares_change_the_compiled_tendon() -> None:
+    """A real plant: the synergy tendon's joint coefficients in the compiled MuJoCo model
+    (``model.wrap_prm``, -c_i per joint) are the scaled moment arms inside
+    :func:`closure_shares` and the SoftHand's own after it."""
+
+    def arms(plant: Plant) -> dict[str, float]:
+        m = plant.model
+        (adr,), (num,) = m.tendon_adr, m.tendon_num
+        rows = range(int(adr), int(adr + num))
+        return {m.joint(int(m.wrap_objid[i])).name: -float(m.wrap_prm[i]) for i in rows}
+
+    with closure_shares(1.4, 0.5):
+        shared = arms(Plant(slip_trial.SceneConfig(object_name="block_wood")))
+    own = arms(Plant(slip_trial.SceneConfig(object_name="block_wood")))
+    (g,) = softhand_spec().actuation
+    for j, c in g.coefficients.items():
+        if c == 0.0:
+            continue
+        scale = 1.4 if j in THUMB_JOINTS else 0.5 if j in DISTAL_JOINTS else 1.0
+        assert own[j] == pytest.approx(c, rel=1e-6), j
+        assert shared[j] == pytest.approx(scale * c, rel=1e-6), j
+    assert shared["middle_dip"] == pytest.approx(0.002) and shared["thumb_ip"] == pytest.approx(
+        0.0056
+    )
+
+
+def test_sensed_share_is_the_sensed_tips_share_of_the_hands_force() -> None:
+    forces = {
+        "middle_tip": [3.0, 0.0, 4.0],  # 5 N
+        "thumb_tip": [0.0, 0.0, -5.0],  # 5 N
+        "hand_palm": [0.0, 10.0, 0.0],  # 10 N
+    }
+    assert sensed_share(forces) == pytest.approx(0.5)
+    assert sensed_share({"hand_palm": [1.0, 0.0, 0.0]}) == 0.0
+    assert sensed_share({}) == 0.0
+
+
 def test_pose_plan_puts_one_pose_on_every_block_and_keeps_the_rest() -> None:
     pose = Grasp("top", dx=-0.065, dy=0.015, dz=0.025, roll=0.2, pitch=-0.1)
     plan = pose_plan(pose)
@@ -184,6 +295,14 @@ def test_table_row_names_a_side_pose_and_its_half_size() -> None:
     row = table_row(r, {"fig8_baseline_loses_tape_block": False})
     assert row.startswith("| side -0.03, -0.02, +0.01; h 30.0 mm | **9** | 1.00, 0.50 / ")
     assert "1.00 lost" in row and "| 8 base | — |" in row
+    assert "| — / — / — % |" in row  # no sensed share recorded
+    tips["tape"]["sensed_share"] = 0.7  # type: ignore[assignment]
+    r |= {"half_size": None, "thumb_share": 1.4, "distal_share": 0.5}
+    row = table_row(r, {"fig8_baseline_loses_tape_block": False})
+    assert row.startswith("| side -0.03, -0.02, +0.01; thumb ×1.4; distal ×0.5 | **9** |")
+    assert "| 20 / 30 / 40 % | 70 / — / — % |" in row
+    r |= {"thumb_share": 1.0}
+    assert table_row(r).startswith("| side -0.03, -0.02, +0.01; distal ×0.5 | **9** |")
 
 
 def test_hold_tips_means_over_the_hold_ticks_in_contact() -> None:
