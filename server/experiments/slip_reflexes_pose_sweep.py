@@ -26,7 +26,8 @@ mean force on the block over the hold in the block's frame (which tips carry the
 the two sensed tips' share of it, and the middle tip's slide against the block
 (``pad_slip_lift_hold_max_m``). Write
 ``--pose=-0.07,...`` (with ``=``: argparse reads a leading ``-`` as an option).
-``--table FILE`` prints those JSON lines as the doc's markdown rows instead.
+``--table FILE`` prints those JSON lines as the doc's markdown rows instead, and
+``--tips-table FILE`` as the rows of its hold table (per surface: tips and their forces).
 
 Importing it runs nothing. Units: lengths [m] (the table: [mm]); angles [rad]; forces [N];
 use, F_t/F_n [-]; K paper Nm/rad.
@@ -457,10 +458,9 @@ def _f(x: Any, scale: float = 1.0, nd: int = 2) -> str:
     return "—" if x is None else f"{float(x) * scale:.{nd}f}"
 
 
-def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> str:
-    """One markdown row of docs/slip_reflex.md's pose table from a :func:`run_pose` result;
-    the claims won and lost against `ref` (claim -> holds; None: none listed) by
-    :data:`CLAIM_ABBREV`."""
+def pose_label(r: Mapping[str, Any]) -> str:
+    """The first column of the doc's tables: a :func:`run_pose` result's pose (``side`` first
+    for a side grasp), its blocks' half-size and its closure shares where not their own."""
     p = r["pose"]
     kind = r.get("kind", "top")
     pose = ", ".join(f"{p[f]:+.3g}" for f in (POSE_FIELDS if kind == "top" else POSE_FIELDS[:3]))
@@ -471,6 +471,14 @@ def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> st
     for key, name in (("thumb_share", "thumb"), ("distal_share", "distal")):
         if r.get(key, 1.0) != 1.0:
             pose += f"; {name} ×{r[key]:g}"
+    return pose
+
+
+def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> str:
+    """One markdown row of docs/slip_reflex.md's pose table from a :func:`run_pose` result;
+    the claims won and lost against `ref` (claim -> holds; None: none listed) by
+    :data:`CLAIM_ABBREV`."""
+    pose = pose_label(r)
     tips = r["tips"]
 
     def tip(f: str) -> str:
@@ -514,6 +522,38 @@ def table_row(r: Mapping[str, Any], ref: Mapping[str, bool] | None = None) -> st
     return "| " + " | ".join(cols) + " |"
 
 
+def tips_rows(r: Mapping[str, Any]) -> list[str]:
+    """Per surface, one markdown row of the doc's hold table from a :func:`run_pose` result
+    (Fig. 10 Impedance): pose label, block, held, mean ΔK, hold grip [N], the middle and thumb
+    tips' use, F_t/F_n and F_n [N] (:func:`hold_tips`), their mean force on the block
+    (x, y, z [N], block frame) and the sensed tips' share of the hand's force."""
+
+    def tip(t: Mapping[str, Any]) -> str:
+        return "—" if t["use"] is None else f"{t['use']:.2f}, {t['ft_fn']:.2f}, {t['fn']:.2f}"
+
+    def force(f: list[float] | None) -> str:
+        return "—" if f is None else ", ".join(f"{x:+.2f}" for x in f)
+
+    t10 = r["fig10"]
+    rows = []
+    for i, s in enumerate(SURFACES):
+        t = r["tips"][s]
+        cols = [
+            pose_label(r) if i == 0 else "",
+            s,
+            "held" if t10["held_in_air"][i] else "lost",
+            _f(t10["delta_k_mean"][i]),
+            _f(t10["grip_mean_hold_n"][i], nd=1),
+            tip(t["middle"]),
+            tip(t["thumb"]),
+            force(t["forces"].get("middle_tip")),
+            force(t["forces"].get("thumb_tip")),
+            _f(t.get("sensed_share"), 100, 0) + " %",
+        ]
+        rows.append("| " + " | ".join(cols) + " |")
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
@@ -554,12 +594,23 @@ def main(argv: list[str] | None = None) -> int:
         "--table",
         help="print the markdown rows of this file's JSON lines (claims against the first)",
     )
+    ap.add_argument(
+        "--tips-table",
+        help="print the hold table's markdown rows (per surface: tips, forces, sensed share) "
+        "of this file's JSON lines",
+    )
     a = ap.parse_args(argv)
     if a.table:
         with open(a.table) as fh:
             results = [json.loads(line) for line in fh if line.strip()]
         for r in results:
             print(table_row(r, results[0]["claims"]))
+        return 0
+    if a.tips_table:
+        with open(a.tips_table) as fh:
+            for line in fh:
+                if line.strip():
+                    print("\n".join(tips_rows(json.loads(line))))
         return 0
     try:
         poses = [parse_pose(p, a.kind) for p in a.pose] if a.pose else [PINCH]

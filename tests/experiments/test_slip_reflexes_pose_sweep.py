@@ -33,6 +33,7 @@ from server.experiments.slip_reflexes_pose_sweep import (
     sensed_share,
     shared_spec,
     table_row,
+    tips_rows,
 )
 from server.experiments.slip_reflexes_sources import (
     PHASES,
@@ -303,6 +304,41 @@ def test_table_row_names_a_side_pose_and_its_half_size() -> None:
     assert "| 20 / 30 / 40 % | 70 / — / — % |" in row
     r |= {"thumb_share": 1.0}
     assert table_row(r).startswith("| side -0.03, -0.02, +0.01; distal ×0.5 | **9** |")
+
+
+def test_tips_rows_give_one_row_per_surface_with_the_tips_forces() -> None:
+    tips = {
+        "tape": {
+            "middle": {"use": 1.06, "ft_fn": 0.5, "fn": 2.0},
+            "thumb": {"use": 0.6, "ft_fn": 0.2, "fn": 3.0},
+            "forces": {"middle_tip": [-2.0, 0.1, 0.8], "hand_palm": [0.0, 1.0, 0.0]},
+            "sensed_share": 0.684,
+        },
+        "wood": {
+            "middle": {"use": None},
+            "thumb": {"use": None},
+            "forces": {},
+            "sensed_share": 0.0,
+        },
+    }
+    tips["sandpaper"] = tips["tape"]
+    r = {
+        "pose": {"dx": -0.07, "dy": 0.01, "dz": 0.03, "roll": 0.0, "pitch": 0.0},
+        "distal_share": 1.5,
+        "tips": tips,
+        "fig10": {
+            "held_in_air": [True, False, True],
+            "delta_k_mean": [3.0, 0.1, 1.0],
+            "grip_mean_hold_n": [9.0, None, 5.0],
+        },
+    }
+    tape, wood, sandpaper = tips_rows(r)
+    assert tape == (
+        "| -0.07, +0.01, +0.03, +0, +0; distal ×1.5 | tape | held | 3.00 | 9.0 | 1.06, 0.50, 2.00 "
+        "| 0.60, 0.20, 3.00 | -2.00, +0.10, +0.80 | — | 68 % |"
+    )
+    assert wood == "|  | wood | lost | 0.10 | — | — | — | — | — | 0 % |"
+    assert sandpaper.startswith("|  | sandpaper | held | 1.00 | 5.0 |")
 
 
 def test_hold_tips_means_over_the_hold_ticks_in_contact() -> None:
