@@ -181,4 +181,5 @@ def test_restarted_engine_continues_the_session(tmp_path) -> None:
     counts = export_csv(rec, tmp_path / "csv")
     with open(tmp_path / "csv" / "state.csv") as f:
         parts = {row["part"] for row in csv.DictReader(f)}
-    assert parts == {"0", "1"} and counts["state"] > 100
+    recorded = len(_topics(rec)["state"]) + len(_topics(part1)["state"])
+    assert parts == {"0", "1"} and counts["state"] == recorded  # every state, both parts
