@@ -11,11 +11,13 @@ from bench.tickprofile import SESSION_PARTS, WARMUP_TICKS, profile, summary
 
 
 def test_a_real_engine_is_recorded_tick_by_tick_with_parts_inside_their_whole() -> None:
-    col, sched = profile(4.0, rt_priority="0")  # normal scheduling: tests share 2 cores
+    col, sched = profile(5.0, rt_priority="0")  # normal scheduling: tests share 2 cores
     assert sched["policy"] == "normal"
     ticks = col["tick"]
     n = len(ticks)
-    assert n >= 200  # 4 s at 1 kHz less the 2 s warm-up, on a loaded host too
+    # 5 s of wall time less the warm-up's 2000 ticks: 3000 ticks at RTF 1, and ticks still at
+    # RTF 0.45 (this VM under the suite's load ran the engine at RTF 0.54: 173 ticks in 4 s)
+    assert n >= 100
     assert np.all(np.diff(ticks) == 1) and ticks[0] == WARMUP_TICKS + 1  # none missed
     eps = 5e-6  # the clock reads inside and outside the wrappers
     inside = sum(col[k] for k in SESSION_PARTS)
