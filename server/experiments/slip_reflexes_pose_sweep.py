@@ -139,22 +139,35 @@ def parse_pose(text: str, kind: str = "top") -> Grasp:
     return Grasp(kind, **values)
 
 
+def check_in_range(
+    v: float, given: object, option: str, bounds: tuple[float, float], unit: str = ""
+) -> float:
+    """`v` as a float if it is a finite number in `bounds` (closed), else ValueError naming
+    `option`, the range (in `unit`) and what was `given`."""
+    lo, hi = bounds
+    if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
+        raise ValueError(f"{option} must be a number in [{lo}, {hi}]{unit}, got {given!r}")
+    return float(v)
+
+
+def _number(text: str) -> float:
+    """`text` as Python's ``float`` reads it; NaN (refused by :func:`check_in_range`) if it
+    is not a number."""
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
 def check_half_size(v: float, given: object) -> float:
     """`v` [m] if it is a finite number in :data:`HALF_SIZE_RANGE`, else ValueError naming
     ``--half-size``, the range and what was `given`."""
-    lo, hi = HALF_SIZE_RANGE
-    if not (math.isfinite(v) and lo <= v <= hi):
-        raise ValueError(f"--half-size must be a number in [{lo}, {hi}] m, got {given!r}")
-    return v
+    return check_in_range(v, given, "--half-size", HALF_SIZE_RANGE, " m")
 
 
 def parse_half_size(text: str) -> float:
     """``--half-size`` [m] as a float (:func:`check_half_size`)."""
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    return check_half_size(v, text)
+    return check_half_size(_number(text), text)
 
 
 @contextlib.contextmanager
@@ -180,20 +193,13 @@ def block_half_size(half: float | None) -> Iterator[None]:
 def check_share(v: float, given: object, option: str) -> float:
     """`v` [-] if it is a finite number in :data:`SHARE_RANGE`, else ValueError naming
     `option` (``--thumb-share`` or ``--distal-share``), the range and what was `given`."""
-    lo, hi = SHARE_RANGE
-    if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
-        raise ValueError(f"{option} must be a number in [{lo}, {hi}], got {given!r}")
-    return float(v)
+    return check_in_range(v, given, option, SHARE_RANGE)
 
 
 def _share_parser(option: str) -> Any:
     def parse(text: str) -> float:
         try:
-            v = float(text)
-        except ValueError:
-            v = math.nan
-        try:
-            return check_share(v, text, option)
+            return check_share(_number(text), text, option)
         except ValueError as exc:  # argparse prints this one's message as it is
             raise argparse.ArgumentTypeError(str(exc)) from None
 
@@ -213,8 +219,9 @@ def shared_spec(thumb: float = 1.0, distal: float = 1.0) -> HandSpec:
     (:data:`DISTAL_JOINTS`), each in :data:`SHARE_RANGE` (ValueError naming the option).
     The ligament stiffnesses stay, so a scaled joint's free angle c T / K scales too: it
     reaches its limit at its own tension over the share."""
-    scale = {j: check_share(thumb, thumb, "--thumb-share") for j in THUMB_JOINTS}
-    scale |= {j: check_share(distal, distal, "--distal-share") for j in DISTAL_JOINTS}
+    thumb = check_share(thumb, thumb, "--thumb-share")
+    distal = check_share(distal, distal, "--distal-share")
+    scale = {j: thumb for j in THUMB_JOINTS} | {j: distal for j in DISTAL_JOINTS}
     spec = softhand_spec()
     (group,) = spec.actuation
     coefficients = {j: c * scale.get(j, 1.0) for j, c in group.coefficients.items()}
