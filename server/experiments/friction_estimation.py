@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from server.experiments import claims_line
+from server.experiments.pool import run_jobs
 from server.experiments.progress import Progress
 from sim.friction_slide import SURFACE_BLOCKS, SlideConfig, SlideResult, slide_trial
 
@@ -92,22 +93,8 @@ def run(quick: bool = False, progress: Progress | None = None, workers: int = 2)
     jobs += [(bar, "engine") for bar in (ENGINE_BARS[:1] if quick else ENGINE_BARS)]
     if progress is not None:
         progress.total = len(jobs)
-    results: dict[tuple[str, str], Any] = {}
-    if workers <= 1:
-        for j in jobs:
-            results[j] = _slide(j)
-            if progress is not None:
-                progress.step(f"{j[0]} {j[1]}")
-    else:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=ctx) as ex:
-            for j, r in zip(jobs, ex.map(_slide, jobs), strict=True):
-                results[j] = r
-                if progress is not None:
-                    progress.step(f"{j[0]} {j[1]}")
+    done = run_jobs(_slide, jobs, workers, progress, [f"{o} {m}" for o, m in jobs])
+    results: dict[tuple[str, str], Any] = dict(zip(jobs, done, strict=True))
     drags = {s: results[(o, "drag")] for s, o in SURFACE_BLOCKS.items()}
     twists = {s: results[(o, "twist")] for s, o in SURFACE_BLOCKS.items()}
     rows: list[dict[str, Any]] = []

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from controllers.registry import get_controller
+from server.experiments.pool import run_jobs
 from server.session import Session
 from sim.hands import DEFAULT_HAND, get_hand, hand_names
 from sim.objects import object_names
@@ -384,26 +385,15 @@ def run_many(
     finished run) or None."""
     for c in configs:
         c.validate()
-    results: list[RunResult | None] = [None] * len(configs)
-    if workers <= 1 or len(configs) <= 1:
-        for i, c in enumerate(configs):
-            sub = progress.sub if progress is not None else None
-            results[i] = run_grasp(c, sub, trace)
-            if progress is not None:
-                progress.step(f"{c.object}/{c.mode}")
-    else:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(min(workers, len(configs)), mp_context=ctx) as ex:
-            futs = {ex.submit(_run_one, c): i for i, c in enumerate(configs)}
-            for fut in as_completed(futs):
-                i = futs[fut]
-                results[i] = fut.result()
-                if progress is not None:
-                    progress.step(f"{configs[i].object}/{configs[i].mode}")
-    out = [r for r in results if r is not None]
+    sub = progress.sub if progress is not None else None
+    out = run_jobs(
+        _run_one,
+        configs,
+        workers,
+        progress,
+        [f"{c.object}/{c.mode}" for c in configs],
+        local=lambda c: run_grasp(c, sub, trace),
+    )
     if not trace:
         out = [RunResult(r.summary, {}) for r in out]
     return out

@@ -40,6 +40,7 @@ from controllers.kit_tactile import TactileFrame
 from controllers.max_force import MaxForceController
 from controllers.max_force import build as build_mf
 from server.experiments import claims_line
+from server.experiments.pool import run_jobs
 from server.experiments.progress import Progress
 from sim.adapters import actuator_limits, control_frame, control_period
 from sim.control_loop import apply_duties
@@ -325,25 +326,7 @@ def run(
     if progress is not None:
         progress.total = len(jobs)
     w0 = time.perf_counter()
-    trials: list[Trial | None] = [None] * len(jobs)
-    if workers <= 1:
-        for i, j in enumerate(jobs):
-            trials[i] = _run_one(j)
-            if progress is not None:
-                progress.step(f"{j[0]}/{j[1]}")
-    else:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=ctx) as ex:
-            futs = {ex.submit(_run_one, j): i for i, j in enumerate(jobs)}
-            for fut in as_completed(futs):
-                i = futs[fut]
-                trials[i] = fut.result()
-                if progress is not None:
-                    progress.step(f"{jobs[i][0]}/{jobs[i][1]}")
-    done = [t for t in trials if t is not None]
+    done = run_jobs(_run_one, jobs, workers, progress, [f"{j[0]}/{j[1]}" for j in jobs])
     return GraspPhasesResult(_summary(done, quick, time.perf_counter() - w0, workers), done)
 
 

@@ -29,6 +29,7 @@ from server.experiments.identification_sweeps import (
     sine_run,
     steady_mask,
 )
+from server.experiments.pool import run_jobs
 from server.experiments.progress import Progress
 from sim.softhand import softhand_spec
 
@@ -56,24 +57,8 @@ def _run_sines(
 ) -> dict[str, dict[str, Any]]:
     jobs = [(params, ff, f, n) for f, n in checks for ff in (False, True)]
     keys = [f"{f}Hz_{'with' if ff else 'without'}" for f, _ in checks for ff in (False, True)]
-    out: dict[str, dict[str, Any]] = {}
-    if workers <= 1:
-        for key, job in zip(keys, jobs, strict=True):
-            out[key] = _sine_job(job)
-            if progress is not None:
-                progress.step(key)
-        return out
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=ctx) as ex:
-        futs = {ex.submit(_sine_job, j): k for k, j in zip(keys, jobs, strict=True)}
-        for fut in as_completed(futs):
-            out[futs[fut]] = fut.result()
-            if progress is not None:
-                progress.step(futs[fut])
-    return out
+    done = run_jobs(_sine_job, jobs, workers, progress, keys)
+    return dict(zip(keys, done, strict=True))
 
 
 def run(

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import copy
 import math
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
@@ -45,6 +44,7 @@ import numpy as np
 
 from controllers.ih2_force_slip import TABLE_II, ForceSlipController, ForceSlipParams
 from server.experiments import claims_line
+from server.experiments.pool import run_jobs
 from server.experiments.progress import Progress
 from sim.adapters import actuator_limits, control_frame
 from sim.control_loop import control_step
@@ -344,18 +344,7 @@ def run(
     jobs = [(o, v, n, seed + 1 + i) for i, o in enumerate(OBJECTS) for v in VARIANTS]
     if progress is not None:
         progress.total = len(jobs)
-    out = []
-    if workers > 1:
-        with ProcessPoolExecutor(workers) as ex:
-            for r in ex.map(_job, jobs):
-                out.append(r)
-                if progress is not None:
-                    progress.step(f"{r['object']} {r['variant']}")
-    else:
-        for j in jobs:
-            out.append(_job(j))
-            if progress is not None:
-                progress.step(f"{j[0]} {j[1]}")
+    out = run_jobs(_job, jobs, workers, progress, [f"{j[0]} {j[1]}" for j in jobs])
     per: dict[str, dict[str, Any]] = {}
     trace = {}
     lost: dict[str, tuple[int, list]] = {}

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from server.experiments import claims_line
+from server.experiments.pool import run_jobs
 from server.experiments.progress import Progress
 from server.experiments.sensorimotor_grasping_trial import (
     GRASPS,
@@ -101,24 +102,7 @@ def run(
     if progress is not None:
         progress.total = len(jobs)
     w0 = time.perf_counter()
-    out: list[PickTrial | LoadTrial | None] = [None] * len(jobs)
-    if workers <= 1:
-        for i, j in enumerate(jobs):
-            out[i] = _job(j)
-            if progress is not None:
-                progress.step("/".join(j[1:]))
-    else:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=ctx) as ex:
-            futs = {ex.submit(_job, j): i for i, j in enumerate(jobs)}
-            for fut in as_completed(futs):
-                i = futs[fut]
-                out[i] = fut.result()
-                if progress is not None:
-                    progress.step("/".join(jobs[i][1:]))
+    out = run_jobs(_job, jobs, workers, progress, ["/".join(j[1:]) for j in jobs])
     picks = [t for t in out if isinstance(t, PickTrial)]
     loads = [t for t in out if isinstance(t, LoadTrial)]
     wall = time.perf_counter() - w0

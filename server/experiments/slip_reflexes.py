@@ -58,6 +58,7 @@ from typing import Any
 
 import numpy as np
 
+from server.experiments.pool import run_jobs
 from server.experiments.progress import Progress
 from server.experiments.slip_trial import TRACE_DT, TrialConfig, TrialResult, run_trial, summarise
 
@@ -244,24 +245,8 @@ def _run_all(
     plan: dict[str, TrialConfig], workers: int, progress: Progress | None
 ) -> dict[str, TrialResult]:
     keys = list(plan)
-    out: dict[str, TrialResult] = {}
-    if workers <= 1:
-        for k in keys:
-            out[k] = run_trial(plan[k])
-            if progress is not None:
-                progress.step(k)
-        return out
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(min(workers, len(keys)), mp_context=ctx) as ex:
-        futs = {ex.submit(_run_one, plan[k]): k for k in keys}
-        for fut in as_completed(futs):
-            out[futs[fut]] = fut.result()
-            if progress is not None:
-                progress.step(futs[fut])
-    return {k: out[k] for k in keys}
+    done = run_jobs(_run_one, [plan[k] for k in keys], workers, progress, keys)
+    return dict(zip(keys, done, strict=True))
 
 
 def _lt(a: float | None, b: float | None) -> bool:
