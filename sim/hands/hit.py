@@ -255,14 +255,19 @@ class JointSensors:
 
 
 #: 003's hand's own grasp poses: the IH2's (the same palm, fingers and thumb base:
-#: ``sim.hands.ih2.GRASPS``, the mug and the soft ball), and the paper cup's, found by a sweep
-#: of the side pose under the sensorimotor controller's tripod (docs/hit_hand.md, "Grasp
-#: poses"): the palm 1.5 cm further out than the library's pose (dy +0.015) and 1 cm less
-#: far past the cup (dx -0.045 instead of -0.055), so that the thumb's, the index's and the
-#: middle finger's tips close on the cup and the palm does not touch it.
+#: ``sim.hands.ih2.GRASPS``, the mug and the soft ball), and two found by sweeps under the
+#: sensorimotor controller (docs/hit_hand.md, "Grasp poses"). The paper cup's (tripod): the
+#: palm 1.5 cm further out than the library's side pose (dy +0.015) and 1 cm less far past
+#: the cup (dx -0.045 instead of -0.055), so that the thumb's, the index's and the middle
+#: finger's tips close on the cup and the palm does not touch it. The orange's (power, sm03e):
+#: from above, the TCP 9.5 cm short of the fruit's centre and 1 cm below its top (``dz`` 1.5
+#: cm under the top pose's 5 mm clearance), so that the long fingers curl down its far side
+#: and the thumb's tip closes on it below the equator; sm03d's top poses 7-8 cm short held it
+#: by its top and the library's side pose pushed it away: neither lifted it.
 GRASPS: dict[str, Grasp] = {
     **IH2_GRASPS,
     "paper_cup": Grasp("side", dx=-0.045, dy=0.015, dz=0.005),
+    "orange": Grasp("top", dx=-0.095, dz=-0.015),
 }
 
 HAND = HandEntry(
