@@ -264,7 +264,7 @@ class JointSensors:
 #: cm under the top pose's 5 mm clearance), so that the long fingers curl down its far side
 #: and the thumb's tip closes on it below the equator; sm03d's top poses 7-8 cm short held it
 #: by its top and the library's side pose pushed it away: neither lifted it. Measured: M3 9 of
-#: 10 seeds lifted, held and replaced, M1 0 of 6.
+#: 10 seeds lifted, held and replaced, M1 0 of 10.
 GRASPS: dict[str, Grasp] = {
     **IH2_GRASPS,
     "paper_cup": Grasp("side", dx=-0.045, dy=0.015, dz=0.005),
