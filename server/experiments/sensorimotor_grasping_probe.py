@@ -3,8 +3,8 @@ poses"): what the hand's contacts are at the end of the approach, of the close a
 hold, for finding a pose of an object under the sensorimotor controller.
 
 ``python -m server.experiments.sensorimotor_grasping_probe OBJECT [--mode M]
-[--seed N ...] [--pose=kind,dx,dy,dz[,roll[,pitch]]] [--preshape S] [--thumb-ref S]
-[--full]`` runs, per seed,
+[--seed N ...] [--pose=kind,dx,dy,dz[,roll[,pitch]]] [--preshape S] [--thumb-ref S
+[--release]] [--param NAME=VALUE ...] [--full]`` runs, per seed,
 the trial of ``sensorimotor_grasping_trial`` (its ``_Rig``, the seeded jitter and added mass
 of ``pick_trial``) with the object's grasp pose replaced by ``--pose`` (``sim.objects.Grasp``:
 ``kind`` top or side, ``dx``, ``dy``, ``dz`` [m], ``roll``, ``pitch`` [rad], the last two top
@@ -30,8 +30,13 @@ A/A first, the F/E motors ``FE_CLOSE_DELAY`` later; docs/hit_hand.md); then the 
 motor is held at the end of its range and its F/E motor at S of its range
 (``SensorimotorController.set_reference``, for the whole trial: position only, no reflex cap),
 so that the thumb comes in flexed under the palm instead of ~70 mm out of it while the long
-fingers stay open (what no close-and-hold does: all F/E motors share one ramp). Importing it
-runs nothing. Units: lengths [m] in, [mm]/[cm] out as named; forces
+fingers stay open (what no close-and-hold does: all F/E motors share one ramp); with
+``--release`` the two references are dropped at the trial's ``close`` and the controller's
+closure of those motors starts from where they were held (the probe writes the controller's
+posture state: what a pre-shape in the controller would do), so that the reflex, not the
+reference, drives the thumb. ``--param NAME=VALUE``: the sensorimotor parameter set for the
+trial (``SensorimotorController.set_params``; validated, e.g. ``contact_margin=1.0``).
+Importing it runs nothing. Units: lengths [m] in, [mm]/[cm] out as named; forces
 [N]; wall time [s].
 """
 
@@ -48,6 +53,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from controllers.errors import ParameterError
 from server.experiments.sensorimotor_grasping_trial import (
     ADDED,
     CLOSE_S,
@@ -85,6 +91,21 @@ def parse_pose(text: str) -> Grasp:
     except ValueError as e:
         raise ConfigError(f"pose: {POSE_FIELDS} must be numbers, got {text!r}") from e
     return Grasp(kind, **dict(zip(POSE_FIELDS, nums, strict=False)))
+
+
+def parse_params(items: list[str]) -> dict[str, float]:
+    """``NAME=VALUE`` items -> {name: value} (ConfigError naming the item; the controller
+    checks the names and ranges)."""
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[name.strip()] = float(value)
+        except ValueError as e:
+            raise ConfigError(f"param: must be NAME=NUMBER, got {item!r}") from e
+    return out
 
 
 @contextlib.contextmanager
@@ -126,7 +147,13 @@ def contacts(r: _Rig) -> dict[str, float]:
 
 
 def quick_probe(
-    obj: str, mode: str, seed: int, preshape: float = 0.0, thumb_ref: float | None = None
+    obj: str,
+    mode: str,
+    seed: int,
+    preshape: float = 0.0,
+    thumb_ref: float | None = None,
+    release: bool = False,
+    params: dict[str, float] | None = None,
 ) -> dict[str, Any]:
     """Approach, close, lift, hold (``pick_trial``'s jitter and mass for `seed`) with the
     contacts at each stage; see the module docstring."""
@@ -143,12 +170,16 @@ def quick_probe(
     dx, dy = (float(v) for v in rng.uniform(-JITTER, JITTER, 2))
     lo, hi = ADDED.get(obj, (0.0, 0.1 * spec.mass))
     added = float(rng.uniform(lo, hi))
+    if release and thumb_ref is None:
+        raise ConfigError("release: needs thumb_ref (the references it releases)")
     r = _Rig(obj, mode, seed)
+    ctl = r.s.controller
+    if params:
+        ctl.set_params(**params)
     r.run(0.2)
+    names = list(ctl.names)
+    aa, fe = names.index("thumb_aa"), names.index("thumb_fe")
     if thumb_ref is not None:
-        ctl = r.s.controller
-        names = list(ctl.names)
-        aa, fe = names.index("thumb_aa"), names.index("thumb_fe")
         ctl.set_reference(ctl._lo[aa] + ctl._span[aa], aa)
         ctl.set_reference(ctl._lo[fe] + thumb_ref * ctl._span[fe], fe)
         r.run(1.0)  # the thumb swings in (A/A, then F/E) before the arm moves
@@ -160,6 +191,10 @@ def quick_probe(
     r.segment("approach", dx=dx, dy=dy)
     tcp_mm = r.p.data.site_xpos[r.p.model.site("hand_tcp").id][2] - r.p.monitor.object_position[2]
     at_approach = contacts(r)
+    if release and thumb_ref is not None:
+        ctl.set_reference(None, aa)
+        ctl.set_reference(None, fe)
+        ctl._c[aa], ctl._c[fe] = 1.0, thumb_ref  # the closure resumes from the pre-shape
     r.s.send_intent("close", grasp)
     r.run(CLOSE_S)
     at_close = contacts(r)
@@ -179,6 +214,8 @@ def quick_probe(
         "pose": list(_pose(obj)),
         "preshape_s": preshape,
         "thumb_ref": thumb_ref,
+        "release": release,
+        "params": params or {},
         "lifted_cm": round(float(h.max()) * 100, 1),
         "end_cm": round(float(h[-1]) * 100, 1),
         "peak_close_n": round(peak_close, 1),
@@ -207,21 +244,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pose", default=None, help="kind,dx,dy,dz[,roll[,pitch]] (write --pose=)")
     ap.add_argument("--preshape", type=float, default=0.0, help="close -> hold after S [s]")
     ap.add_argument("--thumb-ref", type=float, default=None, help="thumb F/E held at S (0-1)")
+    ap.add_argument("--release", action="store_true", help="thumb references off at the close")
+    ap.add_argument("--param", action="append", default=[], help="NAME=VALUE (set_params)")
     ap.add_argument("--full", action="store_true", help="pick_trial and its verdict")
     a = ap.parse_args(argv)
     try:
         grasp = parse_pose(a.pose) if a.pose else None
-        if a.full and (a.preshape or a.thumb_ref is not None):
-            raise ConfigError("preshape, thumb_ref: --full runs pick_trial as the experiment does")
+        params = parse_params(a.param)
+        if a.full and (a.preshape or a.thumb_ref is not None or params):
+            raise ConfigError(
+                "preshape, thumb_ref, param: --full runs pick_trial as the experiment does"
+            )
         with posed(a.object, grasp):
             for seed in a.seed:
                 if a.full:
                     row = pick_trial(a.object, a.mode, seed).as_dict()
                     row["pose"] = list(_pose(a.object))
                 else:
-                    row = quick_probe(a.object, a.mode, seed, a.preshape, a.thumb_ref)
+                    row = quick_probe(
+                        a.object, a.mode, seed, a.preshape, a.thumb_ref, a.release, params
+                    )
                 print(json.dumps(row), flush=True)
-    except ConfigError as e:
+    except (ConfigError, ParameterError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     return 0

@@ -5,7 +5,13 @@ from __future__ import annotations
 
 import pytest
 
-from server.experiments.sensorimotor_grasping_probe import main, parse_pose, posed
+from server.experiments.sensorimotor_grasping_probe import (
+    main,
+    parse_params,
+    parse_pose,
+    posed,
+    quick_probe,
+)
 from sim.errors import ConfigError
 from sim.hands import hit
 from sim.objects import Grasp
@@ -50,3 +56,20 @@ def test_bad_command_lines_exit_2_naming_the_field(capsys: pytest.CaptureFixture
     assert "pose" in capsys.readouterr().err
     assert main(["egg", "--preshape", "5"]) == 2
     assert "preshape: must be in [0, 2.0] s" in capsys.readouterr().err
+
+
+def test_params_read_name_equals_number() -> None:
+    assert parse_params(["contact_margin=1.0", " k_init = 4"]) == {
+        "contact_margin": 1.0,
+        "k_init": 4.0,
+    }
+    for bad in ("contact_margin", "contact_margin=x"):
+        with pytest.raises(ConfigError, match="param: must be NAME=NUMBER"):
+            parse_params([bad])
+
+
+def test_release_needs_the_thumb_references() -> None:
+    with pytest.raises(ConfigError, match="release: needs thumb_ref"):
+        quick_probe("egg", "sensorimotor", 0, release=True)
+    with pytest.raises(ConfigError, match=r"thumb_ref: must be in \[0, 1\]"):
+        quick_probe("egg", "sensorimotor", 0, thumb_ref=1.5)
