@@ -352,12 +352,13 @@ def _reading(s: dict[str, Any]) -> str:
 
 #: Trial fields whose medians :func:`_reading` reports.
 MEDIANS = ("peak_close_n", "peak_grip_n", "dent_mm")
-#: The measured reasons behind the table above (the full run of 2026-12-17, sm03d's quick run
-#: and probes; docs/sensorimotor.md, *What 003 leaves open*, docs/hit_hand.md, *Grasp poses*).
+#: The measured reasons behind the table above (the full run of 2026-12-17 with the orange
+#: re-run on sm03e's pose, sm03d's and sm03e's quick runs and probes; docs/sensorimotor.md,
+#: *What 003 leaves open*, docs/hit_hand.md, *Grasp poses*).
 READING = (
     "With θ_0 held near the contact angle and eq 6 reading the shear gained since the grip "
     "settled (docs/sensorimotor.md; before, M3 commanded what M1 did and every object "
-    "failed under both modes), M3 and M1 part on the one object this hand lifts:\n\n"
+    "failed under both modes), M3 and M1 part on the two objects this hand lifts:\n\n"
     "1. **The foam ball: M3 succeeds in 6 of 10 trials, M1 in none** (003's point, at a "
     "lower rate than its 96 %). M3's fingers stop `contact_margin` (2 rad on this hand) "
     "past their contact and K sets the force: median peak grip 70.1 N, dent 3.4 mm against "
@@ -383,18 +384,27 @@ READING = (
     "under the weights none before the cup is gone (`fig7_slip_lowers_zeta` False). M1 "
     "under the rice keeps the cup (9.1 N normal on the tips, no relation to the shear) "
     "and crushes it.\n"
-    "4. **The egg and the orange are not lifted** (0 of 10 under both modes): no pose of "
-    "this hand lifted them in sm03d's sweep (docs/hit_hand.md, *Grasp poses*). From above "
-    "the thumb, ~50 mm out of the palm, or the tripod's tips meet the table beside the "
-    "44 mm egg (peak grip 1.1-1.3 N: the egg is barely touched), or the index and middle "
-    "press it onto the table (25-68 N); from the side the open little finger meets the "
-    "table; the orange is held by its top (tips 1-5 N, the thumb's proximal phalanx ~8 N; "
-    "M1 70 N, M3 43 N median) and not lifted. So `m3_overall_near_003` fails: 15 % over "
-    "the four objects against 003's 96 %, all of it the ball's.\n"
+    "4. **The orange: M3 succeeds in 9 of 10 trials, M1 in none** (003 has no rate for it). "
+    "Its pose (sm03e, sim/hands/hit.py `GRASPS`: from above, the TCP 9.5 cm short of the "
+    "fruit's centre and 1 cm below its top) curls the long fingers down its far side and "
+    "closes the thumb's tip below its equator. M3 lifts it at a median peak grip of 45.3 N "
+    "against its 60 N, dent 1.5 mm; its one failure (seed 3, jitter -3.3 mm in x) is dropped "
+    "in the hold. M1 squeezes it at 57-87 N (over 60 N in 9 of 10; the little finger's tip "
+    "alone ~25 N in sm03e's probe) and pushes it out of the hand: not lifted in any trial.\n"
+    "5. **The egg is not lifted** (0 of 10 under both modes): no pose of this hand lifts it "
+    "uncrushed (docs/hit_hand.md, *Grasp poses*, sm03d and sm03e). With the experiment's "
+    "pose the tripod's tips and the thumb (77 mm out of the palm at rest) meet the table "
+    "beside the 44 mm egg (peak grip 1.1-1.3 N: the egg is barely touched); from the side "
+    "the palm's edge makes the index and middle pass over it; with the thumb pre-shaped "
+    "under the palm (sm03e's probe, not the experiment) the egg is lifted and held but "
+    "pressed 38-56 N against its 15 N: its three tips meet it obliquely (shear over normal "
+    "0.33-0.48), and no `contact_margin` both holds it and stays under 15 N. So "
+    "`m3_overall_near_003` fails: 37.5 % over the four objects against 003's 96 %, the "
+    "ball's and the orange's.\n"
 )
 #: What a quick run's README says of the full run (only a quick run's README carries it).
 QUICK_READING = (
-    "5. **This README is the quick run** (the ball, one trial per mode; Fig. 6-7 under M3), "
+    "6. **This README is the quick run** (the ball, one trial per mode; Fig. 6-7 under M3), "
     "so `m3_higher_overall` and `m3_overall_near_003` stand on the ball's two trials alone; "
     "the full run (`teleimpedance experiment sensorimotor-grasping`, 10 trials per object "
     "and mode, 34 min wall on 2 workers on 2026-12-17's slowed VM) is "
