@@ -211,13 +211,14 @@ def profile(
     load: str | None = None,
     spin_us: float | None = None,
     scene: str = "free",
+    warmup: int = WARMUP_TICKS,
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Run an instrumented engine for `seconds` [s] in `scene` (``free``: the hand in the air;
     ``grasp``: bench/engine.py's grasp scene, the mug closed on and lifted first, headless),
     with a phase of bench/load.py (`load`: ``flood`` or ``blocks``, sent by a separate process,
     connected before the run starts, for the whole run); (per-tick columns [s] after the
-    warm-up, scheduling with the commands accepted and rejected and the object's state at the
-    end)."""
+    first `warmup` ticks, scheduling with the commands accepted and rejected and the
+    object's state at the end)."""
     session = Session(obj, seed=0, clock=time.monotonic)
     if scene == "grasp":  # bench/engine.py's grasp scene: the mug closed on, lifted, held
         session.apply(ScenarioCommand(protocol="lift_and_hold"))
@@ -264,7 +265,7 @@ def profile(
     sched_out["commands"] = {"accepted": eng.accepted, "rejected": eng.rejected}
     st = session.plant.object_status()
     sched_out["object"] = {"lifted": st.lifted, "grip_force": session.plant.monitor.grip_force}
-    return rec.columns(WARMUP_TICKS), sched_out
+    return rec.columns(warmup), sched_out
 
 
 def summary(columns: dict[str, np.ndarray], spike_us: float = 800.0) -> dict[str, Any]:

@@ -7,18 +7,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bench.tickprofile import SESSION_PARTS, WARMUP_TICKS, profile, summary
+from bench.tickprofile import SESSION_PARTS, profile, summary
+
+#: Warm-up ticks of the recorded-engine test [-].
+WARMUP = 500
 
 
 def test_a_real_engine_is_recorded_tick_by_tick_with_parts_inside_their_whole() -> None:
-    col, sched = profile(5.0, rt_priority="0")  # normal scheduling: tests share 2 cores
+    # normal scheduling (tests share 2 cores); 500 warm-up ticks, not the benchmark's 2000:
+    # a loaded 2-core host ran this engine at RTF 0.3-0.4, which left no tick of 5 s past 2000
+    col, sched = profile(5.0, rt_priority="0", warmup=WARMUP)
     assert sched["policy"] == "normal"
     ticks = col["tick"]
     n = len(ticks)
-    # 5 s of wall time less the warm-up's 2000 ticks: 3000 ticks at RTF 1, and ticks still at
-    # RTF 0.45 (this VM under the suite's load ran the engine at RTF 0.54: 173 ticks in 4 s)
-    assert n >= 100
-    assert np.all(np.diff(ticks) == 1) and ticks[0] == WARMUP_TICKS + 1  # none missed
+    assert n >= 100  # 4500 at RTF 1, still 100 at RTF 0.12
+    assert np.all(np.diff(ticks) == 1) and ticks[0] == WARMUP + 1  # none missed
     eps = 5e-6  # the clock reads inside and outside the wrappers
     inside = sum(col[k] for k in SESSION_PARTS)
     assert np.all(inside <= col["session_tick"] + eps)

@@ -62,8 +62,11 @@ def test_pacer_holds_the_period_and_reanchors_after_a_stall() -> None:
 
 def test_pacer_catches_up_after_a_short_preemption() -> None:
     """A delay shorter than STALL_PERIODS is made up by back-to-back ticks: no stall counted,
-    and the schedule (hence the simulated time) is back on the wall clock afterwards."""
-    period = 0.002
+    and the schedule (hence the simulated time) is back on the wall clock afterwards. The
+    period is 10 ms (the engine's is 1 ms; the Pacer counts in periods) so that the host's own
+    preemptions stay far below the stall limit of 200 ms: at 2 ms a loaded 2-core host
+    (load ~5) stretched the 20 ms sleep past the 40 ms limit."""
+    period = 0.01
     p = Pacer(period, spin=0.0005)
     p.wait()
     t0 = time.perf_counter()  # the schedule's origin: tick k is due at t0 + k * period

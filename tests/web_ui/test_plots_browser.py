@@ -63,6 +63,12 @@ def _show(running: RunningConsole, group: str) -> None:
     running.console.plots.selector.value = group
 
 
+#: Per group: the browser builds a group's charts when it is shown, and a loaded 2-core host
+#: (load ~5, SwiftShader) took over 90 s for one group; the wait ends when they are drawn.
+GROUP_WAIT_S = 180.0
+
+
+@pytest.mark.timeout(900)
 def test_every_group_shows_all_its_charts_at_fixed_ranges(page, running: RunningConsole):
     plots = running.console.plots
     assert wait_for(lambda: "Grasp" in plots.selector.options, 20)
@@ -75,7 +81,7 @@ def test_every_group_shows_all_its_charts_at_fixed_ranges(page, running: Running
             shown = [c for c in got if c["title"] in titles]
             return shown if len(shown) == len(titles) and all(c["n"] > 20 for c in shown) else None
 
-        shown = wait_for(ready, 90, 0.25)
+        shown = wait_for(ready, GROUP_WAIT_S, 0.25)
         assert shown, f"{group}: charts {titles} not all drawn: {_charts(page)}"
         for c in shown:
             assert c["canvas"] >= 1
